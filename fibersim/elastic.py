@@ -1,0 +1,107 @@
+"""Bending and twisting at the joints: angles, torques and elastic energy.
+
+Joint ``j`` joins bead ``j`` (inboard) and ``j+1`` (outboard). Each torque acts on
+the outboard bead and its opposite on the inboard one, so the net elastic torque
+on the fiber vanishes.
+
+Two twist-angle definitions (``FiberParams.twist_definition``):
+
+``projection``
+    The paper's: the signed angle about ``e_j`` between ``u_j`` and ``u_{j+1}``
+    projected onto the plane normal to ``e_j``; torque ``-k_t (phi - phi_eq) e_j``.
+    It is not the gradient of an energy once the joint is bent.
+``swing-twist``
+    The twist part of the relative rotation ``q_j^* q_{j+1} = swing * twist``
+    (twist about the body rod axis first). ``phi = 2 atan2(x, w)``; the torque is
+    the exact negative gradient of ``(k_t/2)(phi - phi_eq)^2``, so the elastic
+    energy is a Lyapunov function of the quiescent dynamics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import quat_conjugate, quat_multiply, quat_to_matrix
+
+
+def bend_angles(e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bend angle ``theta_j`` in [0, pi] and ``e_j x e_{j+1}`` per joint."""
+    cross = np.cross(e[:-1], e[1:])
+    sin_t = np.linalg.norm(cross, axis=-1)
+    cos_t = np.einsum("ij,ij->i", e[:-1], e[1:])
+    return np.arctan2(sin_t, cos_t), cross
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def twist_angles_projection(e: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The paper's projected twist angle per joint, radians in (-pi, pi]."""
+    n = e[:-1]
+    ua = u[:-1] - np.einsum("ij,ij->i", u[:-1], n)[:, None] * n
+    ub = u[1:] - np.einsum("ij,ij->i", u[1:], n)[:, None] * n
+    sin_p = np.einsum("ij,ij->i", np.cross(ua, ub), n)
+    cos_p = np.einsum("ij,ij->i", ua, ub)
+    return np.arctan2(sin_p, cos_p)
+
+
+def _relative_quaternions(q: np.ndarray) -> np.ndarray:
+    rel = quat_multiply(quat_conjugate(q[:-1]), q[1:])
+    return rel
+
+
+def twist_angles_swing(q: np.ndarray) -> np.ndarray:
+    """Swing-twist twist angle per joint, radians in (-pi, pi]."""
+    rel = _relative_quaternions(q)
+    return _wrap(2.0 * np.arctan2(rel[:, 1], rel[:, 0]))
+
+
+def twist_angles(q: np.ndarray, e: np.ndarray, u: np.ndarray, definition: str) -> np.ndarray:
+    if definition == "projection":
+        return twist_angles_projection(e, u)
+    return twist_angles_swing(q)
+
+
+def elastic_torques(q: np.ndarray, e: np.ndarray, u: np.ndarray, bending_stiffness: np.ndarray,
+                    twisting_stiffness: np.ndarray, bend_eq: np.ndarray, twist_eq: np.ndarray,
+                    twist_definition: str) -> np.ndarray:
+    """Elastic torque on each bead (N, 3).
+
+    Bending: ``-k_b (theta - theta_eq) n_b`` on the outboard bead with
+    ``n_b = e_j x e_{j+1} / |e_j x e_{j+1}|``; at ``theta -> 0`` the factor
+    ``theta / sin(theta)`` tends to 1, so no division by zero for a straight joint.
+    """
+    n = e.shape[0]
+    theta, cross = bend_angles(e)
+    sin_t = np.linalg.norm(cross, axis=-1)
+    safe = sin_t > 1e-12
+    # (theta - theta_eq)/sin(theta), with its limit 1 at theta = 0 when theta_eq = 0
+    ratio = np.where(safe, (theta - bend_eq) / np.where(safe, sin_t, 1.0),
+                     np.where(bend_eq == 0.0, 1.0, 0.0))
+    joint_torque = -(bending_stiffness * ratio)[:, None] * cross
+    if twist_definition == "projection":
+        phi = twist_angles_projection(e, u)
+        joint_torque -= (twisting_stiffness * _wrap(phi - twist_eq))[:, None] * e[:-1]
+    else:
+        rel = _relative_quaternions(q)
+        w, x, y, z = rel[:, 0], rel[:, 1], rel[:, 2], rel[:, 3]
+        phi = _wrap(2.0 * np.arctan2(x, w))
+        den = np.maximum(w * w + x * x, 1e-300)
+        grad_body = np.stack([np.ones_like(w), (w * z + x * y) / den, (x * z - w * y) / den], -1)
+        grad = np.einsum("nij,nj->ni", quat_to_matrix(q[:-1]), grad_body)
+        joint_torque -= (twisting_stiffness * _wrap(phi - twist_eq))[:, None] * grad
+    torque = np.zeros((n, 3))
+    torque[1:] += joint_torque
+    torque[:-1] -= joint_torque
+    return torque
+
+
+def elastic_energy(q: np.ndarray, e: np.ndarray, u: np.ndarray, bending_stiffness: np.ndarray,
+                   twisting_stiffness: np.ndarray, bend_eq: np.ndarray, twist_eq: np.ndarray,
+                   twist_definition: str) -> float:
+    """``sum_j (k_b/2)(theta_j - theta_eq)^2 + (k_t/2)(phi_j - phi_eq)^2``."""
+    theta, _ = bend_angles(e)
+    phi = twist_angles(q, e, u, twist_definition)
+    return float(0.5 * np.sum(bending_stiffness * (theta - bend_eq) ** 2)
+                 + 0.5 * np.sum(twisting_stiffness * _wrap(phi - twist_eq) ** 2))

@@ -1,0 +1,45 @@
+"""Ambient flows: velocity, half-vorticity and local shear rate at bead centres.
+
+Flow along X, gradient along Y, vorticity along Z; the lower plate sits at
+``y = -H/2`` (MODEL.md, "Flows").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import FlowParams
+
+
+def velocity(flow: FlowParams, positions: np.ndarray) -> np.ndarray:
+    """Fluid velocity ``U`` (n, 3) at points ``positions`` (n, 3)."""
+    out = np.zeros_like(positions)
+    y = positions[:, 1]
+    h = flow.channel_height
+    if flow.kind == "shear":
+        out[:, 0] = flow.shear_rate * (y + 0.5 * h)
+    elif flow.kind == "parabolic":
+        out[:, 0] = flow.shear_rate * h * (0.25 - (y / h) ** 2)
+    return out
+
+
+def local_shear_rate(flow: FlowParams, y: np.ndarray | float) -> np.ndarray | float:
+    """``dU_x/dy`` at height ``y``: 1 (times ``shear_rate``) in simple shear, ``-2y/H`` in parabolic."""
+    if flow.kind == "shear":
+        return flow.shear_rate + 0.0 * np.asarray(y)
+    if flow.kind == "parabolic":
+        return -2.0 * flow.shear_rate * np.asarray(y) / flow.channel_height
+    return 0.0 * np.asarray(y)
+
+
+def angular_velocity(flow: FlowParams, positions: np.ndarray) -> np.ndarray:
+    """Fluid angular velocity ``Omega = curl(U)/2 = (0, 0, -dU_x/dy / 2)`` (n, 3)."""
+    out = np.zeros_like(positions)
+    if flow.kind != "none":
+        out[:, 2] = -0.5 * local_shear_rate(flow, positions[:, 1])
+    return out
+
+
+def unit_rate_height(flow: FlowParams) -> float:
+    """The height where the local shear rate equals ``shear_rate``: ``-H/2`` for parabolic."""
+    return -0.5 * flow.channel_height if flow.kind == "parabolic" else 0.0

@@ -1,0 +1,12 @@
+"""Integrators behind one contract (``base.Integrator``), registered by name.
+
+``REGISTRY`` maps a name to its class; ``make_integrator(name, model, ...)``
+builds one. Importing this package registers every built-in method.
+"""
+
+from . import dopri5, explicit  # noqa: F401  (registration side effect)
+from .base import (REGISTRY, Integrator, SimulationError, Stats, StepFailure,
+                   get_integrator, make_integrator, register)
+
+__all__ = ["REGISTRY", "Integrator", "SimulationError", "Stats", "StepFailure",
+           "get_integrator", "make_integrator", "register"]

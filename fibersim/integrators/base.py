@@ -1,0 +1,160 @@
+"""The integrator contract, its counters and the registry by name.
+
+Every integrator advances a state ``y`` of a ``FiberModel``-like object (anything
+with ``rhs(t, y)``, ``project(y)`` and ``size``) by one accepted step at a time:
+
+``step(t, y, t_stop) -> (t_new, y_new)``
+    ``t < t_new <= t_stop``; ``y_new`` is projected back onto unit quaternions.
+    Raises ``StepFailure`` when no acceptable step exists (an adaptive method's
+    step fell below ``dt_min``; never a hang).
+
+Class attributes declare what an integrator is: ``name``, ``order``,
+``adaptive`` (error-controlled steps), ``implicit`` (uses a Jacobian), and for
+explicit methods ``stability_bound``: the largest ``dt |lambda|`` that is stable
+for a real negative eigenvalue ``lambda`` (2 for Euler, 2.785 for RK4).
+Counters live in ``stats`` (``steps``, ``nfev``, ``njev``, ``nrejected``, ``nlu``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Callable, ClassVar, Protocol
+
+import numpy as np
+
+
+class SimulationError(RuntimeError):
+    """A run that cannot go on (unstable, a step that cannot be made)."""
+
+
+class StepFailure(SimulationError):
+    """An adaptive or implicit integrator could not make an acceptable step."""
+
+
+class OdeModel(Protocol):
+    size: int
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray: ...
+
+    def project(self, y: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass
+class Stats:
+    """Work counters of one integrator (cumulative)."""
+
+    steps: int = 0
+    nfev: int = 0
+    njev: int = 0
+    nrejected: int = 0
+    nlu: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return asdict(self)
+
+
+class Integrator:
+    """Base class: holds the model, the counters and the step settings.
+
+    Parameters
+    ----------
+    model : OdeModel
+    dt : float or None
+        Fixed step (fixed-step methods, required) or the first trial step
+        (adaptive methods; None picks one).
+    rtol, atol : float
+        Error tolerances of adaptive methods (relative, absolute).
+    dt_min, dt_max : float
+        Step-size bounds of adaptive methods.
+    """
+
+    name: ClassVar[str] = ""
+    order: ClassVar[int] = 0
+    adaptive: ClassVar[bool] = False
+    implicit: ClassVar[bool] = False
+    stability_bound: ClassVar[float | None] = None
+    description: ClassVar[str] = ""
+
+    def __init__(self, model: OdeModel, dt: float | None = None, rtol: float = 1e-6,
+                 atol: float = 1e-8, dt_min: float = 1e-10, dt_max: float = math.inf) -> None:
+        self.model = model
+        self.stats = Stats()
+        if not self.adaptive and (dt is None or not (math.isfinite(dt) and dt > 0)):
+            raise ValueError(f"dt must be a finite number in (0, inf) for method "
+                             f"{self.name!r}, got {dt!r}")
+        if dt is not None and not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a finite number in (0, inf), got {dt!r}")
+        for label, value in (("rtol", rtol), ("atol", atol)):
+            if not (math.isfinite(value) and 0 < value < 1):
+                raise ValueError(f"{label} must be in (0, 1), got {value!r}")
+        if not (dt_min > 0 and dt_max > dt_min):
+            raise ValueError(f"step bounds must satisfy 0 < dt_min < dt_max, got "
+                             f"{dt_min!r}, {dt_max!r}")
+        self.dt = dt
+        self.rtol, self.atol = rtol, atol
+        self.dt_min, self.dt_max = dt_min, dt_max
+
+    def f(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Counted right-hand-side evaluation."""
+        self.stats.nfev += 1
+        return self.model.rhs(t, y)
+
+    def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
+        raise NotImplementedError  # the contract; subclasses implement it
+
+    def reset(self) -> None:
+        """Forget cached stage values (call after the state was changed from outside)."""
+
+    @property
+    def current_dt(self) -> float | None:
+        """The step size the next step will try."""
+        return self.dt
+
+
+class FixedStepIntegrator(Integrator):
+    """Fixed-step explicit method: subclasses give ``increment(t, y, h)``."""
+
+    def increment(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
+        raise NotImplementedError  # the contract; subclasses implement it
+
+    def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
+        h = min(self.dt, t_stop - t)
+        # a sliver of a step at the end is merged into the last full one
+        if t_stop - (t + h) < 1e-9 * self.dt:
+            h = t_stop - t
+        y_new = self.model.project(y + self.increment(t, y, h))
+        self.stats.steps += 1
+        return t + h, y_new
+
+
+REGISTRY: dict[str, type[Integrator]] = {}
+
+
+def register(cls: type[Integrator]) -> type[Integrator]:
+    """Class decorator: add an integrator to the registry under ``cls.name``."""
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+def get_integrator(name: str) -> type[Integrator]:
+    """The integrator class registered as ``name``; ``ValueError`` lists the valid names."""
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"method must be one of {sorted(REGISTRY)} or 'auto', "
+                         f"got {name!r}") from None
+
+
+def make_integrator(name: str, model: OdeModel, **kwargs) -> Integrator:
+    return get_integrator(name)(model, **kwargs)
+
+
+ErrorNorm = Callable[[np.ndarray, np.ndarray, np.ndarray, float, float], float]
+
+
+def rms_error_norm(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float,
+                   atol: float) -> float:
+    """Hairer's weighted RMS norm of a local error estimate."""
+    scale = atol + rtol * np.maximum(np.abs(y0), np.abs(y1))
+    return float(np.sqrt(np.mean((err / scale) ** 2)))

@@ -1,0 +1,47 @@
+"""Step-size control, kept separate from the solvers (as in diffrax).
+
+``PIController`` proposes the next step from the error norm of the last one
+(Hairer & Wanner's PI controller with safety factor and growth limits) and
+enforces the bounds ``dt_min <= dt <= dt_max``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass
+class PIController:
+    """Proportional-integral step-size controller.
+
+    Parameters
+    ----------
+    order : int
+        Order of the embedded error estimate plus one (the exponent's base).
+    safety, min_factor, max_factor : float
+        Safety factor and limits on the step change per step.
+    beta : float
+        Integral gain (0 gives the classic elementary controller).
+    """
+
+    order: int
+    safety: float = 0.9
+    min_factor: float = 0.2
+    max_factor: float = 5.0
+    beta: float = 0.04
+    _prev_err: float = 1.0
+
+    def propose(self, dt: float, err: float, accepted: bool) -> float:
+        """The next trial step after a step of size ``dt`` with error norm ``err``."""
+        if err == 0.0 or not math.isfinite(err):
+            factor = self.max_factor if err == 0.0 else self.min_factor
+        else:
+            alpha = 1.0 / self.order - 0.75 * self.beta
+            factor = self.safety * err ** (-alpha) * self._prev_err ** self.beta
+            factor = min(self.max_factor, max(self.min_factor, factor))
+        if accepted:
+            self._prev_err = max(err, 1e-4)
+        else:
+            factor = min(factor, 1.0)
+        return dt * factor

@@ -1,0 +1,198 @@
+"""The fiber model: state layout, configuration rebuild and the right-hand side.
+
+State vector ``y`` (length ``3 + 4N``): the centre of mass ``r_cm`` followed by
+the ``N`` bead quaternions ``(w, x, y, z)`` (body to world). Bead positions are
+rebuilt from these on every evaluation, so the joints hold to round-off.
+
+``FiberModel.rhs(t, y)`` returns ``dy/dt``: ``dr_cm/dt = V_cm`` and
+``dq/dt = (1/2) (0, w) * q`` with the world-frame angular velocities ``w`` from
+the inertialess balance (``mobility.solve_bead_velocities``).
+
+The model evaluates only the terms the parameters switch on ("model no more
+than a scene needs"): no wall functions without wall hydrodynamics, no wall
+repulsion without a wall, no pair search when ``F0 = 0``, no flow field for a
+quiescent fluid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import flows, walls
+from .elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
+from .geometry import bead_positions, body_axes, joint_gaps, quat_multiply
+from .mobility import solve_bead_velocities
+from .params import ModelParams
+
+PAIR_CUTOFF_GAP = 3.0
+"""Bead-bead repulsion is dropped beyond this surface gap (force < F0 * 1e-13)."""
+
+FREE_TRANSLATION_RESISTANCE = 3.0
+FREE_ROTATION_RESISTANCE = 1.0
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """Everything derived from one state: positions, body axes, quaternions."""
+
+    r_cm: np.ndarray
+    quaternions: np.ndarray
+    axes: np.ndarray
+    twist_refs: np.ndarray
+    positions: np.ndarray
+
+
+class FiberModel:
+    """Right-hand side and derived quantities for one parameter set.
+
+    Parameters
+    ----------
+    params : ModelParams
+        Validated fiber, flow and wall parameters.
+
+    Attributes
+    ----------
+    nfev : int
+        Number of right-hand-side evaluations so far.
+    """
+
+    def __init__(self, params: ModelParams) -> None:
+        self.params = params
+        fib = params.fiber
+        self.n_beads = fib.beads
+        self.size = 3 + 4 * fib.beads
+        self.ball_arm = fib.ball_arm
+        self.socket_arm = fib.socket_arm
+        self.nfev = 0
+        self.use_wall_hydro = params.wall.hydrodynamics_on
+        self.use_wall_repulsion = params.wall.enabled and fib.repulsion_strength > 0
+        self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
+        min_sep = 1 if fib.neighbour_repulsion else 2
+        i, j = np.triu_indices(fib.beads, k=min_sep)
+        self._pair_i, self._pair_j = i, j
+        self.use_flow = params.flow.kind != "none"
+
+    # State ------------------------------------------------------------------
+    def pack(self, r_cm: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(r_cm, float).reshape(3),
+                               np.asarray(quaternions, float).reshape(-1)])
+
+    def unpack(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of mass (3,) and unit quaternions (N, 4) of a state vector."""
+        q = y[3:].reshape(self.n_beads, 4)
+        return y[:3], q / np.linalg.norm(q, axis=1, keepdims=True)
+
+    def project(self, y: np.ndarray) -> np.ndarray:
+        """Renormalise the quaternions (after each accepted step)."""
+        r_cm, q = self.unpack(y)
+        return self.pack(r_cm, q)
+
+    def configuration(self, y: np.ndarray) -> Configuration:
+        r_cm, q = self.unpack(y)
+        e, u = body_axes(q)
+        pos = bead_positions(r_cm, e, self.ball_arm, self.socket_arm)
+        return Configuration(r_cm.copy(), q, e, u, pos)
+
+    # Forces -----------------------------------------------------------------
+    def interparticle_forces(self, pos: np.ndarray) -> np.ndarray:
+        """Bead-bead and bead-wall repulsion on each bead (N, 3)."""
+        fib, force = self.params.fiber, np.zeros_like(pos)
+        if self.use_pairs:
+            d = pos[self._pair_i] - pos[self._pair_j]
+            dist = np.linalg.norm(d, axis=1)
+            near = dist < 1.0 + PAIR_CUTOFF_GAP
+            if np.any(near):
+                dn, rn = d[near], dist[near]
+                f = (fib.repulsion_strength * np.exp(-10.0 * (rn - 1.0)) / rn)[:, None] * dn
+                np.add.at(force, self._pair_i[near], f)
+                np.add.at(force, self._pair_j[near], -f)
+        if self.use_wall_repulsion:
+            force += walls.repulsion(pos[:, 1], self.params.flow.channel_height,
+                                     fib.repulsion_strength, self.params.wall.shift)
+        return force
+
+    def elastic_torques(self, conf: Configuration) -> np.ndarray:
+        fib = self.params.fiber
+        return elastic_torques(conf.quaternions, conf.axes, conf.twist_refs,
+                               fib.bending_stiffness, fib.twisting_stiffness, fib.bend_eq,
+                               fib.twist_eq, fib.twist_definition)
+
+    def resistances(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Diagonal translational and rotational resistances per bead (N, 3)."""
+        n = pos.shape[0]
+        if self.use_wall_hydro:
+            ft, fr = walls.resistance_factors(pos[:, 1], self.params.flow.channel_height)
+            return FREE_TRANSLATION_RESISTANCE * ft, FREE_ROTATION_RESISTANCE * fr
+        return (np.full((n, 3), FREE_TRANSLATION_RESISTANCE),
+                np.full((n, 3), FREE_ROTATION_RESISTANCE))
+
+    def flow_at(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if not self.use_flow:
+            return np.zeros_like(pos), np.zeros_like(pos)
+        return (flows.velocity(self.params.flow, pos),
+                flows.angular_velocity(self.params.flow, pos))
+
+    # Dynamics ---------------------------------------------------------------
+    def velocities(self, y: np.ndarray, conf: Configuration | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centre-of-mass velocity (3,), bead angular velocities (N, 3), bead velocities (N, 3)."""
+        conf = self.configuration(y) if conf is None else conf
+        pos = conf.positions
+        res_t, res_r = self.resistances(pos)
+        flow_v, flow_w = self.flow_at(pos)
+        force = self.interparticle_forces(pos)
+        torque = self.elastic_torques(conf)
+        mob_t, mob_r = 1.0 / res_t, 1.0 / res_r
+        v, w, _ = solve_bead_velocities(conf.axes, flow_v + mob_t * force,
+                                        flow_w + mob_r * torque, mob_t, mob_r,
+                                        self.ball_arm, self.socket_arm)
+        return v.mean(axis=0), w, v
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``dy/dt`` at time ``t`` (the flow is steady, so ``t`` is unused)."""
+        self.nfev += 1
+        conf = self.configuration(y)
+        v_cm, w, _ = self.velocities(y, conf)
+        zero = np.zeros((self.n_beads, 1))
+        dq = 0.5 * quat_multiply(np.concatenate([zero, w], axis=1), conf.quaternions)
+        return np.concatenate([v_cm, dq.reshape(-1)])
+
+    def angular_velocity_norm(self, dy: np.ndarray, y: np.ndarray) -> float:
+        """Largest bead angular speed ``max |w|`` implied by ``dy`` (for stability checks)."""
+        _, q = self.unpack(y)
+        dq = dy[3:].reshape(self.n_beads, 4)
+        conj = q.copy()
+        conj[:, 1:] *= -1
+        w = 2.0 * quat_multiply(dq, conj)[:, 1:]
+        return float(np.max(np.linalg.norm(w, axis=1)))
+
+    # Observables of one state ---------------------------------------------
+    def energy(self, y: np.ndarray) -> float:
+        """Elastic energy (torque-scale units)."""
+        conf = self.configuration(y)
+        fib = self.params.fiber
+        return elastic_energy(conf.quaternions, conf.axes, conf.twist_refs,
+                              fib.bending_stiffness, fib.twisting_stiffness, fib.bend_eq,
+                              fib.twist_eq, fib.twist_definition)
+
+    def bend_angles(self, y: np.ndarray) -> np.ndarray:
+        return bend_angles(self.configuration(y).axes)[0]
+
+    def twist_angles(self, y: np.ndarray) -> np.ndarray:
+        conf = self.configuration(y)
+        return twist_angles(conf.quaternions, conf.axes, conf.twist_refs,
+                            self.params.fiber.twist_definition)
+
+    def max_joint_gap(self, y: np.ndarray) -> float:
+        conf = self.configuration(y)
+        return float(np.max(joint_gaps(conf.positions, conf.axes, self.ball_arm,
+                                       self.socket_arm), initial=0.0))
+
+    def wall_clearance(self, y: np.ndarray) -> float:
+        """Smallest surface-to-wall gap of any bead (``h - a``); inf without a wall."""
+        if not self.params.wall.enabled:
+            return float("inf")
+        pos = self.configuration(y).positions
+        return float(np.min(pos[:, 1] + 0.5 * self.params.flow.channel_height) - 0.5)

@@ -1,0 +1,263 @@
+"""Parameters: frozen dataclasses, validated once at construction.
+
+Every quantity is dimensionless (MODEL.md): lengths in bead diameters, times in
+inverse shear rates, forces in ``pi sigma^2 eta gammadot``, torques in force x sigma.
+
+Bad input raises ``ValueError`` naming the parameter and its valid range; the
+command line turns that into exit code 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+BEAD_RADIUS = 0.5
+"""Bead radius ``a`` in units of the bead diameter."""
+
+FLOWS = ("shear", "parabolic", "none")
+TWIST_DEFINITIONS = ("projection", "swing-twist")
+C0_MAPPINGS = ("equivalent", "nominal")
+
+
+def _finite(name: str, value: float, lo: float | None = None, hi: float | None = None,
+            lo_open: bool = False, allow_inf: bool = False) -> float:
+    """Check one real scalar and return it as ``float``."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    rng = _range_text(lo, hi, lo_open, allow_inf)
+    if math.isnan(x) or (math.isinf(x) and not allow_inf):
+        raise ValueError(f"{name} must be a finite number {rng}, got {value!r}")
+    if lo is not None and (x < lo or (lo_open and x == lo)):
+        raise ValueError(f"{name} must be {rng}, got {value!r}")
+    if hi is not None and x > hi:
+        raise ValueError(f"{name} must be {rng}, got {value!r}")
+    return x
+
+
+def _range_text(lo, hi, lo_open, allow_inf) -> str:
+    left = "(" if lo_open else "["
+    lo_s = "-inf" if lo is None else f"{lo:g}"
+    hi_s = ("inf" if allow_inf else "inf)") if hi is None else f"{hi:g}]"
+    if hi is None and allow_inf:
+        hi_s = "inf]"
+    return f"in {left}{lo_s}, {hi_s}"
+
+
+def _per_joint(name: str, value: Any, n_joints: int, lo: float | None,
+               lo_open: bool = False) -> np.ndarray:
+    """Broadcast a scalar or a per-joint sequence to a read-only array of length ``n_joints``."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n_joints, float(arr))
+    if arr.shape != (n_joints,):
+        raise ValueError(
+            f"{name} must be a scalar or have one value per joint ({n_joints}), "
+            f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    if lo is not None and (np.any(arr < lo) or (lo_open and np.any(arr == lo))):
+        bound = f"> {lo:g}" if lo_open else f">= {lo:g}"
+        raise ValueError(f"{name} must be {bound} at every joint, got {arr.tolist()}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class FiberParams:
+    """The bead-chain fiber.
+
+    Parameters
+    ----------
+    beads : int
+        Number of spheres ``N`` (>= 2).
+    kappa1, kappa2 : float
+        Rod extensions beyond the bead surface at the ball (outboard) and socket
+        (inboard) ends of each bead, in bead diameters (>= 0). Centre spacing is
+        ``1 + kappa1 + kappa2``.
+    bending_stiffness : float or array of N-1
+        ``k_b*``, torque per radian of bend at each joint (> 0).
+    twist_ratio : float
+        ``k_t*/k_b*`` (>= 0); used when ``twisting_stiffness`` is None.
+    twisting_stiffness : float, array of N-1 or None
+        ``k_t*`` per joint; overrides ``twist_ratio``.
+    bend_eq, twist_eq : float or array of N-1
+        Equilibrium bend and twist angles per joint, radians (permanent
+        deformations).
+    repulsion_strength : float
+        ``F0*`` of the short-range bead-bead and bead-wall repulsion (>= 0).
+    neighbour_repulsion : bool
+        Whether joint-connected neighbours also repel (MODEL.md leaves it open;
+        off by default: the joint already fixes their distance).
+    twist_definition : {"projection", "swing-twist"}
+        ``projection`` is the paper's angle between the projected body vectors;
+        ``swing-twist`` is the twist part of the relative rotation, the gradient
+        of an energy (docs/MODEL_CHOICES.md).
+    """
+
+    beads: int = 15
+    kappa1: float = 0.1
+    kappa2: float = 0.1
+    bending_stiffness: Any = 2500.0
+    twist_ratio: float = 2.0 / 3.0
+    twisting_stiffness: Any = None
+    bend_eq: Any = 0.0
+    twist_eq: Any = 0.0
+    repulsion_strength: float = 1.0
+    neighbour_repulsion: bool = False
+    twist_definition: str = "projection"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if isinstance(self.beads, bool) or not isinstance(self.beads, (int, np.integer)):
+            if not (isinstance(self.beads, float) and self.beads.is_integer()):
+                raise ValueError(f"beads must be an integer in [2, 2000], got {self.beads!r}")
+        n = int(self.beads)
+        if not 2 <= n <= 2000:
+            raise ValueError(f"beads must be an integer in [2, 2000], got {self.beads!r}")
+        set_(self, "beads", n)
+        set_(self, "kappa1", _finite("kappa1", self.kappa1, 0.0, 10.0))
+        set_(self, "kappa2", _finite("kappa2", self.kappa2, 0.0, 10.0))
+        kb = _per_joint("bending_stiffness", self.bending_stiffness, n - 1, 0.0, lo_open=True)
+        set_(self, "bending_stiffness", kb)
+        set_(self, "twist_ratio", _finite("twist_ratio", self.twist_ratio, 0.0, 1e6))
+        if self.twisting_stiffness is None:
+            kt = kb * self.twist_ratio
+            kt.setflags(write=False)
+        else:
+            kt = _per_joint("twisting_stiffness", self.twisting_stiffness, n - 1, 0.0)
+        set_(self, "twisting_stiffness", kt)
+        set_(self, "bend_eq", _per_joint("bend_eq", self.bend_eq, n - 1, 0.0))
+        if np.any(self.bend_eq >= math.pi):
+            raise ValueError("bend_eq must be in [0, pi) at every joint")
+        set_(self, "twist_eq", _per_joint("twist_eq", self.twist_eq, n - 1, None))
+        if np.any(np.abs(self.twist_eq) >= math.pi):
+            raise ValueError("twist_eq must be in (-pi, pi) at every joint")
+        set_(self, "repulsion_strength",
+             _finite("repulsion_strength", self.repulsion_strength, 0.0, 1e6))
+        if self.twist_definition not in TWIST_DEFINITIONS:
+            raise ValueError(f"twist_definition must be one of {TWIST_DEFINITIONS}, "
+                             f"got {self.twist_definition!r}")
+        set_(self, "neighbour_repulsion", bool(self.neighbour_repulsion))
+
+    # Derived geometry -------------------------------------------------------
+    @property
+    def ball_arm(self) -> float:
+        """Distance from a bead centre to its ball (outboard joint), ``a + kappa1``."""
+        return BEAD_RADIUS + self.kappa1
+
+    @property
+    def socket_arm(self) -> float:
+        """Distance from a bead centre to its socket (inboard joint), ``a + kappa2``."""
+        return BEAD_RADIUS + self.kappa2
+
+    @property
+    def spacing(self) -> float:
+        """Centre-to-centre spacing of a straight chain, ``1 + kappa1 + kappa2``."""
+        return 1.0 + self.kappa1 + self.kappa2
+
+    @property
+    def aspect_ratio(self) -> float:
+        """Nominal aspect ratio ``a_r = 1 + (N - 1)(1 + kappa1 + kappa2)``."""
+        return 1.0 + (self.beads - 1) * self.spacing
+
+    @property
+    def length(self) -> float:
+        """End-to-end length of the straight fiber including the end caps (= a_r)."""
+        return self.aspect_ratio
+
+    @property
+    def uniform_bending_stiffness(self) -> float:
+        """Mean ``k_b*`` (the single value for a uniform fiber)."""
+        return float(np.mean(self.bending_stiffness))
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        for k, v in d.items():
+            if isinstance(v, np.ndarray):
+                d[k] = v.tolist()
+        return d
+
+
+@dataclass(frozen=True)
+class FlowParams:
+    """Ambient flow: along X, gradient along Y, vorticity along Z.
+
+    Parameters
+    ----------
+    kind : {"shear", "parabolic", "none"}
+        Simple shear ``U = (y + H/2, 0, 0)``, pressure-driven
+        ``U = (H (1/4 - (y/H)^2), 0, 0)`` or quiescent fluid.
+    channel_height : float
+        ``H`` (> 0): sets the wall position ``y = -H/2`` and the parabola's curvature.
+    shear_rate : float
+        Scale factor on the velocity (default 1, the unit of time).
+    """
+
+    kind: str = "shear"
+    channel_height: float = 25.0
+    shear_rate: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in FLOWS:
+            raise ValueError(f"flow must be one of {FLOWS}, got {self.kind!r}")
+        object.__setattr__(self, "channel_height",
+                           _finite("channel_height", self.channel_height, 0.0, 1e9, lo_open=True))
+        object.__setattr__(self, "shear_rate",
+                           _finite("shear_rate", self.shear_rate, 0.0, 1e6, lo_open=True))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class WallParams:
+    """The optional lower wall at ``y = -H/2``.
+
+    Parameters
+    ----------
+    enabled : bool
+        Bead-wall short-range repulsion (paper Eq. 20).
+    hydrodynamics : bool
+        Wall-corrected resistance functions (paper Eqs. 34-36); only with ``enabled``.
+    shift : float
+        ``delta_shift`` (>= 0) that lengthens the repulsion's range.
+    """
+
+    enabled: bool = False
+    hydrodynamics: bool = True
+    shift: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "enabled", bool(self.enabled))
+        object.__setattr__(self, "hydrodynamics", bool(self.hydrodynamics))
+        object.__setattr__(self, "shift", _finite("wall_shift", self.shift, 0.0, 10.0))
+
+    @property
+    def hydrodynamics_on(self) -> bool:
+        return self.enabled and self.hydrodynamics
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """Everything the right-hand side needs: fiber, flow and wall."""
+
+    fiber: FiberParams = field(default_factory=FiberParams)
+    flow: FlowParams = field(default_factory=FlowParams)
+    wall: WallParams = field(default_factory=WallParams)
+
+    def __post_init__(self) -> None:
+        if self.wall.enabled and self.flow.channel_height < 2.0 * 1.0:
+            raise ValueError("channel_height must be >= 2 bead diameters when a wall is modelled")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"fiber": self.fiber.to_dict(), "flow": self.flow.to_dict(),
+                "wall": self.wall.to_dict()}

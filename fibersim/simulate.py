@@ -1,0 +1,380 @@
+"""Running a simulation: configuration, the time loop, guards and the result.
+
+Data flows one way: ``RunConfig`` (frozen, validated) -> initial state ->
+integrator steps -> observers (frames, orbit crossings) -> ``SimulationResult``.
+
+Guards: after every step the state must be finite, no bead may turn by more than
+``MAX_ROTATION_PER_STEP`` radians in one step (an explicit method past its
+stability limit does that long before NaN), and no bead may enter the wall.
+A failed guard stops the run with status ``"unstable"`` and a message that says
+what to change; frames saved before it stay valid, nothing non-finite is kept.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time as _time
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from . import flows, initial, jeffery
+from .analysis import OrbitObserver, OrbitSummary, summarize_orbit
+from .geometry import body_axes, joint_gaps
+from .integrators import SimulationError, StepFailure, get_integrator, make_integrator
+from .model import FiberModel
+from .params import C0_MAPPINGS, ModelParams, _finite
+from .stability import stable_step_estimate
+
+MAX_ROTATION_PER_STEP = 0.25
+"""Radians a bead may turn in one step before the run counts as unstable."""
+
+INITIAL_KINDS = ("orbit", "angles", "arc")
+
+
+class UnstableError(SimulationError):
+    """The integration went unstable (blow-up, non-finite state, wall penetration)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One simulation run.
+
+    Parameters
+    ----------
+    model : ModelParams
+    initial : {"orbit", "angles", "arc"}
+        ``orbit``: straight (or, with ``init_bend``/``init_twist``, an arc) starting in
+        the XZ plane on orbit ``orbit_constant``; ``angles``: straight along
+        ``(theta0, phi0)``; ``arc``: a uniform arc along X bent in the XY plane.
+    orbit_constant : float
+        Initial orbit constant ``C0`` in [0, inf].
+    c0_mapping : {"equivalent", "nominal"}
+        Aspect ratio used to turn ``C0`` into the starting angle.
+    theta0, phi0 : float
+        Initial angles (radians) for ``initial="angles"``.
+    init_bend, init_twist : float
+        Bend and twist per joint (radians) of the initial arc.
+    wall_distance : float or None
+        Initial centre-of-mass distance from the wall; None: half the fiber
+        length with a wall, else the height where the local shear rate is 1.
+    periods, time : float or None
+        Duration in rigid Jeffery periods of this fiber (at the local shear rate)
+        or in time units; exactly one.
+    method : str
+        Integrator name or ``"auto"``.
+    dt, rtol, atol : step (fixed-step methods; first trial for adaptive) and tolerances.
+    save_every : float or None
+        Time between saved frames (None: 1/100 of a rigid period).
+    check_stability : bool
+        Refuse a fixed explicit step beyond the linear stability estimate at start.
+    """
+
+    model: ModelParams = field(default_factory=ModelParams)
+    initial: str = "orbit"
+    orbit_constant: float = math.inf
+    c0_mapping: str = "equivalent"
+    theta0: float = 0.5 * math.pi
+    phi0: float = 0.5 * math.pi
+    init_bend: float = 0.0
+    init_twist: float = 0.0
+    wall_distance: float | None = None
+    periods: float | None = None
+    time: float | None = None
+    method: str = "auto"
+    dt: float | None = None
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    save_every: float | None = None
+    check_stability: bool = True
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.initial not in INITIAL_KINDS:
+            raise ValueError(f"initial must be one of {INITIAL_KINDS}, got {self.initial!r}")
+        set_(self, "orbit_constant", _finite("orbit_constant", self.orbit_constant, 0.0,
+                                             None, allow_inf=True))
+        if self.c0_mapping not in C0_MAPPINGS:
+            raise ValueError(f"c0_mapping must be one of {C0_MAPPINGS}, got {self.c0_mapping!r}")
+        set_(self, "theta0", _finite("theta0", self.theta0, 0.0, math.pi))
+        set_(self, "phi0", _finite("phi0", self.phi0, -2 * math.pi, 2 * math.pi))
+        set_(self, "init_bend", _finite("init_bend", self.init_bend, 0.0, 3.14))
+        set_(self, "init_twist", _finite("init_twist", self.init_twist, -3.14, 3.14))
+        if (self.periods is None) == (self.time is None):
+            raise ValueError("give exactly one of periods and time")
+        if self.periods is not None:
+            set_(self, "periods", _finite("periods", self.periods, 0.0, 1e6, lo_open=True))
+            if self.model.flow.kind == "none":
+                raise ValueError("periods needs a flow (flow 'none' has no Jeffery period); "
+                                 "give time instead")
+        if self.time is not None:
+            set_(self, "time", _finite("time", self.time, 0.0, 1e9, lo_open=True))
+        if self.method != "auto":
+            get_integrator(self.method)
+        if self.dt is not None:
+            set_(self, "dt", _finite("dt", self.dt, 0.0, 1e3, lo_open=True))
+        elif self.method != "auto" and not get_integrator(self.method).adaptive:
+            raise ValueError(f"dt is required for the fixed-step method {self.method!r} "
+                             "(a number in (0, 1000])")
+        set_(self, "rtol", _finite("rtol", self.rtol, 0.0, 0.1, lo_open=True))
+        set_(self, "atol", _finite("atol", self.atol, 0.0, 0.1, lo_open=True))
+        if self.save_every is not None:
+            set_(self, "save_every", _finite("save_every", self.save_every, 0.0, 1e9,
+                                             lo_open=True))
+        fib, flow, wall = self.model.fiber, self.model.flow, self.model.wall
+        if wall.enabled and flow.channel_height <= fib.length:
+            raise ValueError(f"channel_height must exceed the fiber length a_r = "
+                             f"{fib.length:g} when a wall is modelled (no room for the fiber), "
+                             f"got {flow.channel_height:g}")
+        if self.wall_distance is not None:
+            set_(self, "wall_distance", _finite("wall_distance", self.wall_distance, 0.0,
+                                                flow.channel_height, lo_open=True))
+        if wall.enabled:
+            clearance = FiberModel(self.model).wall_clearance(self.initial_state())
+            if clearance <= 0:
+                raise ValueError(
+                    f"wall_distance {self.start_height() + 0.5 * flow.channel_height:g} puts "
+                    f"the fiber inside the wall (lowest bead surface {clearance:.3g} from it); "
+                    f"it must be large enough that every bead clears the wall")
+
+    # Derived ------------------------------------------------------------------
+    def start_height(self) -> float:
+        """Initial ``y`` of the centre of mass."""
+        flow = self.model.flow
+        if self.wall_distance is not None:
+            return -0.5 * flow.channel_height + self.wall_distance
+        if self.model.wall.enabled:
+            return -0.5 * flow.channel_height + 0.5 * self.model.fiber.length
+        return flows.unit_rate_height(flow)
+
+    def initial_state(self) -> np.ndarray:
+        fib = self.model.fiber
+        r_cm = (0.0, self.start_height(), 0.0)
+        if self.initial == "angles":
+            direction = initial.direction_from_angles(self.theta0, self.phi0)
+        elif self.initial == "arc":
+            direction = np.array([1.0, 0.0, 0.0])
+        else:
+            theta = initial.start_angle_for_orbit(fib, self.orbit_constant, self.c0_mapping)
+            direction = initial.direction_from_angles(theta, 0.5 * math.pi)
+        if self.init_bend or self.init_twist or self.initial == "arc":
+            return initial.arc(fib, self.init_bend, self.init_twist, direction=direction,
+                               r_cm=r_cm)
+        return initial.straight(fib, direction, r_cm)
+
+    def rigid_period_time(self) -> float:
+        """One rigid Jeffery period of this fiber in time units at the start height."""
+        rate = abs(float(flows.local_shear_rate(self.model.flow, self.start_height())))
+        if rate == 0:
+            raise ValueError("the local shear rate at the start height is zero; give time "
+                             "instead of periods or move the fiber (wall_distance)")
+        return jeffery.period(initial.rigid_equivalent_aspect_ratio(self.model.fiber)) / rate
+
+    def duration(self) -> float:
+        return self.time if self.time is not None else self.periods * self.rigid_period_time()
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["model"] = self.model.to_dict()
+        return d
+
+
+@dataclass
+class SimulationResult:
+    """Frames, orbit observables, counters and status of one run."""
+
+    config: RunConfig
+    method: str
+    times: np.ndarray
+    positions: np.ndarray
+    quaternions: np.ndarray
+    directors: np.ndarray
+    steps: np.ndarray
+    orbit: OrbitSummary
+    counters: dict[str, int]
+    wall_time: float
+    status: str = "ok"
+    message: str = ""
+    time_end: float = 0.0
+    strain_end: float = 0.0
+    max_joint_gap: float = 0.0
+    dt_last: float | None = None
+
+    def raise_for_status(self) -> SimulationResult:
+        if self.status != "ok":
+            raise SimulationError(self.message)
+        return self
+
+    def summary(self) -> dict[str, Any]:
+        """The ``--json`` object (keys are a public interface: docs/CLI.md)."""
+        fib = self.config.model.fiber
+        orbit = self.orbit
+
+        def finite_or_none(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {
+            "status": self.status,
+            "message": self.message,
+            "method": self.method,
+            "beads": fib.beads,
+            "aspect_ratio": fib.aspect_ratio,
+            "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
+            "rigid_period": jeffery.period(initial.rigid_equivalent_aspect_ratio(fib)),
+            "periods": [float(p) for p in orbit.periods],
+            "period_mean": finite_or_none(orbit.period_mean),
+            "equivalent_aspect_ratio": finite_or_none(orbit.equivalent_aspect_ratio),
+            "crossing_times": [float(t) for t in orbit.crossing_times],
+            "rock_angles_deg": [float(np.degrees(a)) for a in orbit.rock_angles],
+            "apparent_orbit_constants": [finite_or_none(c) for c in
+                                         orbit.apparent_orbit_constants],
+            "time_end": self.time_end,
+            "strain_end": self.strain_end,
+            "frames": int(self.times.size),
+            "steps": self.counters["steps"],
+            "rhs_evaluations": self.counters["nfev"],
+            "jacobian_evaluations": self.counters["njev"],
+            "rejected_steps": self.counters["nrejected"],
+            "wall_time_s": self.wall_time,
+            "max_joint_gap": self.max_joint_gap,
+            "dt_last": self.dt_last,
+        }
+
+
+def choose_method(config: RunConfig) -> tuple[str, float | None]:
+    """The integrator and step used for ``method="auto"``.
+
+    Adaptive Dormand-Prince with the run's tolerances: error-controlled, so it
+    stays stable at any stiffness (at a cost that grows with ``k_b``).
+    """
+    return "dopri5", config.dt
+
+
+def _rotation_angles(q_old: np.ndarray, q_new: np.ndarray) -> np.ndarray:
+    dots = np.abs(np.sum(q_old * q_new, axis=1))
+    return 2.0 * np.arccos(np.minimum(dots, 1.0))
+
+
+def run(config: RunConfig, progress: bool = False, model: FiberModel | None = None
+        ) -> SimulationResult:
+    """Integrate one fiber and return its frames and observables.
+
+    Never raises for an unstable run: the result carries ``status="unstable"``
+    (or ``"failed"`` when an adaptive step could not be made, ``"interrupted"``
+    on Ctrl-C) and the frames completed before it.
+    """
+    model = FiberModel(config.model) if model is None else model
+    method, dt = (choose_method(config) if config.method == "auto"
+                  else (config.method, config.dt))
+    integ = make_integrator(method, model, dt=dt, rtol=config.rtol, atol=config.atol)
+    fib, flow = config.model.fiber, config.model.flow
+    t_end = config.duration()
+    save_every = config.save_every
+    if save_every is None:
+        save_every = (config.rigid_period_time() / 100.0 if flow.kind != "none"
+                      else t_end / 200.0)
+    y = config.initial_state()
+    n = fib.beads
+    observer = OrbitObserver(fib.ball_arm, fib.socket_arm)
+    frames_t, frames_y, frames_step = [], [], []
+    status, message = "ok", ""
+    t, strain = 0.0, 0.0
+    start = _time.perf_counter()
+
+    def rate(yy: np.ndarray) -> float:
+        return float(flows.local_shear_rate(flow, yy[1]))
+
+    def save(tt: float, yy: np.ndarray) -> None:
+        frames_t.append(tt)
+        frames_y.append(yy.copy())
+        frames_step.append(integ.stats.steps)
+
+    save(t, y)
+    observer.update(t, strain, model.unpack(y)[1])
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=t_end, unit="t", file=sys.stderr, leave=False,
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} [{elapsed}<{remaining}]")
+    fixed = not integ.adaptive
+    save_stride = max(1, round(save_every / dt)) if fixed else 0
+    next_save = save_every
+    try:
+        if fixed and config.check_stability and integ.stability_bound is not None:
+            limit = stable_step_estimate(model, y, integ.stability_bound)
+            if dt > limit:
+                raise UnstableError(
+                    f"{method} with dt = {dt:g} is beyond its linear stability limit "
+                    f"dt ~ {limit:.3g} for this fiber (k_b = {fib.uniform_bending_stiffness:g}); "
+                    f"use dt <= {0.8 * limit:.2g} or an adaptive/stiff method (method auto)")
+        _, q_prev = model.unpack(y)
+        while t < t_end * (1 - 1e-12):
+            t_stop = t_end if fixed else min(next_save, t_end)
+            t_new, y_new = integ.step(t, y, t_stop)
+            _, q_new = model.unpack(y_new)
+            if not np.all(np.isfinite(y_new)):
+                raise UnstableError(_unstable_message(method, t, dt, "the state became "
+                                                      "non-finite (NaN/inf)"))
+            turn = float(np.max(_rotation_angles(q_prev, q_new)))
+            if turn > MAX_ROTATION_PER_STEP:
+                raise UnstableError(_unstable_message(
+                    method, t, dt if fixed else integ.current_dt,
+                    f"a bead turned {turn:.2f} rad in one step (blow-up)"))
+            if config.model.wall.enabled and model.wall_clearance(y_new) <= 0:
+                raise UnstableError(_unstable_message(method, t, dt if fixed else
+                                                      integ.current_dt,
+                                                      "a bead entered the wall"))
+            strain += 0.5 * (rate(y) + rate(y_new)) * (t_new - t)
+            if bar is not None:
+                bar.update(t_new - t)
+            t, y, q_prev = t_new, y_new, q_new
+            observer.update(t, strain, q_new)
+            if fixed:
+                if integ.stats.steps % save_stride == 0 or t >= t_end * (1 - 1e-12):
+                    save(t, y)
+            elif t >= next_save * (1 - 1e-12) or t >= t_end * (1 - 1e-12):
+                save(t, y)
+                next_save += save_every
+    except UnstableError as exc:
+        status, message = "unstable", str(exc)
+    except StepFailure as exc:
+        status, message = "failed", str(exc)
+    except KeyboardInterrupt:
+        status, message = "interrupted", f"interrupted at t = {t:.6g}"
+    finally:
+        if bar is not None:
+            bar.close()
+    observer.flush()
+    wall = _time.perf_counter() - start
+    ys = np.array(frames_y)
+    quats = ys[:, 3:].reshape(-1, n, 4)
+    quats = quats / np.linalg.norm(quats, axis=2, keepdims=True)
+    confs = [model.configuration(yy) for yy in ys]
+    positions = np.array([c.positions for c in confs])
+    directors = np.array([c.axes for c in confs])
+    gap = max(float(np.max(joint_gaps(c.positions, c.axes, fib.ball_arm, fib.socket_arm),
+                           initial=0.0)) for c in confs)
+    orbit = summarize_orbit(observer.crossings, initial.rigid_equivalent_aspect_ratio(fib))
+    return SimulationResult(
+        config=config, method=method, times=np.array(frames_t), positions=positions,
+        quaternions=quats, directors=directors, steps=np.array(frames_step), orbit=orbit,
+        counters=integ.stats.as_dict(), wall_time=wall, status=status, message=message,
+        time_end=t, strain_end=strain, max_joint_gap=gap, dt_last=integ.current_dt)
+
+
+def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str:
+    step = f" with dt = {dt:.3g}" if dt else ""
+    advice = (f"reduce dt (try {0.25 * dt:.2g}) or use an adaptive or stiff method "
+              "(method auto)" if dt else "tighten rtol or use a stiff method")
+    return f"unstable: {method}{step} at t = {t:.6g}: {what}; {advice}"
+
+
+def with_changes(config: RunConfig, **changes: Any) -> RunConfig:
+    """A copy of ``config`` with fields replaced (re-validated)."""
+    return replace(config, **changes)
+
+
+__all__ = ["RunConfig", "SimulationResult", "UnstableError", "run", "choose_method",
+           "with_changes", "body_axes"]
