@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import flows, walls
+from . import flows, kernels, walls
 from .elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from .geometry import bead_positions, body_axes, joint_gaps, quat_multiply
 from .mobility import solve_bead_velocities
@@ -29,6 +29,7 @@ from .params import ModelParams
 PAIR_CUTOFF_GAP = 3.0
 """Bead-bead repulsion is dropped beyond this surface gap (force < F0 * 1e-13)."""
 
+BACKENDS = ("numba", "numpy")
 FREE_TRANSLATION_RESISTANCE = 3.0
 FREE_ROTATION_RESISTANCE = 1.0
 
@@ -58,7 +59,10 @@ class FiberModel:
         Number of right-hand-side evaluations so far.
     """
 
-    def __init__(self, params: ModelParams) -> None:
+    def __init__(self, params: ModelParams, backend: str = "numba") -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        self.backend = backend
         self.params = params
         fib = params.fiber
         self.n_beads = fib.beads
@@ -73,6 +77,17 @@ class FiberModel:
         i, j = np.triu_indices(fib.beads, k=min_sep)
         self._pair_i, self._pair_j = i, j
         self.use_flow = params.flow.kind != "none"
+        self._kargs = (
+            fib.beads, fib.ball_arm, fib.socket_arm,
+            np.ascontiguousarray(fib.bending_stiffness, dtype=float),
+            np.ascontiguousarray(fib.twisting_stiffness, dtype=float),
+            np.ascontiguousarray(fib.bend_eq, dtype=float),
+            np.ascontiguousarray(fib.twist_eq, dtype=float),
+            kernels.TWIST_CODES[fib.twist_definition], float(fib.repulsion_strength),
+            int(min_sep), bool(self.use_pairs), bool(self.use_wall_repulsion),
+            bool(self.use_wall_hydro), float(params.flow.channel_height),
+            float(params.wall.shift), kernels.FLOW_CODES[params.flow.kind],
+            float(params.flow.shear_rate))
 
     # State ------------------------------------------------------------------
     def pack(self, r_cm: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
@@ -153,11 +168,35 @@ class FiberModel:
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` at time ``t`` (the flow is steady, so ``t`` is unused)."""
         self.nfev += 1
+        if self.backend == "numba":
+            return kernels.rhs(np.ascontiguousarray(y, dtype=float), self._kargs)
+        return self.rhs_numpy(y)
+
+    def rhs_numpy(self, y: np.ndarray) -> np.ndarray:
+        """The pure-numpy right-hand side (reference path for the compiled kernel)."""
         conf = self.configuration(y)
         v_cm, w, _ = self.velocities(y, conf)
         zero = np.zeros((self.n_beads, 1))
         dq = 0.5 * quat_multiply(np.concatenate([zero, w], axis=1), conf.quaternions)
         return np.concatenate([v_cm, dq.reshape(-1)])
+
+    # The stiff step (compiled) -------------------------------------------------
+    def elastic_stiffness(self, y: np.ndarray) -> np.ndarray:
+        """Block-tridiagonal ``dT_el/d(rotation)`` (N, 3, 3, 3), see ``kernels``."""
+        return kernels.elastic_stiffness(np.ascontiguousarray(y, dtype=float), self._kargs)
+
+    def implicit_euler(self, y: np.ndarray, stiffness: np.ndarray, h: float,
+                       substeps: int) -> np.ndarray:
+        """``substeps`` linearly implicit Euler steps covering ``h``."""
+        self.nfev += substeps
+        return kernels.implicit_euler_substeps(np.ascontiguousarray(y, dtype=float),
+                                               self._kargs, stiffness, h, substeps)
+
+    def implicit_velocities(self, y: np.ndarray, stiffness: np.ndarray, h: float
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        vcm, w, _ = kernels.implicit_velocities(np.ascontiguousarray(y, dtype=float),
+                                                self._kargs, stiffness, h)
+        return vcm, w
 
     def angular_velocity_norm(self, dy: np.ndarray, y: np.ndarray) -> float:
         """Largest bead angular speed ``max |w|`` implied by ``dy`` (for stability checks)."""

@@ -1,0 +1,540 @@
+"""Compiled (numba) kernels of the right-hand side and of the stiff step.
+
+Same equations as the pure-numpy modules (``geometry``, ``elastic``, ``walls``,
+``flows``, ``mobility``), written as loops over beads so that one evaluation is
+``O(N)`` without numpy's per-call overhead; tests compare the two paths to
+round-off. Compiled once per machine (``cache=True``).
+
+Argument bundle ``k`` (built by ``CompiledFiberModel``):
+``(n, ball, socket, kb, kt, bend_eq, twist_eq, twist_code, f0, min_sep, use_pairs,
+wall_repulsion, wall_hydro, height, shift, flow_code, rate)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2}
+TWIST_CODES = {"projection": 0, "swing-twist": 1}
+PAIR_CUTOFF_DISTANCE = 4.0  # bead centres; surface gap 3, force < F0 * 1e-13
+CROSSOVER_T_PAR = 0.034382
+CROSSOVER_T_PERP = 0.941374
+CROSSOVER_R_PAR = 0.122728
+
+
+@njit(cache=True)
+def _normalized_quats(y, n):
+    q = np.empty((n, 4))
+    for i in range(n):
+        s = 0.0
+        for k in range(4):
+            s += y[3 + 4 * i + k] ** 2
+        s = 1.0 / math.sqrt(s)
+        for k in range(4):
+            q[i, k] = y[3 + 4 * i + k] * s
+    return q
+
+
+@njit(cache=True)
+def _axes(q):
+    n = q.shape[0]
+    e = np.empty((n, 3))
+    u = np.empty((n, 3))
+    for i in range(n):
+        w, x, y, z = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        e[i, 0] = 1 - 2 * (y * y + z * z)
+        e[i, 1] = 2 * (x * y + w * z)
+        e[i, 2] = 2 * (x * z - w * y)
+        u[i, 0] = 2 * (x * y - w * z)
+        u[i, 1] = 1 - 2 * (x * x + z * z)
+        u[i, 2] = 2 * (y * z + w * x)
+    return e, u
+
+
+@njit(cache=True)
+def _positions(y, e, ball, socket):
+    n = e.shape[0]
+    pos = np.zeros((n, 3))
+    for i in range(1, n):
+        for k in range(3):
+            pos[i, k] = pos[i - 1, k] + ball * e[i - 1, k] + socket * e[i, k]
+    for k in range(3):
+        m = 0.0
+        for i in range(n):
+            m += pos[i, k]
+        m /= n
+        for i in range(n):
+            pos[i, k] += y[k] - m
+    return pos
+
+
+@njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _elastic_torques(q, e, u, kb, kt, beq, teq, twist_code):
+    n = e.shape[0]
+    torque = np.zeros((n, 3))
+    for j in range(n - 1):
+        a0, a1, a2 = e[j, 0], e[j, 1], e[j, 2]
+        b0, b1, b2 = e[j + 1, 0], e[j + 1, 1], e[j + 1, 2]
+        c0 = a1 * b2 - a2 * b1
+        c1 = a2 * b0 - a0 * b2
+        c2 = a0 * b1 - a1 * b0
+        s = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        cth = a0 * b0 + a1 * b1 + a2 * b2
+        th = math.atan2(s, cth)
+        if s > 1e-12:
+            ratio = (th - beq[j]) / s
+        elif beq[j] == 0.0:
+            ratio = 1.0
+        else:
+            ratio = 0.0
+        t0 = -kb[j] * ratio * c0
+        t1 = -kb[j] * ratio * c1
+        t2 = -kb[j] * ratio * c2
+        if kt[j] != 0.0:
+            if twist_code == 0:
+                ua = u[j] - (u[j, 0] * a0 + u[j, 1] * a1 + u[j, 2] * a2) * e[j]
+                ub = u[j + 1] - (u[j + 1, 0] * a0 + u[j + 1, 1] * a1 + u[j + 1, 2] * a2) * e[j]
+                x0 = ua[1] * ub[2] - ua[2] * ub[1]
+                x1 = ua[2] * ub[0] - ua[0] * ub[2]
+                x2 = ua[0] * ub[1] - ua[1] * ub[0]
+                phi = math.atan2(x0 * a0 + x1 * a1 + x2 * a2,
+                                 ua[0] * ub[0] + ua[1] * ub[1] + ua[2] * ub[2])
+                m = -kt[j] * _wrap(phi - teq[j])
+                t0 += m * a0
+                t1 += m * a1
+                t2 += m * a2
+            else:
+                # relative quaternion conj(q_j) * q_{j+1}
+                pw, px, py, pz = q[j, 0], -q[j, 1], -q[j, 2], -q[j, 3]
+                qw, qx, qy, qz = q[j + 1, 0], q[j + 1, 1], q[j + 1, 2], q[j + 1, 3]
+                rw = pw * qw - px * qx - py * qy - pz * qz
+                rx = pw * qx + px * qw + py * qz - pz * qy
+                ry = pw * qy - px * qz + py * qw + pz * qx
+                rz = pw * qz + px * qy - py * qx + pz * qw
+                phi = _wrap(2.0 * math.atan2(rx, rw))
+                den = max(rw * rw + rx * rx, 1e-300)
+                g0, g1, g2 = 1.0, (rw * rz + rx * ry) / den, (rx * rz - rw * ry) / den
+                # world = R_j g, with R_j's columns the body axes e_j, u_j, e_j x u_j
+                v0 = e[j, 1] * u[j, 2] - e[j, 2] * u[j, 1]
+                v1 = e[j, 2] * u[j, 0] - e[j, 0] * u[j, 2]
+                v2 = e[j, 0] * u[j, 1] - e[j, 1] * u[j, 0]
+                m = -kt[j] * _wrap(phi - teq[j])
+                t0 += m * (e[j, 0] * g0 + u[j, 0] * g1 + v0 * g2)
+                t1 += m * (e[j, 1] * g0 + u[j, 1] * g1 + v1 * g2)
+                t2 += m * (e[j, 2] * g0 + u[j, 2] * g1 + v2 * g2)
+        torque[j + 1, 0] += t0
+        torque[j + 1, 1] += t1
+        torque[j + 1, 2] += t2
+        torque[j, 0] -= t0
+        torque[j, 1] -= t1
+        torque[j, 2] -= t2
+    return torque
+
+
+@njit(cache=True)
+def _pair_forces(pos, f0, min_sep, force):
+    """Bead-bead repulsion by sort and sweep along the widest axis (``O(N log N)``)."""
+    n = pos.shape[0]
+    axis = 0
+    best = -1.0
+    for k in range(3):
+        lo, hi = pos[0, k], pos[0, k]
+        for i in range(n):
+            lo = min(lo, pos[i, k])
+            hi = max(hi, pos[i, k])
+        if hi - lo > best:
+            best = hi - lo
+            axis = k
+    order = np.argsort(pos[:, axis])
+    cut2 = PAIR_CUTOFF_DISTANCE * PAIR_CUTOFF_DISTANCE
+    for a in range(n):
+        i = order[a]
+        for bidx in range(a + 1, n):
+            j = order[bidx]
+            if pos[j, axis] - pos[i, axis] > PAIR_CUTOFF_DISTANCE:
+                break
+            if abs(i - j) < min_sep:
+                continue
+            d0 = pos[i, 0] - pos[j, 0]
+            d1 = pos[i, 1] - pos[j, 1]
+            d2 = pos[i, 2] - pos[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < cut2:
+                r = math.sqrt(r2)
+                f = f0 * math.exp(-10.0 * (r - 1.0)) / r
+                force[i, 0] += f * d0
+                force[i, 1] += f * d1
+                force[i, 2] += f * d2
+                force[j, 0] -= f * d0
+                force[j, 1] -= f * d1
+                force[j, 2] -= f * d2
+
+
+@njit(cache=True)
+def _wall_factors(eps):
+    s = 1.0 / (1.0 + eps)
+    le = math.log(max(eps, 1e-300))
+    if eps < CROSSOVER_T_PAR:
+        t_par = -(8.0 / 15.0) * le + 0.9588
+    else:
+        t_par = 1.0 / (1 - 9 / 16 * s + 1 / 8 * s**3 - 45 / 256 * s**4 - 1 / 16 * s**5)
+    if eps < CROSSOVER_T_PERP:
+        t_perp = 1.0 / max(eps, 1e-300) - 0.2 * le + 0.971264
+    else:
+        t_perp = 1.0 / (1 - 9 / 8 * s + 1 / 2 * s**3)
+    if eps < CROSSOVER_R_PAR:
+        r_par = -0.4 * le + 0.3817
+    else:
+        r_par = 1.0 + 5 / 16 * s**3
+    r_perp = 1.0 + 1 / 8 * s**3
+    return t_par, t_perp, r_par, r_perp
+
+
+@njit(cache=True)
+def _bead_terms(y, k):
+    """Everything per bead that enters the balance: geometry, free velocities, mobilities."""
+    (n, ball, socket, kb, kt, beq, teq, twist_code, f0, min_sep, use_pairs,
+     wall_rep, wall_hydro, height, shift, flow_code, rate) = k
+    q = _normalized_quats(y, n)
+    e, u = _axes(q)
+    pos = _positions(y, e, ball, socket)
+    torque = _elastic_torques(q, e, u, kb, kt, beq, teq, twist_code)
+    force = np.zeros((n, 3))
+    if use_pairs:
+        _pair_forces(pos, f0, min_sep, force)
+    mob_t = np.full((n, 3), 1.0 / 3.0)
+    mob_r = np.ones((n, 3))
+    flow_v = np.zeros((n, 3))
+    flow_w = np.zeros((n, 3))
+    for i in range(n):
+        h = pos[i, 1] + 0.5 * height
+        if wall_rep:
+            force[i, 1] += f0 * math.exp(-10.0 * (h - 0.5 - shift))
+        if wall_hydro:
+            tpar, tperp, rpar, rperp = _wall_factors((h - 0.5) / 0.5)
+            mob_t[i, 0] = 1.0 / (3.0 * tpar)
+            mob_t[i, 1] = 1.0 / (3.0 * tperp)
+            mob_t[i, 2] = 1.0 / (3.0 * tpar)
+            mob_r[i, 0] = 1.0 / rpar
+            mob_r[i, 1] = 1.0 / rperp
+            mob_r[i, 2] = 1.0 / rpar
+        if flow_code == 0:
+            flow_v[i, 0] = rate * h
+            flow_w[i, 2] = -0.5 * rate
+        elif flow_code == 1:
+            flow_v[i, 0] = rate * height * (0.25 - (pos[i, 1] / height) ** 2)
+            flow_w[i, 2] = rate * pos[i, 1] / height
+    free_v = flow_v + mob_t * force
+    free_w = flow_w + mob_r * torque
+    return q, e, pos, free_v, free_w, mob_t, mob_r
+
+
+@njit(cache=True)
+def _inv3(m):
+    a, b, c = m[0, 0], m[0, 1], m[0, 2]
+    d, e, f = m[1, 0], m[1, 1], m[1, 2]
+    g, h, i = m[2, 0], m[2, 1], m[2, 2]
+    co0 = e * i - f * h
+    co1 = f * g - d * i
+    co2 = d * h - e * g
+    det = a * co0 + b * co1 + c * co2
+    out = np.empty((3, 3))
+    out[0, 0] = co0 / det
+    out[0, 1] = (c * h - b * i) / det
+    out[0, 2] = (b * f - c * e) / det
+    out[1, 0] = co1 / det
+    out[1, 1] = (a * i - c * g) / det
+    out[1, 2] = (c * d - a * f) / det
+    out[2, 0] = co2 / det
+    out[2, 1] = (b * g - a * h) / det
+    out[2, 2] = (a * e - b * d) / det
+    return out
+
+
+@njit(cache=True)
+def _erot(e, m):
+    """``[e]_x diag(m) [e]_x^T``."""
+    ex = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    out = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for l in range(3):
+                s += ex[i, l] * m[l] * ex[j, l]
+            out[i, j] = s
+    return out
+
+
+@njit(cache=True)
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+@njit(cache=True)
+def solve_velocities(e, free_v, free_w, mob_t, mob_r, ball, socket):
+    """Bead velocities and angular velocities: block Thomas on ``A X = -G u_free``."""
+    n = e.shape[0]
+    m = n - 1
+    v = free_v.copy()
+    w = free_w.copy()
+    if m == 0:
+        return v, w
+    rhs = np.empty((m, 3))
+    for j in range(m):
+        rhs[j] = -(free_v[j + 1] - free_v[j] + ball * _cross(e[j], free_w[j])
+                   + socket * _cross(e[j + 1], free_w[j + 1]))
+    dinv = np.empty((m, 3, 3))
+    upper = np.empty((max(m - 1, 1), 3, 3))
+    eye = np.eye(3)
+    for j in range(m - 1):
+        upper[j] = -mob_t[j + 1] * eye + ball * socket * _erot(e[j + 1], mob_r[j + 1])
+    for j in range(m):
+        d = ((mob_t[j + 1] + mob_t[j]) * eye + ball * ball * _erot(e[j], mob_r[j])
+             + socket * socket * _erot(e[j + 1], mob_r[j + 1]))
+        if j > 0:
+            # D_j -= U_{j-1}^T D'_{j-1}^{-1} U_{j-1};  rhs_j -= U_{j-1}^T D'^{-1} rhs_{j-1}
+            lt = upper[j - 1].T @ dinv[j - 1]
+            d = d - lt @ upper[j - 1]
+            rhs[j] = rhs[j] - lt @ rhs[j - 1]
+        dinv[j] = _inv3(d)
+    x = np.empty((m, 3))
+    x[m - 1] = dinv[m - 1] @ rhs[m - 1]
+    for j in range(m - 2, -1, -1):
+        x[j] = dinv[j] @ (rhs[j] - upper[j] @ x[j + 1])
+    for j in range(m):
+        for k in range(3):
+            v[j + 1, k] += mob_t[j + 1, k] * x[j, k]
+            v[j, k] -= mob_t[j, k] * x[j, k]
+        tb = _cross(e[j], x[j])
+        ts = _cross(e[j + 1], x[j])
+        for k in range(3):
+            w[j, k] -= mob_r[j, k] * ball * tb[k]
+            w[j + 1, k] -= mob_r[j + 1, k] * socket * ts[k]
+    return v, w
+
+
+@njit(cache=True)
+def _quat_rate(q, w):
+    """``(1/2) (0, w) * q`` per bead, flattened."""
+    n = q.shape[0]
+    out = np.empty(4 * n)
+    for i in range(n):
+        qw, qx, qy, qz = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        wx, wy, wz = w[i, 0], w[i, 1], w[i, 2]
+        out[4 * i] = 0.5 * (-wx * qx - wy * qy - wz * qz)
+        out[4 * i + 1] = 0.5 * (wx * qw + wy * qz - wz * qy)
+        out[4 * i + 2] = 0.5 * (-wx * qz + wy * qw + wz * qx)
+        out[4 * i + 3] = 0.5 * (wx * qy - wy * qx + wz * qw)
+    return out
+
+
+@njit(cache=True)
+def rhs(y, k):
+    """``dy/dt``: centre-of-mass velocity and quaternion rates."""
+    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k[1], k[2])
+    out = np.empty(y.shape[0])
+    for c in range(3):
+        s = 0.0
+        for i in range(v.shape[0]):
+            s += v[i, c]
+        out[c] = s / v.shape[0]
+    out[3:] = _quat_rate(q, w)
+    return out
+
+
+@njit(cache=True)
+def velocities(y, k):
+    """``V_cm`` (3,), angular velocities (N, 3) and bead velocities (N, 3)."""
+    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k[1], k[2])
+    vcm = np.zeros(3)
+    for i in range(v.shape[0]):
+        vcm += v[i]
+    return vcm / v.shape[0], w, v
+
+
+# --- the stiff step ------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _rotate_quat(q, rv):
+    """``exp(rv / 2) * q``: rotate a quaternion by the world-frame rotation vector ``rv``."""
+    ang = math.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)
+    if ang < 1e-300:
+        return q.copy()
+    s = math.sin(0.5 * ang) / ang
+    pw = math.cos(0.5 * ang)
+    px, py, pz = rv[0] * s, rv[1] * s, rv[2] * s
+    qw, qx, qy, qz = q[0], q[1], q[2], q[3]
+    return np.array([pw * qw - px * qx - py * qy - pz * qz,
+                     pw * qx + px * qw + py * qz - pz * qy,
+                     pw * qy - px * qz + py * qw + pz * qx,
+                     pw * qz + px * qy - py * qx + pz * qw])
+
+
+@njit(cache=True)
+def elastic_stiffness(y, k, delta=1e-6):
+    """``K[i, j] = d T_i / d alpha_j`` (3x3 blocks, ``|i - j| <= 1``) by central differences.
+
+    ``alpha_j`` is a small world-frame rotation of bead ``j``. Beads three apart
+    never share a joint, so one perturbation moves every third bead (9 colours x
+    2 signs = 18 torque evaluations, ``O(N)``). Returns ``(N, 3, 3, 3)``: block
+    ``K[i, i + d - 1]`` stored at ``[i, d]``.
+    """
+    n = k[0]
+    q0 = _normalized_quats(y, n)
+    out = np.zeros((n, 3, 3, 3))
+    qp = q0.copy()
+    for colour in range(3):
+        for ax in range(3):
+            rv = np.zeros(3)
+            tp = np.zeros((n, 3))
+            for sign in (1.0, -1.0):
+                rv[ax] = sign * delta
+                for j in range(colour, n, 3):
+                    qp[j] = _rotate_quat(q0[j], rv)
+                e, u = _axes(qp)
+                t = _elastic_torques(qp, e, u, k[3], k[4], k[5], k[6], k[7])
+                if sign > 0:
+                    tp = t
+                else:
+                    for j in range(colour, n, 3):
+                        for i in range(max(j - 1, 0), min(j + 2, n)):
+                            d = j - i + 1
+                            for c in range(3):
+                                out[i, d, c, ax] = (tp[i, c] - t[i, c]) / (2.0 * delta)
+                for j in range(colour, n, 3):
+                    qp[j] = q0[j]
+    return out
+
+
+@njit(cache=True)
+def _band_lu_solve(a, b, kl, ku):
+    """Solve a banded system without pivoting, in place; ``a[i, j - i + kl]``.
+
+    Safe here: the unknowns are ordered so every pivot is a positive (bead) or
+    negative definite (joint) Schur complement (docs/INTEGRATORS.md).
+    """
+    n = b.shape[0]
+    for p in range(n):
+        piv = a[p, kl]
+        for i in range(p + 1, min(p + kl + 1, n)):
+            f = a[i, p - i + kl] / piv
+            if f != 0.0:
+                a[i, p - i + kl] = 0.0
+                for j in range(p + 1, min(p + ku + 1, n)):
+                    a[i, j - i + kl] -= f * a[p, j - p + kl]
+                b[i] -= f * b[p]
+    for p in range(n - 1, -1, -1):
+        s = b[p]
+        for j in range(p + 1, min(p + ku + 1, n)):
+            s -= a[p, j - p + kl] * b[j]
+        b[p] = s / a[p, kl]
+    return b
+
+
+@njit(cache=True)
+def implicit_velocities(y, k, stiffness, h):
+    """Velocities from the balance with the elastic torque taken at the end of a step.
+
+    Solves ``Zr (Omega - w) + T_el + h K w + T_c = 0`` (linearised elastic torque
+    after a rotation ``h w``) together with the translational balance and the
+    joints, as one banded system ordered ``(v_k, w_k, X_k)`` per bead
+    (bandwidth 11, ``O(N)``). ``h = 0`` gives ``velocities``.
+    """
+    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+    n = e.shape[0]
+    ball, socket = k[1], k[2]
+    size = 9 * n - 3
+    kl = 11
+    ku = 11
+    a = np.zeros((size, kl + ku + 1))
+    b = np.zeros(size)
+    for i in range(n):
+        iv, iw, ix = 9 * i, 9 * i + 3, 9 * i + 6
+        ex = np.array([[0.0, -e[i, 2], e[i, 1]], [e[i, 2], 0.0, -e[i, 0]],
+                       [-e[i, 1], e[i, 0], 0.0]])
+        for c in range(3):
+            rt = 1.0 / mob_t[i, c]
+            rr = 1.0 / mob_r[i, c]
+            # translation: Zt v + X_i - X_{i-1} = Zt U + F = Zt free_v
+            a[iv + c, kl] = rt
+            b[iv + c] = rt * free_v[i, c]
+            # rotation: Zr w - h K w + b [e] X_i + c [e] X_{i-1} = Zr free_w
+            a[iw + c, kl] = rr
+            b[iw + c] = rr * free_w[i, c]
+        for d in range(3):
+            jb = i + d - 1
+            if jb < 0 or jb >= n:
+                continue
+            for r in range(3):
+                for c in range(3):
+                    col = 9 * jb + 3 + c
+                    a[iw + r, col - (iw + r) + kl] -= h * stiffness[i, d, r, c]
+        if i < n - 1:
+            for c in range(3):
+                a[iv + c, ix + c - (iv + c) + kl] += 1.0
+                for r in range(3):
+                    a[iw + r, ix + c - (iw + r) + kl] += ball * ex[r, c]
+        if i > 0:
+            for c in range(3):
+                jx = 9 * (i - 1) + 6 + c
+                a[iv + c, jx - (iv + c) + kl] -= 1.0
+                for r in range(3):
+                    a[iw + r, jx - (iw + r) + kl] += socket * ex[r, c]
+        if i < n - 1:
+            # joint i: v_{i+1} - v_i + b [e_i] w_i + c [e_{i+1}] w_{i+1} = 0
+            ex1 = np.array([[0.0, -e[i + 1, 2], e[i + 1, 1]], [e[i + 1, 2], 0.0, -e[i + 1, 0]],
+                            [-e[i + 1, 1], e[i + 1, 0], 0.0]])
+            for r in range(3):
+                row = ix + r
+                a[row, iv + r - row + kl] -= 1.0
+                a[row, 9 * (i + 1) + r - row + kl] += 1.0
+                for c in range(3):
+                    a[row, iw + c - row + kl] += ball * ex[r, c]
+                    a[row, 9 * (i + 1) + 3 + c - row + kl] += socket * ex1[r, c]
+    sol = _band_lu_solve(a, b, kl, ku)
+    v = np.empty((n, 3))
+    w = np.empty((n, 3))
+    for i in range(n):
+        for c in range(3):
+            v[i, c] = sol[9 * i + c]
+            w[i, c] = sol[9 * i + 3 + c]
+    vcm = np.zeros(3)
+    for i in range(n):
+        vcm += v[i]
+    return vcm / n, w, q
+
+
+@njit(cache=True)
+def implicit_euler_substeps(y, k, stiffness, h, substeps):
+    """``substeps`` linearly implicit Euler steps of size ``h / substeps``.
+
+    Each substep solves ``implicit_velocities`` at the current state, moves the
+    centre of mass by ``dt V_cm`` and turns each bead by the rotation vector
+    ``dt w`` (exact quaternion exponential, so quaternions stay unit).
+    """
+    n = k[0]
+    dt = h / substeps
+    cur = y.copy()
+    for _ in range(substeps):
+        vcm, w, q = implicit_velocities(cur, k, stiffness, dt)
+        nxt = np.empty_like(cur)
+        for c in range(3):
+            nxt[c] = cur[c] + dt * vcm[c]
+        for i in range(n):
+            qn = _rotate_quat(q[i], dt * w[i])
+            for c in range(4):
+                nxt[3 + 4 * i + c] = qn[c]
+        cur = nxt
+    return cur
