@@ -83,8 +83,8 @@ class OrbitObserver:
     _hist: list[tuple[float, float, float, float]] = field(default_factory=list)
     _pending: bool = False
 
-    def update(self, t: float, strain: float, q: np.ndarray) -> None:
-        p = end_to_end_from_quaternions(q, self.ball_arm, self.socket_arm)
+    def update(self, t: float, strain: float, p: np.ndarray) -> None:
+        """Record one accepted step: time, strain and the end-to-end unit vector ``p``."""
         self._hist.append((float(p[1]), t, strain, float(rock_angle(p))))
         if len(self._hist) > 4:
             self._hist.pop(0)

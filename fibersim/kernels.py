@@ -363,6 +363,18 @@ def velocities(y, k):
     return vcm / v.shape[0], w, v
 
 
+@njit(cache=True)
+def end_to_end(y, n, ball, socket):
+    """End-to-end unit vector straight from the state (no position rebuild)."""
+    q = _normalized_quats(y, n)
+    e, _ = _axes(q)
+    d = np.zeros(3)
+    for i in range(n - 1):
+        for c in range(3):
+            d[c] += ball * e[i, c] + socket * e[i + 1, c]
+    return d / math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+
+
 # --- the stiff step ------------------------------------------------------------------
 
 

@@ -208,6 +208,11 @@ class FiberModel:
         return float(np.max(np.linalg.norm(w, axis=1)))
 
     # Observables of one state ---------------------------------------------
+    def end_to_end(self, y: np.ndarray) -> np.ndarray:
+        """End-to-end unit vector ``p`` of a state (3,)."""
+        return kernels.end_to_end(np.ascontiguousarray(y, dtype=float), self.n_beads,
+                                  self.ball_arm, self.socket_arm)
+
     def energy(self, y: np.ndarray) -> float:
         """Elastic energy (torque-scale units)."""
         conf = self.configuration(y)

@@ -249,7 +249,7 @@ def choose_method(config: RunConfig) -> tuple[str, float | None]:
     Adaptive Dormand-Prince with the run's tolerances: error-controlled, so it
     stays stable at any stiffness (at a cost that grows with ``k_b``).
     """
-    return "dopri5", config.dt
+    return "seulex3", config.dt
 
 
 def _rotation_angles(q_old: np.ndarray, q_new: np.ndarray) -> np.ndarray:
@@ -292,7 +292,7 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
         frames_step.append(integ.stats.steps)
 
     save(t, y)
-    observer.update(t, strain, model.unpack(y)[1])
+    observer.update(t, strain, model.end_to_end(y))
     bar = None
     if progress:
         from tqdm import tqdm
@@ -330,7 +330,7 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
             if bar is not None:
                 bar.update(t_new - t)
             t, y, q_prev = t_new, y_new, q_new
-            observer.update(t, strain, q_new)
+            observer.update(t, strain, model.end_to_end(y))
             if fixed:
                 if integ.stats.steps % save_stride == 0 or t >= t_end * (1 - 1e-12):
                     save(t, y)

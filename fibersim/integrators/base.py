@@ -103,6 +103,10 @@ class Integrator:
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
         raise NotImplementedError  # the contract; subclasses implement it
 
+    def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
+        """One step of exactly ``h`` without error control (convergence tests, benchmarks)."""
+        raise NotImplementedError  # the contract; subclasses implement it
+
     def reset(self) -> None:
         """Forget cached stage values (call after the state was changed from outside)."""
 
@@ -117,6 +121,9 @@ class FixedStepIntegrator(Integrator):
 
     def increment(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         raise NotImplementedError  # the contract; subclasses implement it
+
+    def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
+        return self.model.project(y + self.increment(t, y, h))
 
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
         h = min(self.dt, t_stop - t)

@@ -59,6 +59,18 @@ class DormandPrince(Integrator):
         h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
         return min(max(h0, self.dt_min), self.dt_max)
 
+    def _stages(self, t: float, y: np.ndarray, h: float, k_first: np.ndarray
+                ) -> list[np.ndarray]:
+        ks = [k_first]
+        for i in range(1, 7):
+            yi = y + h * sum(a * k for a, k in zip(_A[i], ks) if a != 0.0)
+            ks.append(self.f(t + _C[i] * h, yi))
+        return ks
+
+    def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
+        ks = self._stages(t, y, h, self.f(t, y))
+        return self.model.project(y + h * sum(b * k for b, k in zip(_B, ks) if b != 0.0))
+
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
         if self._k_first is None:
             self._k_first = self.f(t, y)
@@ -67,11 +79,9 @@ class DormandPrince(Integrator):
         while True:
             h = min(self._h, self.dt_max, t_stop - t)
             last = h >= t_stop - t
-            ks = [self._k_first]
-            for i in range(1, 7):
-                yi = y + h * sum(a * k for a, k in zip(_A[i], ks) if a != 0.0)
-                ks.append(self.f(t + _C[i] * h, yi))
-            y_new = yi  # stage 7 is the 5th-order solution (FSAL)
+            ks = self._stages(t, y, h, self._k_first)
+            # stage 7 was evaluated at the 5th-order solution (FSAL)
+            y_new = y + h * sum(b * k for b, k in zip(_B, ks) if b != 0.0)
             err_vec = h * sum(e * k for e, k in zip(_E, ks) if e != 0.0)
             err = rms_error_norm(err_vec, y, y_new, self.rtol, self.atol)
             accepted = err <= 1.0 and math.isfinite(err)

@@ -59,6 +59,10 @@ class LinearlyImplicitExtrapolation(Integrator):
             table.append(row)
         return table[-1][-1], table[-1][-1] - table[-1][-2]
 
+    def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
+        self.stats.njev += 1
+        return self.model.project(self._tableau(y, self.model.elastic_stiffness(y), h)[0])
+
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
         stiffness = self.model.elastic_stiffness(y)
         self.stats.njev += 1

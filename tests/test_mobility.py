@@ -1,0 +1,115 @@
+"""The O(N) constraint solve against an independent dense solve, and force balance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import model_params, random_state
+
+from fibersim import kernels
+from fibersim.model import FiberModel
+from fibersim.mobility import dense_generalised_solve
+
+
+def _terms(model, y):
+    conf = model.configuration(y)
+    pos = conf.positions
+    res_t, res_r = model.resistances(pos)
+    flow_v, flow_w = model.flow_at(pos)
+    force = model.interparticle_forces(pos)
+    torque = model.elastic_torques(conf)
+    return conf, res_t, res_r, flow_v, flow_w, force, torque
+
+
+@pytest.mark.parametrize("beads", [2, 3, 15, 60])
+@pytest.mark.parametrize("wall", [False, True])
+def test_banded_solve_matches_dense_generalised_solve(beads, wall, rng):
+    params = model_params(beads=beads, kb=50.0, flow="parabolic", wall=wall, height=200.0)
+    model = FiberModel(params, backend="numpy")
+    y = random_state(params.fiber, rng, r_cm=(0.0, -100.0 + 0.6 * beads + 2, 0.0))
+    conf, res_t, res_r, flow_v, flow_w, force, torque = _terms(model, y)
+    v_cm, w, v = model.velocities(y)
+    v_cm_ref, w_ref = dense_generalised_solve(conf.axes, flow_v, flow_w, force, torque, res_t,
+                                              res_r, model.ball_arm, model.socket_arm)
+    scale = np.abs(w_ref).max() + 1.0
+    assert np.abs(w - w_ref).max() < 1e-11 * scale
+    assert np.abs(v_cm - v_cm_ref).max() < 1e-11 * scale
+
+
+def test_net_force_and_torque_vanish(rng):
+    """Inertialess: hydrodynamic + interparticle forces and torques sum to zero."""
+    params = model_params(beads=20, kb=100.0, flow="shear", wall=True, height=60.0)
+    model = FiberModel(params, backend="numpy")
+    y = random_state(params.fiber, rng, spread=0.6, r_cm=(0.0, -30 + 14.0, 0.0))
+    conf, res_t, res_r, flow_v, flow_w, force, torque = _terms(model, y)
+    _, w, v = model.velocities(y)
+    f_h = res_t * (flow_v - v)
+    t_h = res_r * (flow_w - w)
+    total_force = (f_h + force).sum(axis=0)
+    r = conf.positions - conf.r_cm
+    total_torque = (np.cross(r, f_h + force) + t_h + torque).sum(axis=0)
+    scale = np.abs(f_h).max() + np.abs(torque).max()
+    assert np.abs(total_force).max() < 1e-12 * scale
+    assert np.abs(total_torque).max() < 1e-11 * scale
+    # the elastic torques are internal: they sum to zero on their own
+    assert np.abs(torque.sum(axis=0)).max() < 1e-12 * np.abs(torque).max()
+
+
+def test_joints_hold_under_the_solved_velocities(rng):
+    """The solved bead velocities satisfy every joint's velocity constraint."""
+    params = model_params(beads=12, kb=30.0)
+    model = FiberModel(params, backend="numpy")
+    y = random_state(params.fiber, rng)
+    conf = model.configuration(y)
+    _, w, v = model.velocities(y)
+    e, b, c = conf.axes, model.ball_arm, model.socket_arm
+    mismatch = v[1:] - v[:-1] + b * np.cross(e[:-1], w[:-1]) + c * np.cross(e[1:], w[1:])
+    assert np.abs(mismatch).max() < 1e-12 * (np.abs(v).max() + np.abs(w).max())
+
+
+@pytest.mark.parametrize("twist", ["projection", "swing-twist"])
+@pytest.mark.parametrize("flow,wall", [("shear", False), ("parabolic", True), ("none", False)])
+def test_compiled_rhs_matches_numpy(twist, flow, wall, rng):
+    params = model_params(beads=18, kb=70.0, flow=flow, wall=wall, height=60.0,
+                          twist_definition=twist, neighbour_repulsion=True)
+    fast, ref = FiberModel(params), FiberModel(params, backend="numpy")
+    for spread in (0.05, 0.5, 1.2):  # 1.2 folds the chain: bead-bead repulsion is active
+        y = random_state(params.fiber, rng, spread=spread, r_cm=(1.0, -30 + 12.0, 2.0))
+        a, b = fast.rhs(0.0, y), ref.rhs_numpy(y)
+        assert np.abs(a - b).max() <= 1e-12 * (np.abs(b).max() + 1.0)
+
+
+def test_implicit_velocities_reduce_to_explicit_at_zero_step(rng):
+    params = model_params(beads=10, kb=500.0, flow="shear", wall=True, height=40.0)
+    model = FiberModel(params)
+    y = random_state(params.fiber, rng, r_cm=(0.0, -20 + 8.0, 0.0))
+    v_cm, w = model.implicit_velocities(y, model.elastic_stiffness(y), 0.0)
+    v_ref, w_ref, _ = model.velocities(y)
+    assert np.abs(w - w_ref).max() < 1e-11 * np.abs(w_ref).max()
+    assert np.abs(v_cm - v_ref).max() < 1e-11 * (np.abs(v_ref).max() + 1)
+
+
+def test_elastic_stiffness_matches_finite_difference_of_full_torques(rng):
+    """K from the colouring trick equals a column-by-column difference of the torques."""
+    params = model_params(beads=7, kb=40.0, twist_definition="swing-twist")
+    model = FiberModel(params)
+    y = random_state(params.fiber, rng, spread=0.4)
+    k = model.elastic_stiffness(y)
+    n, delta = params.fiber.beads, 1e-6
+    q0 = kernels._normalized_quats(y, n)
+    for j in range(n):
+        for ax in range(3):
+            cols = []
+            for sign in (1, -1):
+                rv = np.zeros(3)
+                rv[ax] = sign * delta
+                q = q0.copy()
+                q[j] = kernels._rotate_quat(q0[j], rv)
+                e, u = kernels._axes(q)
+                cols.append(kernels._elastic_torques(q, e, u, *model._kargs[3:8]))
+            dcol = (cols[0] - cols[1]) / (2 * delta)
+            for i in range(n):
+                d = j - i + 1
+                expect = dcol[i]
+                got = k[i, d, :, ax] if 0 <= d <= 2 else np.zeros(3)
+                assert np.allclose(got, expect, atol=1e-6 * 40)
