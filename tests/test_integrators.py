@@ -1,0 +1,106 @@
+"""Every registered integrator: contract, counters and empirical convergence order."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import model_params
+
+from fibersim import initial
+from fibersim.integrators import REGISTRY, StepFailure, make_integrator
+from fibersim.model import FiberModel
+
+T_END = 1.0
+
+
+def _smooth_case():
+    params = model_params(beads=6, kb=5.0, flow="shear")
+    model = FiberModel(params)
+    y0 = initial.arc(params.fiber, 0.2, 0.1, direction=(0.8, 0.6, 0.0))
+    return model, y0
+
+
+def _integrate_fixed(name, model, y0, steps):
+    integ = make_integrator(name, model, dt=T_END / steps)
+    y, h = y0.copy(), T_END / steps
+    for i in range(steps):
+        y = integ.fixed_step(i * h, y, h)
+    return y
+
+
+@pytest.fixture(scope="module")
+def reference():
+    model, y0 = _smooth_case()
+    return _integrate_fixed("rk4", model, y0, 8000)
+
+
+CLAIMED = {"euler": 1, "rk4": 4, "dopri5": 5, "seulex2": 2, "seulex3": 3}
+
+
+def test_every_method_declares_its_order():
+    assert set(CLAIMED) <= set(REGISTRY)
+    for name, cls in REGISTRY.items():
+        assert cls.order == CLAIMED[name], name
+
+
+@pytest.mark.parametrize("name", sorted(CLAIMED))
+def test_convergence_order(name, reference):
+    model, y0 = _smooth_case()
+    # step counts in each method's asymptotic range and above the reference's round-off
+    # (1e-12); seulex3 reaches its order 3 only below h = 1/256 on this case (2.7 above)
+    base = {"euler": 64, "rk4": 32, "dopri5": 16, "seulex2": 16, "seulex3": 256}[name]
+    steps = [base, 2 * base, 4 * base]
+    errors = [np.abs(_integrate_fixed(name, model, y0, n) - reference).max() for n in steps]
+    slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    assert slope > CLAIMED[name] - 0.35, (name, errors, slope)
+    if name != "dopri5":
+        # dopri5's leading error term is so small here that h^6..h^7 terms dominate down to
+        # round-off (slope ~6.8): it converges at least at its order, as asserted above
+        assert slope < CLAIMED[name] + 0.5, (name, errors, slope)
+
+
+@pytest.mark.parametrize("name", sorted(CLAIMED))
+def test_step_contract_and_counters(name):
+    model, y0 = _smooth_case()
+    integ = make_integrator(name, model, dt=0.01, rtol=1e-6, atol=1e-8)
+    t, y = 0.0, y0
+    while t < 0.3:
+        t_new, y = integ.step(t, y, 0.3)
+        assert t < t_new <= 0.3 + 1e-15
+        t = t_new
+    assert t == pytest.approx(0.3, abs=1e-14)
+    s = integ.stats
+    assert s.steps > 0 and s.nfev >= s.steps
+    assert np.allclose(np.linalg.norm(y[3:].reshape(-1, 4), axis=1), 1.0, atol=1e-14)
+    if integ.implicit:
+        assert s.njev >= s.steps
+    else:
+        assert s.njev == 0
+
+
+def test_adaptive_step_failure_is_honest():
+    model, y0 = _smooth_case()
+    integ = make_integrator("dopri5", model, dt=0.2, rtol=1e-12, atol=1e-14, dt_min=0.2)
+    with pytest.raises(StepFailure, match="dt_min"):
+        integ.step(0.0, y0, 1.0)
+
+
+def test_stiff_method_stays_stable_far_beyond_explicit_limit():
+    """At k_b* = 2500 the stiff method takes steps 100x Euler's limit and keeps the period."""
+    from fibersim.simulate import RunConfig, run
+    from fibersim.stability import stable_step_estimate
+
+    params = model_params(beads=15, kb=2500.0)
+    model = FiberModel(params)
+    y0 = initial.straight_on_orbit(params.fiber, math.inf)
+    euler_limit = stable_step_estimate(model, y0, 2.0)
+    assert 1e-4 < euler_limit < 5e-4
+    result = run(RunConfig(model=params, periods=2.2, method="seulex3", rtol=1e-4, atol=1e-6))
+    assert result.status == "ok"
+    steps_taken = np.diff(result.orbit.crossing_times).sum() / result.counters["steps"]
+    assert steps_taken > 100 * euler_limit
+    rigid = 2 * math.pi * (lambda r: r + 1 / r)(initial.rigid_equivalent_aspect_ratio(
+        params.fiber))
+    assert abs(result.orbit.periods[1:].mean() - rigid) / rigid < 1e-4
