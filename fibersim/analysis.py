@@ -34,7 +34,7 @@ def end_to_end_from_quaternions(q: np.ndarray, ball_arm: float, socket_arm: floa
 
 
 def angles(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``theta`` (from Z) and ``phi`` (from Y towards X in the XY plane) of unit vectors, radians."""
+    """``theta`` (from Z) and ``phi`` (from Y towards X) of unit vectors, radians."""
     p = np.asarray(p, float)
     theta = np.arccos(np.clip(p[..., 2], -1.0, 1.0))
     phi = np.arctan2(p[..., 0], p[..., 1])

@@ -209,13 +209,16 @@ def build_parser() -> argparse.ArgumentParser:
     jef.add_argument("--json", action="store_true")
     jef.set_defaults(func=cmd_jeffery)
 
-    for name, module in (("bench", "fibersim.bench"),):
-        try:
-            mod = __import__(module, fromlist=["add_parser"])
-        except ImportError:
-            continue
-        mod.add_parser(sub)
+    for add_parser in _extra_commands():
+        add_parser(sub)
     return parser
+
+
+def _extra_commands():
+    """Sub-commands that live in their own modules (imported lazily by their handlers)."""
+    from . import bench
+
+    return [bench.add_parser]
 
 
 def main(argv: list[str] | None = None) -> int:

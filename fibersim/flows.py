@@ -24,7 +24,7 @@ def velocity(flow: FlowParams, positions: np.ndarray) -> np.ndarray:
 
 
 def local_shear_rate(flow: FlowParams, y: np.ndarray | float) -> np.ndarray | float:
-    """``dU_x/dy`` at height ``y``: 1 (times ``shear_rate``) in simple shear, ``-2y/H`` in parabolic."""
+    """``dU_x/dy`` at height ``y``: ``shear_rate`` in simple shear, ``-2y/H`` in parabolic."""
     if flow.kind == "shear":
         return flow.shear_rate + 0.0 * np.asarray(y)
     if flow.kind == "parabolic":

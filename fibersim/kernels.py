@@ -100,13 +100,16 @@ def _elastic_torques(q, e, u, kb, kt, beq, teq, twist_code):
         t2 = -kb[j] * ratio * c2
         if kt[j] != 0.0:
             if twist_code == 0:
-                ua = u[j] - (u[j, 0] * a0 + u[j, 1] * a1 + u[j, 2] * a2) * e[j]
-                ub = u[j + 1] - (u[j + 1, 0] * a0 + u[j + 1, 1] * a1 + u[j + 1, 2] * a2) * e[j]
-                x0 = ua[1] * ub[2] - ua[2] * ub[1]
-                x1 = ua[2] * ub[0] - ua[0] * ub[2]
-                x2 = ua[0] * ub[1] - ua[1] * ub[0]
-                phi = math.atan2(x0 * a0 + x1 * a1 + x2 * a2,
-                                 ua[0] * ub[0] + ua[1] * ub[1] + ua[2] * ub[2])
+                da = u[j, 0] * a0 + u[j, 1] * a1 + u[j, 2] * a2
+                db = u[j + 1, 0] * a0 + u[j + 1, 1] * a1 + u[j + 1, 2] * a2
+                ua0, ua1, ua2 = u[j, 0] - da * a0, u[j, 1] - da * a1, u[j, 2] - da * a2
+                ub0 = u[j + 1, 0] - db * a0
+                ub1 = u[j + 1, 1] - db * a1
+                ub2 = u[j + 1, 2] - db * a2
+                x0 = ua1 * ub2 - ua2 * ub1
+                x1 = ua2 * ub0 - ua0 * ub2
+                x2 = ua0 * ub1 - ua1 * ub0
+                phi = math.atan2(x0 * a0 + x1 * a1 + x2 * a2, ua0 * ub0 + ua1 * ub1 + ua2 * ub2)
                 m = -kt[j] * _wrap(phi - teq[j])
                 t0 += m * a0
                 t1 += m * a1
@@ -260,28 +263,28 @@ def _inv3(m):
 
 
 @njit(cache=True)
-def _erot(e, m):
-    """``[e]_x diag(m) [e]_x^T``."""
-    ex = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
-    out = np.zeros((3, 3))
+def _fill_erot(e, m, scale, out):
+    """``out += scale * [e]_x diag(m) [e]_x^T`` (3x3), without temporaries."""
+    ex = ((0.0, -e[2], e[1]), (e[2], 0.0, -e[0]), (-e[1], e[0], 0.0))
     for i in range(3):
         for j in range(3):
-            s = 0.0
-            for l in range(3):
-                s += ex[i, l] * m[l] * ex[j, l]
-            out[i, j] = s
-    return out
+            out[i, j] += scale * (ex[i][0] * m[0] * ex[j][0] + ex[i][1] * m[1] * ex[j][1]
+                                  + ex[i][2] * m[2] * ex[j][2])
 
 
 @njit(cache=True)
-def _cross(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+def _matvec(m, v, out, sign):
+    for i in range(3):
+        out[i] += sign * (m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2])
 
 
 @njit(cache=True)
 def solve_velocities(e, free_v, free_w, mob_t, mob_r, ball, socket):
-    """Bead velocities and angular velocities: block Thomas on ``A X = -G u_free``."""
+    """Bead velocities and angular velocities: block Thomas on ``A X = -G u_free``.
+
+    ``A`` is symmetric positive definite block tridiagonal (3x3 blocks); the
+    forward sweep keeps each pivot block's inverse.
+    """
     n = e.shape[0]
     m = n - 1
     v = free_v.copy()
@@ -290,35 +293,58 @@ def solve_velocities(e, free_v, free_w, mob_t, mob_r, ball, socket):
         return v, w
     rhs = np.empty((m, 3))
     for j in range(m):
-        rhs[j] = -(free_v[j + 1] - free_v[j] + ball * _cross(e[j], free_w[j])
-                   + socket * _cross(e[j + 1], free_w[j + 1]))
+        ea, eb, wa, wb = e[j], e[j + 1], free_w[j], free_w[j + 1]
+        rhs[j, 0] = -(free_v[j + 1, 0] - free_v[j, 0] + ball * (ea[1] * wa[2] - ea[2] * wa[1])
+                      + socket * (eb[1] * wb[2] - eb[2] * wb[1]))
+        rhs[j, 1] = -(free_v[j + 1, 1] - free_v[j, 1] + ball * (ea[2] * wa[0] - ea[0] * wa[2])
+                      + socket * (eb[2] * wb[0] - eb[0] * wb[2]))
+        rhs[j, 2] = -(free_v[j + 1, 2] - free_v[j, 2] + ball * (ea[0] * wa[1] - ea[1] * wa[0])
+                      + socket * (eb[0] * wb[1] - eb[1] * wb[0]))
     dinv = np.empty((m, 3, 3))
-    upper = np.empty((max(m - 1, 1), 3, 3))
-    eye = np.eye(3)
+    upper = np.zeros((max(m - 1, 1), 3, 3))
     for j in range(m - 1):
-        upper[j] = -mob_t[j + 1] * eye + ball * socket * _erot(e[j + 1], mob_r[j + 1])
+        for c in range(3):
+            upper[j, c, c] = -mob_t[j + 1, c]
+        _fill_erot(e[j + 1], mob_r[j + 1], ball * socket, upper[j])
+    d = np.empty((3, 3))
+    lt = np.empty((3, 3))
     for j in range(m):
-        d = ((mob_t[j + 1] + mob_t[j]) * eye + ball * ball * _erot(e[j], mob_r[j])
-             + socket * socket * _erot(e[j + 1], mob_r[j + 1]))
+        d[:, :] = 0.0
+        for c in range(3):
+            d[c, c] = mob_t[j + 1, c] + mob_t[j, c]
+        _fill_erot(e[j], mob_r[j], ball * ball, d)
+        _fill_erot(e[j + 1], mob_r[j + 1], socket * socket, d)
         if j > 0:
-            # D_j -= U_{j-1}^T D'_{j-1}^{-1} U_{j-1};  rhs_j -= U_{j-1}^T D'^{-1} rhs_{j-1}
-            lt = upper[j - 1].T @ dinv[j - 1]
-            d = d - lt @ upper[j - 1]
-            rhs[j] = rhs[j] - lt @ rhs[j - 1]
+            # L = U_{j-1}^T D'^{-1}_{j-1};  D_j -= L U_{j-1};  rhs_j -= L rhs_{j-1}
+            u_prev, di = upper[j - 1], dinv[j - 1]
+            for r in range(3):
+                for c in range(3):
+                    lt[r, c] = u_prev[0, r] * di[0, c] + u_prev[1, r] * di[1, c] \
+                        + u_prev[2, r] * di[2, c]
+            for r in range(3):
+                for c in range(3):
+                    d[r, c] -= lt[r, 0] * u_prev[0, c] + lt[r, 1] * u_prev[1, c] \
+                        + lt[r, 2] * u_prev[2, c]
+            _matvec(lt, rhs[j - 1].copy(), rhs[j], -1.0)
         dinv[j] = _inv3(d)
-    x = np.empty((m, 3))
-    x[m - 1] = dinv[m - 1] @ rhs[m - 1]
+    x = np.zeros((m, 3))
+    _matvec(dinv[m - 1], rhs[m - 1], x[m - 1], 1.0)
+    tmp = np.empty(3)
     for j in range(m - 2, -1, -1):
-        x[j] = dinv[j] @ (rhs[j] - upper[j] @ x[j + 1])
+        tmp[:] = rhs[j]
+        _matvec(upper[j], x[j + 1], tmp, -1.0)
+        _matvec(dinv[j], tmp, x[j], 1.0)
     for j in range(m):
-        for k in range(3):
-            v[j + 1, k] += mob_t[j + 1, k] * x[j, k]
-            v[j, k] -= mob_t[j, k] * x[j, k]
-        tb = _cross(e[j], x[j])
-        ts = _cross(e[j + 1], x[j])
-        for k in range(3):
-            w[j, k] -= mob_r[j, k] * ball * tb[k]
-            w[j + 1, k] -= mob_r[j + 1, k] * socket * ts[k]
+        xj, ea, eb = x[j], e[j], e[j + 1]
+        for c in range(3):
+            v[j + 1, c] += mob_t[j + 1, c] * xj[c]
+            v[j, c] -= mob_t[j, c] * xj[c]
+        w[j, 0] -= mob_r[j, 0] * ball * (ea[1] * xj[2] - ea[2] * xj[1])
+        w[j, 1] -= mob_r[j, 1] * ball * (ea[2] * xj[0] - ea[0] * xj[2])
+        w[j, 2] -= mob_r[j, 2] * ball * (ea[0] * xj[1] - ea[1] * xj[0])
+        w[j + 1, 0] -= mob_r[j + 1, 0] * socket * (eb[1] * xj[2] - eb[2] * xj[1])
+        w[j + 1, 1] -= mob_r[j + 1, 1] * socket * (eb[2] * xj[0] - eb[0] * xj[2])
+        w[j + 1, 2] -= mob_r[j + 1, 2] * socket * (eb[0] * xj[1] - eb[1] * xj[0])
     return v, w
 
 
@@ -472,10 +498,16 @@ def implicit_velocities(y, k, stiffness, h):
     ku = 11
     a = np.zeros((size, kl + ku + 1))
     b = np.zeros(size)
+    ex = np.zeros((n, 3, 3))
+    for i in range(n):
+        ex[i, 0, 1] = -e[i, 2]
+        ex[i, 0, 2] = e[i, 1]
+        ex[i, 1, 0] = e[i, 2]
+        ex[i, 1, 2] = -e[i, 0]
+        ex[i, 2, 0] = -e[i, 1]
+        ex[i, 2, 1] = e[i, 0]
     for i in range(n):
         iv, iw, ix = 9 * i, 9 * i + 3, 9 * i + 6
-        ex = np.array([[0.0, -e[i, 2], e[i, 1]], [e[i, 2], 0.0, -e[i, 0]],
-                       [-e[i, 1], e[i, 0], 0.0]])
         for c in range(3):
             rt = 1.0 / mob_t[i, c]
             rr = 1.0 / mob_r[i, c]
@@ -485,36 +517,35 @@ def implicit_velocities(y, k, stiffness, h):
             # rotation: Zr w - h K w + b [e] X_i + c [e] X_{i-1} = Zr free_w
             a[iw + c, kl] = rr
             b[iw + c] = rr * free_w[i, c]
-        for d in range(3):
-            jb = i + d - 1
-            if jb < 0 or jb >= n:
-                continue
-            for r in range(3):
-                for c in range(3):
-                    col = 9 * jb + 3 + c
-                    a[iw + r, col - (iw + r) + kl] -= h * stiffness[i, d, r, c]
+        if h != 0.0:
+            for d in range(3):
+                jb = i + d - 1
+                if jb < 0 or jb >= n:
+                    continue
+                for r in range(3):
+                    for c in range(3):
+                        col = 9 * jb + 3 + c
+                        a[iw + r, col - (iw + r) + kl] -= h * stiffness[i, d, r, c]
         if i < n - 1:
             for c in range(3):
                 a[iv + c, ix + c - (iv + c) + kl] += 1.0
                 for r in range(3):
-                    a[iw + r, ix + c - (iw + r) + kl] += ball * ex[r, c]
+                    a[iw + r, ix + c - (iw + r) + kl] += ball * ex[i, r, c]
         if i > 0:
             for c in range(3):
                 jx = 9 * (i - 1) + 6 + c
                 a[iv + c, jx - (iv + c) + kl] -= 1.0
                 for r in range(3):
-                    a[iw + r, jx - (iw + r) + kl] += socket * ex[r, c]
+                    a[iw + r, jx - (iw + r) + kl] += socket * ex[i, r, c]
         if i < n - 1:
             # joint i: v_{i+1} - v_i + b [e_i] w_i + c [e_{i+1}] w_{i+1} = 0
-            ex1 = np.array([[0.0, -e[i + 1, 2], e[i + 1, 1]], [e[i + 1, 2], 0.0, -e[i + 1, 0]],
-                            [-e[i + 1, 1], e[i + 1, 0], 0.0]])
             for r in range(3):
                 row = ix + r
                 a[row, iv + r - row + kl] -= 1.0
                 a[row, 9 * (i + 1) + r - row + kl] += 1.0
                 for c in range(3):
-                    a[row, iw + c - row + kl] += ball * ex[r, c]
-                    a[row, 9 * (i + 1) + 3 + c - row + kl] += socket * ex1[r, c]
+                    a[row, iw + c - row + kl] += ball * ex[i, r, c]
+                    a[row, 9 * (i + 1) + 3 + c - row + kl] += socket * ex[i + 1, r, c]
     sol = _band_lu_solve(a, b, kl, ku)
     v = np.empty((n, 3))
     w = np.empty((n, 3))
@@ -550,3 +581,25 @@ def implicit_euler_substeps(y, k, stiffness, h, substeps):
                 nxt[3 + 4 * i + c] = qn[c]
         cur = nxt
     return cur
+
+
+@njit(cache=True)
+def extrapolation_step(y, k, stiffness, h, order):
+    """Aitken-Neville table of linearly implicit Euler with ``1..order`` substeps.
+
+    Returns the extrapolated state and the error estimate (last two columns).
+    """
+    m = y.shape[0]
+    prev = np.empty((order, m))
+    cur = np.empty((order, m))
+    for j in range(order):
+        nj = j + 1
+        cur[0] = implicit_euler_substeps(y, k, stiffness, h, nj)
+        for col in range(1, j + 1):
+            ratio = nj / (nj - col)
+            cur[col] = cur[col - 1] + (cur[col - 1] - prev[col - 1]) / (ratio - 1.0)
+        for col in range(j + 1):
+            prev[col] = cur[col]
+    best = cur[order - 1].copy()
+    err = cur[order - 1] - cur[order - 2]
+    return best, err

@@ -192,6 +192,13 @@ class FiberModel:
         return kernels.implicit_euler_substeps(np.ascontiguousarray(y, dtype=float),
                                                self._kargs, stiffness, h, substeps)
 
+    def extrapolation_step(self, y: np.ndarray, stiffness: np.ndarray, h: float, order: int
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """Linearly implicit Euler extrapolation over ``h`` (see ``kernels``)."""
+        self.nfev += order * (order + 1) // 2
+        return kernels.extrapolation_step(np.ascontiguousarray(y, dtype=float), self._kargs,
+                                          stiffness, h, order)
+
     def implicit_velocities(self, y: np.ndarray, stiffness: np.ndarray, h: float
                             ) -> tuple[np.ndarray, np.ndarray]:
         vcm, w, _ = kernels.implicit_velocities(np.ascontiguousarray(y, dtype=float),

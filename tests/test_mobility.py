@@ -7,8 +7,8 @@ import pytest
 from conftest import model_params, random_state
 
 from fibersim import kernels
-from fibersim.model import FiberModel
 from fibersim.mobility import dense_generalised_solve
+from fibersim.model import FiberModel
 
 
 def _terms(model, y):

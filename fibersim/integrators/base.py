@@ -18,8 +18,9 @@ Counters live in ``stats`` (``steps``, ``nfev``, ``njev``, ``nrejected``, ``nlu`
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Callable, ClassVar, Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 

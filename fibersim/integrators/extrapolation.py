@@ -33,7 +33,7 @@ class LinearlyImplicitExtrapolation(Integrator):
     order = 2
 
     def __init__(self, model, **kwargs) -> None:
-        for attr in ("elastic_stiffness", "implicit_euler"):
+        for attr in ("elastic_stiffness", "extrapolation_step"):
             if not hasattr(model, attr):
                 raise ValueError(f"method {self.name!r} needs a model with {attr}()")
         super().__init__(model, **kwargs)
@@ -44,20 +44,13 @@ class LinearlyImplicitExtrapolation(Integrator):
     def current_dt(self) -> float | None:
         return self._h
 
-    def _tableau(self, y: np.ndarray, stiffness: np.ndarray, h: float) -> tuple[np.ndarray,
-                                                                                  np.ndarray]:
-        seq = list(range(1, self.order + 1))
-        table: list[np.ndarray] = []
-        for j, nj in enumerate(seq):
-            row = [self.model.implicit_euler(y, stiffness, h, nj)]
-            self.stats.nfev += nj
-            self.stats.nlu += nj
-            for kcol in range(1, j + 1):
-                ratio = nj / seq[j - kcol]
-                row.append(row[kcol - 1] + (row[kcol - 1] - table[j - 1][kcol - 1])
-                           / (ratio - 1.0))
-            table.append(row)
-        return table[-1][-1], table[-1][-1] - table[-1][-2]
+    def _tableau(self, y: np.ndarray, stiffness: np.ndarray, h: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Extrapolated state and error estimate for one step ``h`` (compiled)."""
+        solves = self.order * (self.order + 1) // 2
+        self.stats.nfev += solves
+        self.stats.nlu += solves
+        return self.model.extrapolation_step(y, stiffness, h, self.order)
 
     def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         self.stats.njev += 1
