@@ -214,11 +214,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _extra_commands():
-    """Sub-commands that live in their own modules (imported lazily by their handlers)."""
-    from . import bench
+EXTRA_COMMAND_MODULES = ("bench", "reproduce", "sweep", "plot")
 
-    return [bench.add_parser]
+
+def _extra_commands():
+    """``add_parser`` of each sub-command module present (each registers its own command)."""
+    import importlib
+    import importlib.util
+
+    found = []
+    for name in EXTRA_COMMAND_MODULES:
+        if importlib.util.find_spec(f"fibersim.{name}") is not None:
+            found.append(importlib.import_module(f"fibersim.{name}").add_parser)
+    return found
 
 
 def main(argv: list[str] | None = None) -> int:

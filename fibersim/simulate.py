@@ -22,7 +22,7 @@ import numpy as np
 
 from . import flows, initial, jeffery
 from .analysis import OrbitObserver, OrbitSummary, summarize_orbit
-from .geometry import body_axes, joint_gaps
+from .geometry import joint_gaps
 from .integrators import SimulationError, StepFailure, get_integrator, make_integrator
 from .model import FiberModel
 from .params import C0_MAPPINGS, ModelParams, _finite
@@ -257,6 +257,97 @@ def _rotation_angles(q_old: np.ndarray, q_new: np.ndarray) -> np.ndarray:
     return 2.0 * np.arccos(np.minimum(dots, 1.0))
 
 
+class Stepper:
+    """One fiber advanced step by step, with the guards and the orbit observer.
+
+    This is the single time-stepping core: ``run`` drives it to an end time and
+    records frames; the web app drives it against a wall-clock budget. The model
+    and integrator can be swapped between steps (``replace_model``) for live
+    parameter changes that keep the state (stiffness, flow).
+
+    Parameters
+    ----------
+    model : FiberModel
+    method : str
+        Integrator name.
+    y0 : array
+        Initial state.
+    dt, rtol, atol : integrator settings (``dt``: fixed step or first trial step).
+    """
+
+    def __init__(self, model: FiberModel, method: str, y0: np.ndarray, dt: float | None = None,
+                 rtol: float = 1e-5, atol: float = 1e-7) -> None:
+        self.method = method
+        self.dt, self.rtol, self.atol = dt, rtol, atol
+        self.y = np.array(y0, dtype=float)
+        self.t = 0.0
+        self.strain = 0.0
+        self._install(model)
+        fib = model.params.fiber
+        self.observer = OrbitObserver(fib.ball_arm, fib.socket_arm)
+        self.observer.update(self.t, self.strain, model.end_to_end(self.y))
+        self._q_prev = model.unpack(self.y)[1]
+
+    def _install(self, model: FiberModel) -> None:
+        self.model = model
+        self.integrator = make_integrator(self.method, model, dt=self.dt, rtol=self.rtol,
+                                          atol=self.atol)
+
+    def replace_model(self, model: FiberModel, method: str | None = None,
+                      dt: float | None = None) -> None:
+        """Continue from the current state with new model parameters (same bead count)."""
+        if model.n_beads != self.model.n_beads:
+            raise ValueError("replace_model keeps the state: the bead count cannot change")
+        old = self.integrator.stats
+        if method is not None:
+            self.method = method
+        if dt is not None:
+            self.dt = dt
+        self._install(model)
+        for key, value in old.as_dict().items():
+            setattr(self.integrator.stats, key, value)
+
+    @property
+    def stats(self):
+        return self.integrator.stats
+
+    def _rate(self, y: np.ndarray) -> float:
+        return float(flows.local_shear_rate(self.model.params.flow, y[1]))
+
+    def step(self, t_stop: float) -> None:
+        """Take one accepted, guarded step towards ``t_stop`` (> ``t``).
+
+        Raises ``UnstableError`` (blow-up, non-finite state, wall penetration) or
+        ``StepFailure``; the state is left at the last good step.
+        """
+        integ, model = self.integrator, self.model
+        t_new, y_new = integ.step(self.t, self.y, t_stop)
+        dt = integ.dt if not integ.adaptive else integ.current_dt
+        if not np.all(np.isfinite(y_new)):
+            raise UnstableError(_unstable_message(self.method, self.t, dt,
+                                                  "the state became non-finite (NaN/inf)"))
+        _, q_new = model.unpack(y_new)
+        turn = float(np.max(_rotation_angles(self._q_prev, q_new)))
+        if turn > MAX_ROTATION_PER_STEP:
+            raise UnstableError(_unstable_message(
+                self.method, self.t, dt, f"a bead turned {turn:.2f} rad in one step (blow-up)"))
+        if model.params.wall.enabled and model.wall_clearance(y_new) <= 0:
+            raise UnstableError(_unstable_message(self.method, self.t, dt,
+                                                  "a bead entered the wall"))
+        self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
+        self.t, self.y, self._q_prev = t_new, y_new, q_new
+        self.observer.update(self.t, self.strain, model.end_to_end(y_new))
+
+    def advance_to(self, t_target: float, max_wall: float | None = None) -> bool:
+        """Step until ``t_target`` (or until ``max_wall`` seconds pass); True if reached."""
+        deadline = None if max_wall is None else _time.perf_counter() + max_wall
+        while self.t < t_target * (1 - 1e-12):
+            self.step(t_target)
+            if deadline is not None and _time.perf_counter() > deadline:
+                return self.t >= t_target * (1 - 1e-12)
+        return True
+
+
 def run(config: RunConfig, progress: bool = False, model: FiberModel | None = None
         ) -> SimulationResult:
     """Integrate one fiber and return its frames and observables.
@@ -268,31 +359,25 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     model = FiberModel(config.model) if model is None else model
     method, dt = (choose_method(config) if config.method == "auto"
                   else (config.method, config.dt))
-    integ = make_integrator(method, model, dt=dt, rtol=config.rtol, atol=config.atol)
     fib, flow = config.model.fiber, config.model.flow
     t_end = config.duration()
     save_every = config.save_every
     if save_every is None:
         save_every = (config.rigid_period_time() / 100.0 if flow.kind != "none"
                       else t_end / 200.0)
-    y = config.initial_state()
-    n = fib.beads
-    observer = OrbitObserver(fib.ball_arm, fib.socket_arm)
+    stepper = Stepper(model, method, config.initial_state(), dt=dt, rtol=config.rtol,
+                      atol=config.atol)
+    integ = stepper.integrator
     frames_t, frames_y, frames_step = [], [], []
     status, message = "ok", ""
-    t, strain = 0.0, 0.0
     start = _time.perf_counter()
 
-    def rate(yy: np.ndarray) -> float:
-        return float(flows.local_shear_rate(flow, yy[1]))
+    def save() -> None:
+        frames_t.append(stepper.t)
+        frames_y.append(stepper.y.copy())
+        frames_step.append(stepper.stats.steps)
 
-    def save(tt: float, yy: np.ndarray) -> None:
-        frames_t.append(tt)
-        frames_y.append(yy.copy())
-        frames_step.append(integ.stats.steps)
-
-    save(t, y)
-    observer.update(t, strain, model.end_to_end(y))
+    save()
     bar = None
     if progress:
         from tqdm import tqdm
@@ -301,54 +386,39 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     fixed = not integ.adaptive
     save_stride = max(1, round(save_every / dt)) if fixed else 0
     next_save = save_every
+    done = t_end * (1 - 1e-12)
     try:
         if fixed and config.check_stability and integ.stability_bound is not None:
-            limit = stable_step_estimate(model, y, integ.stability_bound)
+            limit = stable_step_estimate(model, stepper.y, integ.stability_bound)
             if dt > limit:
                 raise UnstableError(
                     f"{method} with dt = {dt:g} is beyond its linear stability limit "
                     f"dt ~ {limit:.3g} for this fiber (k_b = {fib.uniform_bending_stiffness:g}); "
                     f"use dt <= {0.8 * limit:.2g} or an adaptive/stiff method (method auto)")
-        _, q_prev = model.unpack(y)
-        while t < t_end * (1 - 1e-12):
-            t_stop = t_end if fixed else min(next_save, t_end)
-            t_new, y_new = integ.step(t, y, t_stop)
-            _, q_new = model.unpack(y_new)
-            if not np.all(np.isfinite(y_new)):
-                raise UnstableError(_unstable_message(method, t, dt, "the state became "
-                                                      "non-finite (NaN/inf)"))
-            turn = float(np.max(_rotation_angles(q_prev, q_new)))
-            if turn > MAX_ROTATION_PER_STEP:
-                raise UnstableError(_unstable_message(
-                    method, t, dt if fixed else integ.current_dt,
-                    f"a bead turned {turn:.2f} rad in one step (blow-up)"))
-            if config.model.wall.enabled and model.wall_clearance(y_new) <= 0:
-                raise UnstableError(_unstable_message(method, t, dt if fixed else
-                                                      integ.current_dt,
-                                                      "a bead entered the wall"))
-            strain += 0.5 * (rate(y) + rate(y_new)) * (t_new - t)
+        while stepper.t < done:
+            t_before = stepper.t
+            stepper.step(t_end if fixed else min(next_save, t_end))
             if bar is not None:
-                bar.update(t_new - t)
-            t, y, q_prev = t_new, y_new, q_new
-            observer.update(t, strain, model.end_to_end(y))
+                bar.update(stepper.t - t_before)
             if fixed:
-                if integ.stats.steps % save_stride == 0 or t >= t_end * (1 - 1e-12):
-                    save(t, y)
-            elif t >= next_save * (1 - 1e-12) or t >= t_end * (1 - 1e-12):
-                save(t, y)
+                if stepper.stats.steps % save_stride == 0 or stepper.t >= done:
+                    save()
+            elif stepper.t >= next_save * (1 - 1e-12) or stepper.t >= done:
+                save()
                 next_save += save_every
     except UnstableError as exc:
         status, message = "unstable", str(exc)
     except StepFailure as exc:
         status, message = "failed", str(exc)
     except KeyboardInterrupt:
-        status, message = "interrupted", f"interrupted at t = {t:.6g}"
+        status, message = "interrupted", f"interrupted at t = {stepper.t:.6g}"
     finally:
         if bar is not None:
             bar.close()
-    observer.flush()
+    stepper.observer.flush()
     wall = _time.perf_counter() - start
     ys = np.array(frames_y)
+    n = fib.beads
     quats = ys[:, 3:].reshape(-1, n, 4)
     quats = quats / np.linalg.norm(quats, axis=2, keepdims=True)
     confs = [model.configuration(yy) for yy in ys]
@@ -356,12 +426,14 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     directors = np.array([c.axes for c in confs])
     gap = max(float(np.max(joint_gaps(c.positions, c.axes, fib.ball_arm, fib.socket_arm),
                            initial=0.0)) for c in confs)
-    orbit = summarize_orbit(observer.crossings, initial.rigid_equivalent_aspect_ratio(fib))
+    orbit = summarize_orbit(stepper.observer.crossings,
+                            initial.rigid_equivalent_aspect_ratio(fib))
     return SimulationResult(
         config=config, method=method, times=np.array(frames_t), positions=positions,
         quaternions=quats, directors=directors, steps=np.array(frames_step), orbit=orbit,
-        counters=integ.stats.as_dict(), wall_time=wall, status=status, message=message,
-        time_end=t, strain_end=strain, max_joint_gap=gap, dt_last=integ.current_dt)
+        counters=stepper.stats.as_dict(), wall_time=wall, status=status, message=message,
+        time_end=stepper.t, strain_end=stepper.strain, max_joint_gap=gap,
+        dt_last=stepper.integrator.current_dt)
 
 
 def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str:
@@ -376,5 +448,5 @@ def with_changes(config: RunConfig, **changes: Any) -> RunConfig:
     return replace(config, **changes)
 
 
-__all__ = ["RunConfig", "SimulationResult", "UnstableError", "run", "choose_method",
-           "with_changes", "body_axes"]
+__all__ = ["RunConfig", "SimulationResult", "Stepper", "UnstableError", "run", "choose_method",
+           "with_changes"]
