@@ -8,7 +8,7 @@ PY     := $(VENV)/bin/python
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install -q --upgrade pip
-	$(VENV)/bin/pip install -q -e ".[app,test]"
+	$(VENV)/bin/pip install -q -e ".[app,test,dask]"
 	touch $@
 
 setup: $(VENV)/.installed
