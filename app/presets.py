@@ -1,0 +1,140 @@
+"""The app's settings record and the paper's example cases as presets.
+
+``AppSettings`` is everything the GUI controls: it is frozen, so a change is a
+new record, and the simulation thread compares old and new to decide whether the
+change applies live (``LIVE_FIELDS``) or needs a restart (``RESTART_FIELDS``).
+All quantities are dimensionless (bead diameters, inverse shear rates).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
+from fibersim.simulate import RunConfig
+
+SPEEDS: dict[str, float] = {"x1/8": 0.125, "x1/4": 0.25, "x1/2": 0.5, "x1": 1.0, "x2": 2.0,
+                            "x4": 4.0, "x8": 8.0}
+"""Speed presets: multiples of ``BASE_RATE``."""
+
+BASE_RATE = 8.0
+"""Simulated time (inverse shear rates = strain in simple shear) per wall second at x1.
+
+The standard fiber (N = 15) has a rigid Jeffery period of about 80 strain units, so
+x1 shows one period in about 10 s and x8 in about 1.25 s."""
+
+FLOW_KINDS = ("shear", "parabolic")
+CHANNEL_HEIGHT_FREE = 25.0
+"""``H`` without a wall (paper's unbounded flexible runs; sets the parabola's curvature)."""
+CHANNEL_HEIGHT_WALL = 50.0
+"""``H`` with the wall on (paper's wall runs)."""
+
+RESTART_FIELDS = ("beads", "orbit_constant", "wall", "wall_distance")
+"""Changing any of these restarts the fiber from its initial condition."""
+LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift")
+"""Changing any of these keeps the state and swaps the model (``Stepper.replace_model``)."""
+
+
+@dataclass(frozen=True)
+class AppSettings:
+    """What the controls set.
+
+    Parameters
+    ----------
+    beads : int
+        Number of beads ``N`` (2 to 60 in the GUI).
+    bending_stiffness : float
+        ``k_b*`` (> 0).
+    twist_ratio : float
+        ``k_t*/k_b*`` (>= 0).
+    orbit_constant : float
+        Initial orbit constant ``C0`` in [0, inf].
+    flow : {"shear", "parabolic"}
+    wall : bool
+        Lower wall at ``y = -H/2`` with repulsion and wall hydrodynamics.
+    wall_distance : float
+        Initial centre-of-mass distance from the wall (used with the wall on).
+    wall_shift : float
+        ``delta_shift`` of the wall repulsion (>= 0).
+    speed : float
+        Multiple of ``BASE_RATE``.
+    """
+
+    beads: int = 15
+    bending_stiffness: float = 2500.0
+    twist_ratio: float = 2.0 / 3.0
+    orbit_constant: float = 1.0
+    flow: str = "shear"
+    wall: bool = False
+    wall_distance: float = 9.0
+    wall_shift: float = 0.05
+    speed: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.flow not in FLOW_KINDS:
+            raise ValueError(f"flow must be one of {FLOW_KINDS}, got {self.flow!r}")
+        if not isinstance(self.beads, int) or not 2 <= self.beads <= 200:
+            raise ValueError(f"beads must be an integer in [2, 200], got {self.beads!r}")
+        if not (isinstance(self.speed, (int, float)) and 0 < self.speed <= 64):
+            raise ValueError(f"speed must be in (0, 64], got {self.speed!r}")
+        # the remaining checks (ranges, the fiber clearing the wall) are fibersim's own
+        self.run_config()
+
+    def channel_height(self) -> float:
+        return CHANNEL_HEIGHT_WALL if self.wall else CHANNEL_HEIGHT_FREE
+
+    def model_params(self) -> ModelParams:
+        fiber = FiberParams(beads=self.beads, bending_stiffness=self.bending_stiffness,
+                            twist_ratio=self.twist_ratio)
+        flow = FlowParams(kind=self.flow, channel_height=self.channel_height())
+        wall = WallParams(enabled=self.wall, hydrodynamics=True, shift=self.wall_shift)
+        return ModelParams(fiber=fiber, flow=flow, wall=wall)
+
+    def run_config(self) -> RunConfig:
+        """The validated run this settings record starts (duration is irrelevant here)."""
+        return RunConfig(model=self.model_params(), orbit_constant=self.orbit_constant,
+                         wall_distance=self.wall_distance if self.wall else None,
+                         periods=1.0)
+
+    def changed_fields(self, other: AppSettings) -> list[str]:
+        return [f.name for f in fields(self) if getattr(self, f.name) != getattr(other, f.name)]
+
+    def needs_restart(self, other: AppSettings) -> bool:
+        return any(name in RESTART_FIELDS for name in self.changed_fields(other))
+
+    def with_changes(self, **changes: Any) -> AppSettings:
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ValueError(f"unknown setting(s) {sorted(unknown)}; valid: "
+                             f"{[f.name for f in fields(self)]}")
+        return replace(self, **changes)
+
+
+PRESETS: dict[str, AppSettings] = {
+    "rigid Jeffery orbit (k_b*=2500, C0=1)": AppSettings(bending_stiffness=2500.0,
+                                                         orbit_constant=1.0),
+    "springy rotation (k_b*=70, C0=inf)": AppSettings(bending_stiffness=70.0,
+                                                      orbit_constant=math.inf),
+    "S-turn (k_b*=20, C0=inf)": AppSettings(bending_stiffness=20.0, orbit_constant=math.inf),
+    "U-turn (k_b*=50, C0=0.5)": AppSettings(bending_stiffness=50.0, orbit_constant=0.5),
+    "S-loop turn (k_b*=10, C0=0.5)": AppSettings(bending_stiffness=10.0, orbit_constant=0.5),
+    "flexible spin-rotation (k_b*=70, C0=0.1)": AppSettings(bending_stiffness=70.0,
+                                                            orbit_constant=0.1),
+    "pole-vault near a wall (k_b*=2500, C0=inf, d_cm=4.5)": AppSettings(
+        bending_stiffness=2500.0, orbit_constant=math.inf, wall=True, wall_distance=4.5,
+        wall_shift=0.05),
+}
+"""The paper's cases (Skjetne et al. 1997: Figs. 7, 11-16); N = 15, kappas 0.1,
+``k_t*/k_b* = 2/3``. The pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the
+wall with ``H = 50`` and ``delta_shift = 0.05`` (the paper's third wall treatment)."""
+
+GALLERY_PRESETS: dict[str, str] = {
+    "springy_rotation": "springy rotation (k_b*=70, C0=inf)",
+    "s_turn": "S-turn (k_b*=20, C0=inf)",
+    "u_turn": "U-turn (k_b*=50, C0=0.5)",
+    "s_loop_turn": "S-loop turn (k_b*=10, C0=0.5)",
+    "flexible_spin_rotation": "flexible spin-rotation (k_b*=70, C0=0.1)",
+}
+"""File stem -> preset name of the five flexible classes in the gallery."""

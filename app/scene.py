@@ -1,0 +1,185 @@
+"""The 3-D scene: beads, backbone, wall, flow arrows, axes and the orientation sphere.
+
+Drawn in the frame that moves with the fiber's centre of mass (the fiber stays in
+view while the flow carries it downstream): bead ``i`` is drawn at
+``r_i - r_cm``, the wall at ``y = -H/2 - y_cm`` and the flow arrows show the
+velocity relative to the centre of mass, ``U(y) - U(y_cm)``.
+
+Works on any viser ``SceneApi``: the live server's and the scratch server that
+records standalone HTML (``app.recording``). Node names are fixed and reused,
+so memory stays flat; only a bead-count change re-adds the fiber nodes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from fibersim import flows, jeffery
+
+from .panels import bend_colors
+from .presets import AppSettings
+
+TRAIL_POINTS = 240
+"""End-to-end vectors kept for the trail on the orientation sphere (8 s at 30 Hz)."""
+SPHERE_RADIUS = 3.0
+FLOW_ARROWS = 9
+FLOW_ARROW_SCALE = 0.35
+"""Arrow length per unit of relative flow velocity (bead diameters per time unit)."""
+
+
+class FiberScene:
+    """Scene nodes of one fiber; ``build`` once (or on a bead-count change), ``update`` per frame.
+
+    Parameters
+    ----------
+    scene : viser.SceneApi
+    """
+
+    def __init__(self, scene) -> None:
+        self.scene = scene
+        self.beads = None
+        self.backbone = None
+        self.n_beads = 0
+        self._ico = trimesh.creation.icosphere(subdivisions=2, radius=0.5)
+        self._trail = np.zeros((TRAIL_POINTS, 3))
+        self._trail_len = 0
+        self._flow_key: tuple | None = None
+        self._orbit_key: tuple | None = None
+        self.show_sphere = True
+        self.half_length = 9.0
+
+    # Building ----------------------------------------------------------------
+    def build(self, settings: AppSettings, positions: np.ndarray, r_cm: np.ndarray) -> None:
+        """Add every node for ``settings`` (re-adding the fiber if the bead count changed)."""
+        scene = self.scene
+        fiber = settings.model_params().fiber
+        self.half_length = 0.5 * fiber.length
+        n = fiber.beads
+        rel = positions - r_cm
+        if n != self.n_beads:
+            self.beads = scene.add_batched_meshes_simple(
+                "/fiber/beads", self._ico.vertices, self._ico.faces,
+                batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)), batched_positions=rel,
+                batched_colors=bend_colors(np.zeros(n)), lod="off", cast_shadow=False,
+                receive_shadow=False)
+            self.backbone = scene.add_line_segments(
+                "/fiber/backbone", self._segments(rel), (70, 70, 70), thickness=0.15)
+            self.n_beads = n
+        self._trail_len = 0
+        L = self.half_length
+        self.wall = scene.add_grid(
+            "/wall", width=6 * L + 20, height=4 * L + 20, plane="xz", cell_size=2.0,
+            section_size=10.0, plane_color=(150, 160, 175), plane_opacity=0.45,
+            position=(0.0, -0.5 * settings.channel_height() - float(r_cm[1]), 0.0),
+            visible=settings.wall)
+        self._build_axes(L)
+        self._build_sphere(L)
+        self._flow_key = None
+        self._orbit_key = None
+        self.update_flow(settings, r_cm)
+
+    def _build_axes(self, L: float) -> None:
+        origin = np.array([-L - 4.0, -L - 2.0, 0.0])
+        length = 3.5
+        tips = origin + length * np.eye(3)
+        points = np.stack([np.tile(origin, (3, 1)), tips], axis=1)
+        self.scene.add_arrows("/axes/arrows", points,
+                              np.array([[220, 50, 50], [50, 170, 50], [50, 90, 220]]),
+                              shaft_radius=0.08, head_radius=0.22, head_length=0.5)
+        for tip, text, name in zip(tips, ("X flow", "Y gradient", "Z vorticity"), "xyz"):
+            self.scene.add_label(f"/axes/label_{name}", text, position=tuple(tip + 0.4),
+                                 font_screen_scale=0.9)
+
+    def _build_sphere(self, L: float) -> None:
+        self.sphere_centre = np.array([L + 3.0 + SPHERE_RADIUS, 0.0, 0.0])
+        c = self.sphere_centre
+        ico = trimesh.creation.icosphere(subdivisions=2, radius=SPHERE_RADIUS)
+        self.sphere = self.scene.add_mesh_simple(
+            "/orient/sphere", ico.vertices, ico.faces, color=(180, 180, 200), wireframe=True,
+            opacity=0.25, position=tuple(c), visible=self.show_sphere)
+        self.trail = self.scene.add_line_segments(
+            "/orient/trail", np.tile(c, (TRAIL_POINTS - 1, 2, 1)), (220, 60, 40),
+            thickness=0.06, visible=self.show_sphere)
+        self.orbit = self.scene.add_line_segments(
+            "/orient/jeffery", np.tile(c, (119, 2, 1)), (40, 120, 220), thickness=0.05,
+            visible=self.show_sphere)
+        self.scene.add_label("/orient/label", "end-to-end vector p (red), Jeffery orbit (blue)",
+                             position=tuple(c + np.array([0.0, SPHERE_RADIUS + 1.0, 0.0])),
+                             font_screen_scale=0.7, visible=self.show_sphere)
+
+    @staticmethod
+    def _segments(points: np.ndarray) -> np.ndarray:
+        return np.stack([points[:-1], points[1:]], axis=1)
+
+    # Per-frame updates --------------------------------------------------------
+    def update_fiber(self, positions: np.ndarray, r_cm: np.ndarray, bead_bend: np.ndarray
+                     ) -> np.ndarray:
+        """Move the beads and backbone; return the bead colours used."""
+        rel = positions - r_cm
+        colors = bend_colors(bead_bend)
+        self.beads.batched_positions = rel
+        self.beads.batched_colors = colors
+        self.backbone.points = self._segments(rel)
+        return colors
+
+    def update_wall(self, settings: AppSettings, r_cm: np.ndarray) -> None:
+        self.wall.visible = settings.wall
+        if settings.wall:
+            self.wall.position = (0.0, -0.5 * settings.channel_height() - float(r_cm[1]), 0.0)
+
+    def update_flow(self, settings: AppSettings, r_cm: np.ndarray) -> None:
+        """Flow arrows relative to the centre of mass (redrawn only when they change)."""
+        key = (settings.flow, settings.channel_height(), round(float(r_cm[1]), 1))
+        if key == self._flow_key:
+            return
+        self._flow_key = key
+        flow = settings.model_params().flow
+        L = self.half_length
+        heights = np.linspace(-L, L, FLOW_ARROWS)
+        base = np.zeros((FLOW_ARROWS, 3))
+        base[:, 1] = heights
+        base[:, 2] = -L - 2.0
+        lab = base + np.array([0.0, float(r_cm[1]), 0.0])
+        u = flows.velocity(flow, lab)[:, 0] - flows.velocity(flow, r_cm[None, :])[0, 0]
+        if settings.wall:  # no arrows inside the wall
+            u[lab[:, 1] < -0.5 * settings.channel_height()] = 0.0
+        tip = base.copy()
+        tip[:, 0] += FLOW_ARROW_SCALE * u + 1e-3
+        self.scene.add_arrows("/flow/arrows", np.stack([base, tip], axis=1), (90, 140, 200),
+                              shaft_radius=0.06, head_radius=0.18, head_length=0.4)
+        self.scene.add_label("/flow/label", f"flow relative to the fiber ({settings.flow})",
+                             position=(0.0, L + 1.0, -L - 2.0), font_screen_scale=0.7)
+
+    def update_orientation(self, p: np.ndarray, aspect_ratio: float, orbit_constant: float
+                           ) -> None:
+        """Trail of ``p`` on the sphere and Jeffery's rigid orbit for ``orbit_constant``."""
+        if not self.show_sphere:
+            return
+        c = self.sphere_centre
+        if self._trail_len < TRAIL_POINTS:
+            self._trail[self._trail_len] = p
+            self._trail_len += 1
+        else:
+            self._trail[:-1] = self._trail[1:]
+            self._trail[-1] = p
+        pts = self._trail[: self._trail_len]
+        if self._trail_len < TRAIL_POINTS:  # pad with the first point: fixed message shape
+            pts = np.concatenate([np.tile(pts[:1], (TRAIL_POINTS - self._trail_len, 1)), pts])
+        self.trail.points = self._segments(c + SPHERE_RADIUS * pts)
+        key = (round(aspect_ratio, 3), round(orbit_constant, 3) if np.isfinite(orbit_constant)
+               else "inf", bool(p[2] < 0))
+        if key != self._orbit_key and np.isfinite(aspect_ratio) and not np.isnan(
+                orbit_constant):
+            self._orbit_key = key
+            t = np.linspace(0.0, jeffery.period(aspect_ratio), 120)
+            orbit = jeffery.orientation(t, aspect_ratio, orbit_constant)
+            if p[2] < 0:  # draw the orbit on the hemisphere the fiber is in
+                orbit[:, 2] *= -1
+            self.orbit.points = self._segments(c + SPHERE_RADIUS * 1.01 * orbit)
+
+    def set_sphere_visible(self, visible: bool) -> None:
+        self.show_sphere = visible
+        for node in (self.sphere, self.trail, self.orbit):
+            node.visible = visible
+        self._trail_len = 0

@@ -1,0 +1,435 @@
+"""The app's simulation: one fiber advanced against a wall-clock budget.
+
+This module knows nothing about viser. Data flows one way:
+
+    GUI callback -> ``Simulation.submit(...)`` (a thread-safe queue)
+    simulation thread -> ``drain()`` (apply commands between steps)
+                      -> ``advance(wall_dt, max_wall)`` (``Stepper.advance_to``)
+                      -> ``frame()`` (an immutable snapshot the renderer draws)
+
+Only the simulation thread touches the ``Stepper``. Readers on other threads
+(exports) take ``snapshot_history()``, a copy made under ``lock``.
+
+Memory is bounded: the trajectory store, the crossings and the live-plot series
+are ``deque``s with a fixed ``maxlen``; the Stepper's observer list is emptied
+into them after every advance.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+import queue
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fibersim import flows, jeffery
+from fibersim.analysis import Crossing, OrbitSummary, summarize_orbit
+from fibersim.elastic import bend_angles
+from fibersim.initial import rigid_equivalent_aspect_ratio
+from fibersim.integrators import SimulationError
+from fibersim.model import FiberModel
+from fibersim.simulate import SimulationResult, Stepper
+
+from .presets import BASE_RATE, PRESETS, AppSettings
+
+DISPLAY_RTOL = 1e-4
+"""Relative tolerance of the display integrator: the error per step is far below a
+pixel (1e-4 of a fiber length of ~18 bead diameters is 2e-3 diameters)."""
+DISPLAY_ATOL = 1e-6
+HISTORY_FRAMES = 5000
+"""Saved frames kept for export: 50 rigid periods at 100 frames per period."""
+FRAMES_PER_PERIOD = 100
+CROSSINGS_KEPT = 400
+"""XZ-plane crossings kept (200 periods) for the live rock-angle and period plots."""
+ACTIONS = ("play", "pause", "toggle", "step", "reset")
+
+
+def display_method(settings: AppSettings) -> tuple[str, float, float]:
+    """Integrator, ``rtol`` and ``atol`` used for the live display.
+
+    The linearly implicit Euler extrapolation of order 3 (``seulex3``) is stable at
+    every stiffness, and with ``rtol = 1e-4`` it is the cheapest stable choice
+    measured at ``k_b*`` from 10 to 2500 (docs/APP.md). This is the one place to
+    swap in a smarter rule (e.g. ``fibersim.simulate.choose_method``) later.
+    """
+    del settings  # the choice does not depend on the parameters yet
+    return "seulex3", DISPLAY_RTOL, DISPLAY_ATOL
+
+
+def classifier_available() -> bool:
+    """Whether issue 6's ``fibersim.classify`` module exists."""
+    return importlib.util.find_spec("fibersim.classify") is not None
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One drawable state (everything in lab coordinates)."""
+
+    version: int
+    time: float
+    strain: float
+    positions: np.ndarray  # (N, 3) bead centres
+    r_cm: np.ndarray  # (3,)
+    bead_bend: np.ndarray  # (N,) mean bend angle of the joints next to each bead, radians
+    end_to_end: np.ndarray  # (3,) unit vector p
+
+
+@dataclass(frozen=True)
+class AdvanceReport:
+    """What one ``advance`` did: requested and achieved simulated time."""
+
+    requested: float
+    achieved: float
+    reached: bool
+    wall: float
+
+
+@dataclass(frozen=True)
+class Readouts:
+    """Numbers for the readout panel."""
+
+    time: float
+    strain: float
+    periods_completed: int
+    last_period: float  # strain units, nan before the first full period
+    apparent_orbit_constant: float  # nan before the first crossing
+    rock_angles_deg: np.ndarray
+    period_index: np.ndarray  # periods completed at each crossing
+    periods: np.ndarray  # strain units, one per full period
+    class_label: str
+    method: str
+    dt: float | None
+    steps: int
+    rigid_period: float
+    equivalent_aspect_ratio: float
+
+
+class Simulation:
+    """The fiber, its settings, and the commands that change them.
+
+    Parameters
+    ----------
+    settings : AppSettings
+        Initial settings.
+    history_frames : int
+        Saved frames kept for export (bounded memory).
+    """
+
+    def __init__(self, settings: AppSettings | None = None,
+                 history_frames: int = HISTORY_FRAMES) -> None:
+        self.settings = settings if settings is not None else AppSettings()
+        self.lock = threading.Lock()
+        self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
+        self.playing = True
+        self.error: str | None = None
+        self.notice = ""
+        self.version = 0
+        self.settings_version = 0
+        self.resync_controls = False
+        self.history: deque[tuple[float, float, int, np.ndarray]] = deque(maxlen=history_frames)
+        self.crossings: deque[Crossing] = deque(maxlen=CROSSINGS_KEPT)
+        self.changes: deque[tuple[float, dict[str, Any]]] = deque(maxlen=200)
+        self.restarts = 0
+        self._class_label = ""
+        self._class_at_crossing = -1
+        self._restart(self.settings)
+
+    # Commands (any thread) -------------------------------------------------
+    def submit(self, **changes: Any) -> None:
+        """Queue a settings change (applied by the simulation thread between steps)."""
+        self._commands.put(("settings", changes))
+
+    def submit_action(self, action: str) -> None:
+        """Queue ``play``, ``pause``, ``toggle``, ``step`` or ``reset``."""
+        if action not in ACTIONS:
+            raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
+        self._commands.put(("action", action))
+
+    def submit_preset(self, name: str) -> None:
+        """Queue loading one of ``PRESETS`` (a restart with its exact parameters)."""
+        if name not in PRESETS:
+            raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {name!r}")
+        self._commands.put(("preset", name))
+
+    # Simulation thread -----------------------------------------------------
+    def drain(self) -> None:
+        """Apply every queued command: settings merged into one change, then actions."""
+        changes: dict[str, Any] = {}
+        actions: list[str] = []
+        preset: str | None = None
+        while True:
+            try:
+                kind, payload = self._commands.get_nowait()
+            except queue.Empty:
+                break
+            if kind == "settings":
+                changes.update(payload)
+            elif kind == "preset":
+                preset, changes, actions = payload, {}, [a for a in actions if a != "reset"]
+            else:
+                actions.append(payload)
+        if preset is not None:
+            new = PRESETS[preset].with_changes(speed=self.settings.speed)
+            try:
+                new = new.with_changes(**changes) if changes else new
+            except (ValueError, TypeError) as exc:
+                self._reject(exc)
+                new = PRESETS[preset].with_changes(speed=self.settings.speed)
+            self._restart(new)
+            self.notice = f"loaded preset: {preset}"
+            self.playing = True
+        elif changes:
+            self._apply(changes)
+        for action in actions:
+            self._act(action)
+
+    def _reject(self, exc: Exception) -> None:
+        self.notice = f"change rejected: {exc}"
+        self.resync_controls = True
+
+    def _apply(self, changes: dict[str, Any]) -> None:
+        old = self.settings
+        try:
+            new = old.with_changes(**changes)
+        except (ValueError, TypeError) as exc:
+            self._reject(exc)
+            return
+        changed = new.changed_fields(old)
+        if not changed:
+            return
+        if new.needs_restart(old):
+            self._restart(new)
+            self.notice = f"restarted: {', '.join(changed)} changed (needs a restart)"
+            return
+        self.settings = new
+        self.settings_version += 1
+        self.changes.append((self.stepper.t, {k: getattr(new, k) for k in changed}))
+        live = [k for k in changed if k != "speed"]
+        if live:
+            self._replace_model(old, new)
+            self.notice = f"applied live: {', '.join(live)}"
+
+    def _replace_model(self, old: AppSettings, new: AppSettings) -> None:
+        st = self.stepper
+        model = FiberModel(new.model_params())
+        if new.flow != old.flow and not new.wall:
+            # Without a wall the height of the centre of mass changes nothing in simple
+            # shear, but in parabolic flow it sets the local shear rate; put the fiber
+            # where that rate is 1 (the paper's parabolic runs), so periods stay comparable.
+            y = st.y.copy()
+            y[1] = flows.unit_rate_height(model.params.flow)
+            st.y = y
+        method, _, _ = display_method(new)
+        st.replace_model(model, method=method, dt=st.integrator.current_dt)
+        self.version += 1
+
+    def _restart(self, settings: AppSettings) -> None:
+        config = settings.run_config()
+        method, rtol, atol = display_method(settings)
+        model = FiberModel(config.model)
+        stepper = Stepper(model, method, config.initial_state(), rtol=rtol, atol=atol)
+        with self.lock:
+            self.settings = settings
+            self.config = config
+            self.stepper = stepper
+            self.history.clear()
+            self.crossings.clear()
+            self.changes.clear()
+            self.crossing_count = 0
+            self.rigid_ratio = rigid_equivalent_aspect_ratio(config.model.fiber)
+            self.rigid_period = jeffery.period(self.rigid_ratio)
+            self.save_every = self.rigid_period / FRAMES_PER_PERIOD
+            self._next_save = 0.0
+            self._save()
+            self.error = None
+            self._class_label = ""
+            self._class_at_crossing = -1
+        self.restarts += 1
+        self.version += 1
+        self.settings_version += 1
+
+    def _act(self, action: str) -> None:
+        if action == "play":
+            self.playing, self.error = True, None
+        elif action == "pause":
+            self.playing = False
+        elif action == "toggle":
+            self.playing = not self.playing
+            if self.playing:
+                self.error = None
+        elif action == "reset":
+            self._restart(self.settings)
+            self.notice = "reset to the initial condition"
+        elif action == "step":
+            self.playing = False
+            self.error = None
+            self._advance_by(self.settings.speed * BASE_RATE / 30.0, None)
+
+    def _save(self) -> None:
+        st = self.stepper
+        self.history.append((st.t, st.strain, st.stats.steps, st.y.copy()))
+        self._next_save = st.t + self.save_every
+
+    def _advance_by(self, sim_dt: float, max_wall: float | None) -> bool:
+        """Advance by ``sim_dt``, saving frames on the way; False if out of wall time."""
+        st = self.stepper
+        t_target = st.t + sim_dt
+        start = time.perf_counter()
+        reached = True
+        try:
+            while st.t < t_target * (1 - 1e-12):
+                remaining = None if max_wall is None else max_wall - (time.perf_counter()
+                                                                      - start)
+                if remaining is not None and remaining <= 0:
+                    reached = False
+                    break
+                stop = min(t_target, self._next_save)
+                if not st.advance_to(stop, max_wall=remaining):
+                    reached = False
+                    break
+                if st.t >= self._next_save * (1 - 1e-12):
+                    with self.lock:
+                        self._save()
+        except SimulationError as exc:
+            self.playing = False
+            self.error = str(exc)
+            reached = False
+        self._collect_crossings()
+        self.version += 1
+        return reached
+
+    def advance(self, wall_dt: float, max_wall: float | None) -> AdvanceReport:
+        """Advance by ``speed * BASE_RATE * wall_dt`` within ``max_wall`` seconds.
+
+        Never raises for an unstable fiber: a ``SimulationError`` pauses the run and
+        sets ``error`` (the state stays at the last good, finite step).
+        """
+        if not self.playing or self.error is not None:
+            return AdvanceReport(0.0, 0.0, True, 0.0)
+        requested = self.settings.speed * BASE_RATE * wall_dt
+        t0, w0 = self.stepper.t, time.perf_counter()
+        reached = self._advance_by(requested, max_wall)
+        return AdvanceReport(requested, self.stepper.t - t0, reached,
+                             time.perf_counter() - w0)
+
+    def _collect_crossings(self) -> None:
+        found = self.stepper.observer.crossings
+        if found:
+            with self.lock:
+                self.crossings.extend(found)
+                self.crossing_count += len(found)
+            del found[:]  # the observer only appends; emptying it keeps memory flat
+
+    # Reading (simulation thread, or any thread under ``lock``) ---------------
+    def frame(self) -> Frame:
+        st = self.stepper
+        conf = st.model.configuration(st.y)
+        joints = bend_angles(conf.axes)[0]
+        per_bead = np.zeros(conf.positions.shape[0])
+        if joints.size:
+            per_bead[:-1] += joints
+            per_bead[1:] += joints
+            per_bead[1:-1] *= 0.5
+        d = conf.positions[-1] - conf.positions[0]
+        return Frame(self.version, st.t, st.strain, conf.positions, conf.r_cm, per_bead,
+                     d / np.linalg.norm(d))
+
+    def readouts(self) -> Readouts:
+        st = self.stepper
+        with self.lock:
+            crossings = list(self.crossings)
+            total = self.crossing_count
+        first_index = total - len(crossings)
+        lam = np.array([c.rock_angle for c in crossings])
+        strains = np.array([c.strain for c in crossings])
+        periods = strains[2:] - strains[:-2] if strains.size >= 3 else np.zeros(0)
+        index = (first_index + np.arange(len(crossings))) / 2.0 + 0.5
+        apparent = (math.tan(lam[-1]) / self.rigid_ratio if lam.size and
+                    abs(lam[-1] - 0.5 * math.pi) > 1e-9 else
+                    (math.inf if lam.size else math.nan))
+        return Readouts(
+            time=st.t, strain=st.strain, periods_completed=total // 2,
+            last_period=float(periods[-1]) if periods.size else math.nan,
+            apparent_orbit_constant=apparent, rock_angles_deg=np.degrees(lam),
+            period_index=index, periods=periods, class_label=self.class_label(total),
+            method=st.method, dt=st.integrator.current_dt, steps=st.stats.steps,
+            rigid_period=self.rigid_period, equivalent_aspect_ratio=self.rigid_ratio)
+
+    def class_label(self, crossing_total: int | None = None) -> str:
+        """The class of motion from ``fibersim.classify``, recomputed once per period."""
+        if not classifier_available():
+            return "classifier not available yet"
+        total = self.crossing_count if crossing_total is None else crossing_total
+        if total < 2:
+            return "(after the first period)"
+        if total // 2 != self._class_at_crossing:
+            self._class_at_crossing = total // 2
+            window = self.positions_window()
+            try:
+                classify = importlib.import_module("fibersim.classify")
+                self._class_label = str(classify.classify_window(window).label)
+            except Exception as exc:  # the classifier is another module: show, never crash
+                self._class_label = f"classifier error: {exc}"
+        return self._class_label
+
+    def positions_window(self, periods: float = 1.0) -> np.ndarray:
+        """Bead positions (T, N, 3) of the saved frames over the last ``periods``."""
+        times, ys = self._recent(periods * self.rigid_period)
+        model = self.stepper.model
+        return np.array([model.configuration(y).positions for y in ys])
+
+    def _recent(self, span: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        with self.lock:
+            frames = list(self.history)
+        if not frames:
+            return np.zeros(0), []
+        t_end = frames[-1][0]
+        keep = [f for f in frames if f[0] >= t_end - span]
+        return np.array([f[0] for f in keep]), [f[3] for f in keep]
+
+    def snapshot_history(self) -> tuple[AppSettings, list[tuple[float, float, int, np.ndarray]],
+                                        list[Crossing], list[tuple[float, dict[str, Any]]],
+                                        dict[str, int]]:
+        """A consistent copy of what an export needs (safe from any thread)."""
+        with self.lock:
+            return (self.settings, list(self.history), list(self.crossings),
+                    list(self.changes), dict(self.stepper.stats.as_dict()))
+
+    def result(self) -> SimulationResult:
+        """The saved frames as a ``SimulationResult`` (for the H5MD writer)."""
+        settings, frames, crossings, _, counters = self.snapshot_history()
+        return build_result(settings, frames, crossings, counters, self.stepper.method)
+
+
+def build_result(settings: AppSettings, frames: list[tuple[float, float, int, np.ndarray]],
+                 crossings: list[Crossing], counters: dict[str, int], method: str
+                 ) -> SimulationResult:
+    """A ``SimulationResult`` from saved ``(t, strain, steps, y)`` frames.
+
+    The config is the current settings' run (live changes during the run are
+    recorded separately by the exporter); ``time``-based duration = last frame.
+    """
+    config = settings.run_config()
+    model = FiberModel(config.model)
+    n = config.model.fiber.beads
+    times = np.array([f[0] for f in frames])
+    ys = np.array([f[3] for f in frames])
+    quats = ys[:, 3:].reshape(-1, n, 4)
+    quats = quats / np.linalg.norm(quats, axis=2, keepdims=True)
+    confs = [model.configuration(y) for y in ys]
+    orbit: OrbitSummary = summarize_orbit(crossings, rigid_equivalent_aspect_ratio(
+        config.model.fiber))
+    return SimulationResult(
+        config=config, method=method, times=times,
+        positions=np.array([c.positions for c in confs]), quaternions=quats,
+        directors=np.array([c.axes for c in confs]),
+        steps=np.array([f[2] for f in frames]), orbit=orbit, counters=counters,
+        wall_time=0.0, status="ok", message="", time_end=float(times[-1]),
+        strain_end=float(frames[-1][1]), max_joint_gap=0.0, dt_last=None)
