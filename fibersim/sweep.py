@@ -1,0 +1,984 @@
+"""Parameter sweeps: a spec file -> one run per grid point -> one table (docs/SWEEPS.md).
+
+A spec (TOML, or YAML when pyyaml is installed) names fixed parameters, axes to
+vary and the duration; ``expand`` turns it into the Cartesian product of the axes,
+one run dict per grid point, each identified by a stable hash of its parameters
+(``run_id``). ``run_sweep`` executes the runs that are not finished yet on local
+processes or on a Dask cluster and assembles the table.
+
+Durability: the client (this process) writes one small JSON file per finished run
+to ``DIR/runs/<run_id>.json`` (temporary name, then ``os.replace``), plus the H5MD
+trajectory to ``DIR/trajectories/<run_id>.h5`` when asked. The workers only compute
+and return their record, so Dask workers need no shared file system, and an
+interrupted or killed sweep loses only the runs in flight; rerunning the same spec
+skips every run whose file exists. The table (``DIR/results.parquet``, or
+``results.csv`` without pyarrow) is rebuilt from the per-run files at the end.
+
+Parameter names are those of ``RunConfig``, ``FiberParams``, ``FlowParams`` and
+``WallParams``; the flow kind, the wall switch and the wall's fields take the
+command line's names (``flow``, ``wall``, ``wall_hydrodynamics``, ``wall_shift``).
+Angles (``theta0``, ``phi0``, ``init_bend``, ``init_twist``) are radians, as in
+``RunConfig``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import difflib
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import socket
+import sys
+import tempfile
+import time
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+
+# --------------------------------------------------------------------------------------------
+# Parameter names
+# --------------------------------------------------------------------------------------------
+
+PARAMETERS: dict[str, tuple[str, str]] = {
+    # fiber
+    "beads": ("fiber", "beads"),
+    "kappa1": ("fiber", "kappa1"),
+    "kappa2": ("fiber", "kappa2"),
+    "bending_stiffness": ("fiber", "bending_stiffness"),
+    "twist_ratio": ("fiber", "twist_ratio"),
+    "twisting_stiffness": ("fiber", "twisting_stiffness"),
+    "bend_eq": ("fiber", "bend_eq"),
+    "twist_eq": ("fiber", "twist_eq"),
+    "repulsion_strength": ("fiber", "repulsion_strength"),
+    "neighbour_repulsion": ("fiber", "neighbour_repulsion"),
+    "twist_definition": ("fiber", "twist_definition"),
+    # flow
+    "flow": ("flow", "kind"),
+    "channel_height": ("flow", "channel_height"),
+    "shear_rate": ("flow", "shear_rate"),
+    # wall
+    "wall": ("wall", "enabled"),
+    "wall_hydrodynamics": ("wall", "hydrodynamics"),
+    "wall_shift": ("wall", "shift"),
+    # run
+    "initial": ("run", "initial"),
+    "orbit_constant": ("run", "orbit_constant"),
+    "c0_mapping": ("run", "c0_mapping"),
+    "theta0": ("run", "theta0"),
+    "phi0": ("run", "phi0"),
+    "init_bend": ("run", "init_bend"),
+    "init_twist": ("run", "init_twist"),
+    "wall_distance": ("run", "wall_distance"),
+    "periods": ("run", "periods"),
+    "time": ("run", "time"),
+    "method": ("run", "method"),
+    "dt": ("run", "dt"),
+    "rtol": ("run", "rtol"),
+    "atol": ("run", "atol"),
+    "save_every": ("run", "save_every"),
+    "check_stability": ("run", "check_stability"),
+}
+"""Canonical parameter name -> (section, dataclass field)."""
+
+ALIASES: dict[str, str] = {"kind": "flow", "enabled": "wall", "hydrodynamics": "wall_hydrodynamics",
+                           "shift": "wall_shift"}
+for _name, (_section, _field) in PARAMETERS.items():
+    ALIASES[f"{_section}.{_field}"] = _name
+
+INT_PARAMETERS = frozenset({"beads"})
+BOOL_PARAMETERS = frozenset({"neighbour_repulsion", "wall", "wall_hydrodynamics",
+                             "check_stability"})
+STR_PARAMETERS = frozenset({"twist_definition", "flow", "initial", "c0_mapping", "method"})
+INTEGRATOR_KEYS = frozenset({"method", "dt", "rtol", "atol", "save_every", "check_stability"})
+
+SWEEP_DEFAULTS: dict[str, Any] = {"method": "auto", "rtol": 1e-5}
+"""Defaults a sweep applies on top of ``RunConfig``'s (the command line's): ``atol``
+defaults to ``rtol / 100`` when not given."""
+
+RECORD_MODES = ("summary", "trajectory")
+SPEC_KEYS = frozenset({"name", "description", "record", "periods", "time", "fixed", "axes",
+                       "integrator", "drift_threshold_deg"})
+RANGE_KEYS = frozenset({"start", "stop", "num", "log"})
+
+DRIFT_THRESHOLD_DEG = 0.05
+"""Default threshold (degrees of rock angle per period) of ``drift_provisional``.
+
+The paper calls a change of less than 0.28 degrees in 10 periods of its stiffest
+fiber (k_b = 2500, C0 = 0.1) no drift (round-off): 0.028 degrees per period. The
+threshold sits just above that, so a rigid-like fiber reads "none"."""
+
+FINISHED_STATUSES = frozenset({"ok", "unstable", "failed", "invalid"})
+"""Statuses whose per-run file counts as finished: a rerun skips them. ``error``
+(an unexpected exception or a lost worker) is retried; ``interrupted`` is never stored."""
+
+SCHEMA_VERSION = 1
+
+
+def canonical_name(name: str) -> str:
+    """The canonical parameter name for ``name`` (or an alias); ValueError if unknown."""
+    if name in PARAMETERS:
+        return name
+    if name in ALIASES:
+        return ALIASES[name]
+    close = difflib.get_close_matches(name, list(PARAMETERS) + list(ALIASES), n=3)
+    hint = f" (did you mean {', '.join(close)}?)" if close else ""
+    raise ValueError(f"unknown parameter {name!r}{hint}; valid parameters: "
+                     f"{', '.join(PARAMETERS)}")
+
+
+def _normalize_number(value: Any) -> Any:
+    if isinstance(value, bool):
+        return value  # left for RunConfig to reject with its own message
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return float(value)
+    if isinstance(value, str):
+        try:
+            return float(value)  # "inf" (YAML and JSON have no inf literal of TOML's kind)
+        except ValueError:
+            return value
+    if isinstance(value, (list, tuple)):
+        return [_normalize_number(v) for v in value]
+    return value
+
+
+def normalize_value(name: str, value: Any) -> Any:
+    """One parameter value in its canonical JSON-able form (so equal values hash equally).
+
+    Numbers become floats (``10`` and ``10.0`` are the same run), ``beads`` an int,
+    ``"inf"`` the float infinity. Values of the wrong type are left as they are:
+    ``RunConfig`` rejects them when the run starts, and that run is recorded as
+    ``invalid`` without stopping the others.
+    """
+    if name in INT_PARAMETERS:
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        return value
+    if name in BOOL_PARAMETERS or name in STR_PARAMETERS:
+        return value
+    return _normalize_number(value)
+
+
+# --------------------------------------------------------------------------------------------
+# Spec: load, validate, expand
+# --------------------------------------------------------------------------------------------
+
+def load_spec(path: str | os.PathLike) -> dict[str, Any]:
+    """Read and validate a sweep spec (``.toml``; ``.yaml``/``.yml`` with pyyaml).
+
+    Returns
+    -------
+    dict
+        The validated spec (see ``validate_spec``), with ``source`` set to the path.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"spec file {str(path)!r} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".toml":
+        import tomllib
+
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"spec {str(path)!r} is not valid TOML: {exc}") from None
+    elif suffix in (".yaml", ".yml"):
+        try:
+            import yaml
+        except ImportError:
+            raise ValueError("YAML specs need pyyaml (pip install pyyaml); "
+                             "or write the spec in TOML") from None
+        try:
+            raw = yaml.safe_load(path.read_text())
+        except yaml.YAMLError as exc:
+            raise ValueError(f"spec {str(path)!r} is not valid YAML: {exc}") from None
+    else:
+        raise ValueError(f"spec must be a .toml (or .yaml/.yml) file, got {str(path)!r}")
+    spec = validate_spec(raw)
+    spec["source"] = str(path)
+    if not spec["name"]:
+        spec["name"] = path.stem
+    return spec
+
+
+def _axis_values(name: str, axis: Any) -> list[Any]:
+    """An axis as a list: a list as given, or a range table ``{start, stop, num, log}``."""
+    if isinstance(axis, dict):
+        unknown = set(axis) - RANGE_KEYS
+        if unknown or not {"start", "stop", "num"} <= set(axis):
+            raise ValueError(f"axis {name!r}: a range needs start, stop and num (and optionally "
+                             f"log = true), got keys {sorted(axis)}")
+        num = axis["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise ValueError(f"axis {name!r}: num must be an integer >= 1, got {num!r}")
+        try:
+            start, stop = float(axis["start"]), float(axis["stop"])
+        except (TypeError, ValueError):
+            raise ValueError(f"axis {name!r}: start and stop must be numbers") from None
+        if not (math.isfinite(start) and math.isfinite(stop)):
+            raise ValueError(f"axis {name!r}: start and stop must be finite")
+        log = axis.get("log", False)
+        if not isinstance(log, bool):
+            raise ValueError(f"axis {name!r}: log must be true or false, got {log!r}")
+        if log:
+            if start <= 0 or stop <= 0:
+                raise ValueError(f"axis {name!r}: a log range needs start > 0 and stop > 0")
+            values = np.geomspace(start, stop, num)
+        else:
+            values = np.linspace(start, stop, num)
+        if name in INT_PARAMETERS:
+            return sorted({int(round(v)) for v in values})
+        return [float(v) for v in values]
+    if isinstance(axis, (list, tuple)):
+        if not axis:
+            raise ValueError(f"axis {name!r} is empty; give at least one value")
+        return list(axis)
+    raise ValueError(f"axis {name!r} must be a list of values or a range table "
+                     f"{{start, stop, num, log}}, got {axis!r}")
+
+
+def validate_spec(raw: Any) -> dict[str, Any]:
+    """Check a spec's structure and names, and return it normalized.
+
+    Spec-level mistakes (unknown keys or parameter names, an empty axis, no
+    duration) raise ``ValueError``: they concern every run. Bad parameter *values*
+    do not: each run validates its own, and a bad one is recorded as ``invalid``.
+
+    Returns
+    -------
+    dict
+        ``{"name", "description", "record", "fixed", "axes", "drift_threshold_deg"}``
+        with canonical parameter names; ``fixed`` includes the duration and the
+        integrator settings, ``axes`` maps names to value lists (spec order).
+    """
+    if not isinstance(raw, dict):
+        raise ValueError("a spec must be a table of keys (name, record, periods or time, "
+                         "[fixed], [integrator], [axes])")
+    unknown = set(raw) - SPEC_KEYS
+    if unknown:
+        raise ValueError(f"unknown spec key(s) {sorted(unknown)}; valid keys: "
+                         f"{sorted(SPEC_KEYS)}")
+    record = raw.get("record", "summary")
+    if record not in RECORD_MODES:
+        raise ValueError(f"record must be one of {RECORD_MODES}, got {record!r}")
+    threshold = raw.get("drift_threshold_deg", DRIFT_THRESHOLD_DEG)
+    if (isinstance(threshold, bool) or not isinstance(threshold, (int, float))
+            or not math.isfinite(threshold) or threshold < 0):
+        raise ValueError(f"drift_threshold_deg must be a number in [0, inf), got {threshold!r}")
+
+    fixed: dict[str, Any] = {}
+
+    def put(key: str, value: Any, where: str) -> None:
+        name = canonical_name(key)
+        if name in fixed:
+            raise ValueError(f"parameter {name!r} is given twice ({where})")
+        fixed[name] = normalize_value(name, value)
+
+    for section in ("fixed", "integrator", "axes"):
+        if section in raw and not isinstance(raw[section], dict):
+            raise ValueError(f"[{section}] must be a table of parameter = value")
+    for key in ("periods", "time"):
+        if key in raw:
+            put(key, raw[key], "top level")
+    for key, value in raw.get("integrator", {}).items():
+        if canonical_name(key) not in INTEGRATOR_KEYS:
+            raise ValueError(f"[integrator] takes {sorted(INTEGRATOR_KEYS)}, got {key!r}; "
+                             "put model parameters in [fixed]")
+        put(key, value, "[integrator]")
+    for key, value in raw.get("fixed", {}).items():
+        put(key, value, "[fixed]")
+    axes: dict[str, list[Any]] = {}
+    for key, axis in raw.get("axes", {}).items():
+        name = canonical_name(key)
+        if name in fixed or name in axes:
+            raise ValueError(f"parameter {name!r} is both fixed and an axis (or given twice)")
+        axes[name] = [normalize_value(name, v) for v in _axis_values(name, axis)]
+    has = set(fixed) | set(axes)
+    if not ({"periods", "time"} & has):
+        raise ValueError("the spec needs a duration: periods (rigid Jeffery periods) or time")
+    if {"periods", "time"} <= has:
+        raise ValueError("give exactly one of periods and time (as a fixed value or an axis)")
+    name = raw.get("name", "")
+    if not isinstance(name, str):
+        raise ValueError(f"name must be a string, got {name!r}")
+    return {"name": name, "description": str(raw.get("description", "")), "record": record,
+            "fixed": fixed, "axes": axes, "drift_threshold_deg": float(threshold)}
+
+
+def _as_spec(spec: dict[str, Any] | str | os.PathLike) -> dict[str, Any]:
+    if isinstance(spec, (str, os.PathLike)):
+        return load_spec(spec)
+    if {"fixed", "axes", "record"} <= set(spec) and "drift_threshold_deg" in spec:
+        return spec  # already validated by load_spec/validate_spec
+    return validate_spec(spec)
+
+
+def _canonical_json(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True)
+
+
+def run_id(params: dict[str, Any]) -> str:
+    """Stable identifier of a run: a hash of its (canonical) parameters.
+
+    The hash covers the parameters only, not the fibersim version or what is
+    recorded: rerunning the same grid after an upgrade reuses the finished runs
+    (delete ``DIR/runs`` to recompute), and each record states its version.
+    """
+    payload = _canonical_json({"schema": SCHEMA_VERSION, "params": params})
+    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def expand(spec: dict[str, Any] | str | os.PathLike) -> list[dict[str, Any]]:
+    """The runs of a spec: the Cartesian product of its axes, in spec order.
+
+    The first axis varies slowest. Grid points that give identical parameters
+    (for example a repeated value) are one run.
+
+    Returns
+    -------
+    list of dict
+        ``{"run_id": str, "index": int, "params": dict}`` per run; ``params``
+        holds the sweep defaults, the fixed parameters and this point's axis values.
+    """
+    spec = _as_spec(spec)
+    names = list(spec["axes"])
+    grids = [spec["axes"][n] for n in names]
+    runs: list[dict[str, Any]] = []
+    seen: set[str] = set()
+    for point in _product(grids):
+        params = dict(SWEEP_DEFAULTS)
+        params.update(spec["fixed"])
+        params.update(zip(names, point))
+        rid = run_id(params)
+        if rid in seen:
+            continue
+        seen.add(rid)
+        runs.append({"run_id": rid, "index": len(runs), "params": params})
+    return runs
+
+
+def _product(grids: list[list[Any]]) -> Iterator[tuple[Any, ...]]:
+    import itertools
+
+    return itertools.product(*grids)
+
+
+# --------------------------------------------------------------------------------------------
+# One run (executed on a worker)
+# --------------------------------------------------------------------------------------------
+
+def build_config(params: dict[str, Any]):
+    """The ``RunConfig`` of one run's parameters (ValueError for bad values).
+
+    Without ``channel_height``, a wall run gets H = 50 and an unbounded one H = 25
+    (the paper's and the command line's defaults); ``atol`` defaults to ``rtol/100``.
+    """
+    from .params import FiberParams, FlowParams, ModelParams, WallParams
+    from .simulate import RunConfig
+
+    parts: dict[str, dict[str, Any]] = {"fiber": {}, "flow": {}, "wall": {}, "run": {}}
+    for name, value in params.items():
+        section, field = PARAMETERS[canonical_name(name)]
+        parts[section][field] = value
+    if "channel_height" not in parts["flow"]:
+        parts["flow"]["channel_height"] = 50.0 if parts["wall"].get("enabled") else 25.0
+    run_kw = parts["run"]
+    if "atol" not in run_kw and isinstance(run_kw.get("rtol"), float):
+        run_kw["atol"] = run_kw["rtol"] * 1e-2
+    model = ModelParams(fiber=FiberParams(**parts["fiber"]), flow=FlowParams(**parts["flow"]),
+                        wall=WallParams(**parts["wall"]))
+    return RunConfig(model=model, **run_kw)
+
+
+def resolved_parameters(config) -> dict[str, Any]:
+    """Every parameter of a ``RunConfig`` under its canonical name (table columns).
+
+    Per-joint arrays that are uniform become one number, others a JSON list.
+    """
+    d = config.to_dict()
+    sections = {"fiber": d["model"]["fiber"], "flow": d["model"]["flow"],
+                "wall": d["model"]["wall"], "run": d}
+    out: dict[str, Any] = {}
+    for name, (section, field) in PARAMETERS.items():
+        value = sections[section][field]
+        if isinstance(value, list):
+            value = value[0] if value and all(v == value[0] for v in value) else json.dumps(value)
+        out[name] = value
+    return out
+
+
+def _json_safe(obj: Any) -> Any:
+    """JSON with non-finite floats kept as the strings "inf", "-inf", "nan"."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else repr(obj)
+    if isinstance(obj, np.floating):
+        return _json_safe(float(obj))
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def _from_json_safe(obj: Any) -> Any:
+    if obj in ("inf", "-inf", "nan"):
+        return float(obj)
+    if isinstance(obj, dict):
+        return {k: _from_json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_from_json_safe(v) for v in obj]
+    return obj
+
+
+def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
+    """Run one grid point and return its record (never raises for a bad run).
+
+    Executed on the worker (a local process or a Dask worker); it writes no file.
+    With ``record="trajectory"`` the H5MD file's bytes travel back in the record
+    (key ``trajectory_bytes``) and the client stores them.
+
+    Returns
+    -------
+    dict
+        ``run_id``, ``index``, ``params``, ``status`` ("ok", "unstable", "failed",
+        "interrupted", "invalid" for a bad parameter, "error" for anything
+        unexpected), ``message``, ``wall_time_s``, ``resolved`` parameters,
+        ``summary`` (``SimulationResult.summary()``), ``host``, ``pid``.
+    """
+    from .simulate import run as simulate_run
+
+    rec: dict[str, Any] = {"run_id": run["run_id"], "index": run["index"],
+                           "params": run["params"], "fibersim_version": __version__,
+                           "host": socket.gethostname(), "pid": os.getpid(),
+                           "status": "error", "message": "", "wall_time_s": 0.0,
+                           "resolved": None, "summary": None}
+    start = time.perf_counter()
+    try:
+        config = build_config(_from_json_safe(run["params"]))
+        rec["resolved"] = _json_safe(resolved_parameters(config))
+        result = simulate_run(config)
+    except ValueError as exc:  # a bad parameter value (or a duration that cannot be set)
+        rec.update(status="invalid", message=str(exc),
+                   wall_time_s=time.perf_counter() - start)
+        return rec
+    except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
+        rec.update(status="error", message=f"{type(exc).__name__}: {exc}",
+                   wall_time_s=time.perf_counter() - start)
+        return rec
+    rec.update(status=result.status, message=result.message, wall_time_s=result.wall_time,
+               summary=_json_safe(result.summary()))
+    if record == "trajectory" and result.status != "interrupted":
+        from .h5md import write_trajectory
+
+        fd, tmp = tempfile.mkstemp(prefix="fibersim-", suffix=".h5")
+        os.close(fd)
+        try:
+            write_trajectory(tmp, result, extra={"run_id": run["run_id"]})
+            rec["trajectory_bytes"] = Path(tmp).read_bytes()
+        finally:
+            os.remove(tmp)
+    return rec
+
+
+# --------------------------------------------------------------------------------------------
+# Storage and the table
+# --------------------------------------------------------------------------------------------
+
+def _write_bytes_atomic(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def _write_json_atomic(path: Path, obj: Any) -> None:
+    _write_bytes_atomic(path, (json.dumps(obj, indent=1, sort_keys=True) + "\n").encode())
+
+
+def store_record(out_dir: Path, rec: dict[str, Any]) -> None:
+    """Persist one finished run: trajectory first, then its JSON (the 'finished' mark)."""
+    rec = dict(rec)
+    data = rec.pop("trajectory_bytes", None)
+    if data is not None:
+        rel = f"trajectories/{rec['run_id']}.h5"
+        _write_bytes_atomic(out_dir / rel, data)
+        rec["trajectory"] = rel
+    rec["finished_at"] = time.time()
+    _write_json_atomic(out_dir / "runs" / f"{rec['run_id']}.json", rec)
+
+
+def load_record(out_dir: Path, rid: str) -> dict[str, Any] | None:
+    """A run's stored record, or None if it has none (or an unreadable one)."""
+    path = out_dir / "runs" / f"{rid}.json"
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def is_finished(out_dir: Path, rec: dict[str, Any] | None, record: str,
+                retry_failed: bool = False) -> bool:
+    """Whether a stored record lets a rerun skip its run."""
+    if rec is None or rec.get("status") not in FINISHED_STATUSES:
+        return False
+    if retry_failed and rec["status"] != "ok":
+        return False
+    if record == "trajectory" and rec["status"] != "invalid":
+        return bool(rec.get("trajectory")) and (out_dir / rec["trajectory"]).is_file()
+    return True
+
+
+def _finite(x: Any) -> float | None:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def drift_columns(rock_angles_deg: list[float], orbit_constants: list[float | None],
+                  threshold_deg: float, status: str) -> dict[str, Any]:
+    """Provisional drift columns of one run (issue 6 will define the official rule).
+
+    Crossings of the XZ plane come twice per period, so crossing ``k`` is at
+    ``k/2`` periods. ``rock_angle_drift_deg_per_period`` is the least-squares
+    slope of the rock angle (degrees) against that; ``orbit_constant_drift_per_period``
+    is (last - first apparent orbit constant) / (periods between them), None when
+    either is infinite. ``drift_provisional`` is "up" (towards larger C, the
+    paper's up arrow) when the slope exceeds ``+threshold_deg``, "down" below
+    ``-threshold_deg``, "none" in between, and "undetermined" with fewer than three
+    crossings (no full period) or a run that did not finish ok.
+    """
+    lam = np.asarray(rock_angles_deg, float)
+    out: dict[str, Any] = {"rock_angle_drift_deg_per_period": None,
+                           "orbit_constant_drift_per_period": None,
+                           "drift_provisional": "undetermined"}
+    if lam.size < 3:
+        return out
+    k_periods = 0.5 * np.arange(lam.size)
+    slope = float(np.polyfit(k_periods, lam, 1)[0])
+    out["rock_angle_drift_deg_per_period"] = slope
+    c_first, c_last = _finite(orbit_constants[0]), _finite(orbit_constants[-1])
+    if c_first is not None and c_last is not None:
+        out["orbit_constant_drift_per_period"] = (c_last - c_first) / k_periods[-1]
+    if status == "ok":
+        out["drift_provisional"] = ("up" if slope > threshold_deg else
+                                    "down" if slope < -threshold_deg else "none")
+    return out
+
+
+def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
+              threshold_deg: float = DRIFT_THRESHOLD_DEG) -> dict[str, Any]:
+    """One table row: every parameter, the summary observables, status and timing."""
+    row: dict[str, Any] = {"run_id": run["run_id"], "index": run["index"]}
+    params = {name: None for name in PARAMETERS}
+    params.update(_from_json_safe(run["params"]))
+    if rec is not None and rec.get("resolved"):
+        params.update(_from_json_safe(rec["resolved"]))
+    for name, value in params.items():
+        row[name] = json.dumps(value) if isinstance(value, list) else value
+    if rec is None:
+        row.update(status="pending", message="not run yet (or interrupted)")
+        return row
+    row.update(status=rec["status"], message=rec["message"], wall_time_s=rec["wall_time_s"])
+    s = _from_json_safe(rec.get("summary") or {})
+    lam = [float(v) for v in s.get("rock_angles_deg", [])]
+    cs = [(math.inf if v is None else float(v)) for v in s.get("apparent_orbit_constants", [])]
+    periods = [float(v) for v in s.get("periods", [])]
+    row.update(
+        integrator=s.get("method"),
+        n_crossings=len(lam),
+        n_periods=len(periods),
+        period_mean=_finite(s.get("period_mean")),
+        period_last=periods[-1] if periods else None,
+        equivalent_aspect_ratio=_finite(s.get("equivalent_aspect_ratio")),
+        equivalent_aspect_ratio_rigid=_finite(s.get("equivalent_aspect_ratio_rigid")),
+        rigid_period=_finite(s.get("rigid_period")),
+        rock_angle_first_deg=lam[0] if lam else None,
+        rock_angle_last_deg=lam[-1] if lam else None,
+        orbit_constant_first=cs[0] if cs else None,
+        orbit_constant_last=cs[-1] if cs else None,
+    )
+    row.update(drift_columns(lam, cs, threshold_deg, rec["status"]))
+    row.update(
+        time_end=_finite(s.get("time_end")),
+        strain_end=_finite(s.get("strain_end")),
+        steps=s.get("steps"),
+        rhs_evaluations=s.get("rhs_evaluations"),
+        rejected_steps=s.get("rejected_steps"),
+        max_joint_gap=_finite(s.get("max_joint_gap")),
+        rock_angles_deg=json.dumps(lam),
+        orbit_periods=json.dumps(periods),
+        trajectory=rec.get("trajectory"),
+        host=rec.get("host"),
+        pid=rec.get("pid"),
+        finished_at=rec.get("finished_at"),
+        fibersim_version=rec.get("fibersim_version"),
+    )
+    return row
+
+
+def _harmonize(rows: list[dict[str, Any]]) -> tuple[list[str], list[dict[str, Any]]]:
+    """Same columns in every row; a column mixing text and numbers becomes text."""
+    columns: list[str] = []
+    for row in rows:
+        for key in row:
+            if key not in columns:
+                columns.append(key)
+    out = [{c: row.get(c) for c in columns} for row in rows]
+    for c in columns:
+        kinds = {type(r[c]) for r in out if r[c] is not None}
+        if str in kinds and len(kinds) > 1:
+            for r in out:
+                if r[c] is not None and not isinstance(r[c], str):
+                    r[c] = json.dumps(r[c])
+        elif bool in kinds and len(kinds) > 1:
+            for r in out:
+                if isinstance(r[c], bool):
+                    r[c] = float(r[c])
+        elif int in kinds and float in kinds:
+            for r in out:
+                if isinstance(r[c], int):
+                    r[c] = float(r[c])
+    return columns, out
+
+
+def parquet_available() -> bool:
+    """Whether pandas and pyarrow are importable (the ``fibersim[dask]`` extra)."""
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("pandas", "pyarrow"))
+
+
+def write_table(rows: list[dict[str, Any]], out_dir: Path, table_format: str = "auto") -> Path:
+    """Write the table atomically: ``results.parquet`` (pyarrow) or ``results.csv``."""
+    if table_format not in ("auto", "parquet", "csv"):
+        raise ValueError(f"table_format must be auto, parquet or csv, got {table_format!r}")
+    if table_format == "auto":
+        table_format = "parquet" if parquet_available() else "csv"
+    columns, rows = _harmonize(rows)
+    path = out_dir / f"results.{table_format}"
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-results-", suffix=path.suffix, dir=out_dir)
+    os.close(fd)
+    try:
+        if table_format == "parquet":
+            if not parquet_available():
+                raise ValueError('a Parquet table needs pandas and pyarrow '
+                                 '(pip install "fibersim[dask]"); use table_format csv')
+            import pandas as pd
+
+            pd.DataFrame(rows, columns=columns).to_parquet(tmp, index=False)
+        else:
+            with open(tmp, "w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=columns)
+                writer.writeheader()
+                for row in rows:
+                    writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    return path
+
+
+def assemble_table(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLike,
+                   table_format: str = "auto") -> Path:
+    """Rebuild the table of ``spec``'s runs from the per-run files in ``out_dir``.
+
+    Runs without a file appear with status ``pending``.
+    """
+    spec = _as_spec(spec)
+    out_dir = Path(out_dir)
+    rows = [table_row(r, load_record(out_dir, r["run_id"]), spec["drift_threshold_deg"])
+            for r in expand(spec)]
+    return write_table(rows, out_dir, table_format)
+
+
+# --------------------------------------------------------------------------------------------
+# Backends
+# --------------------------------------------------------------------------------------------
+
+def _lost(run: dict[str, Any], exc: BaseException) -> dict[str, Any]:
+    """Record of a run whose worker failed outside ``execute_run`` (killed, lost)."""
+    return {"run_id": run["run_id"], "index": run["index"], "params": run["params"],
+            "fibersim_version": __version__, "host": None, "pid": None, "status": "error",
+            "message": f"worker lost: {type(exc).__name__}: {exc}", "wall_time_s": 0.0,
+            "resolved": None, "summary": None}
+
+
+def _iter_local(pending: list[dict[str, Any]], record: str, workers: int
+                ) -> Iterator[dict[str, Any]]:
+    if workers == 1:  # in this process: no start-up cost, the serial reference
+        for run in pending:
+            yield execute_run(run, record)
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn, not fork: no inherited locks or numba/threading state; workers import fibersim
+    # afresh and load the compiled kernels from numba's on-disk cache
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = {pool.submit(execute_run, run, record): run for run in pending}
+        try:
+            for fut in as_completed(futures):
+                exc = fut.exception()
+                yield _lost(futures[fut], exc) if exc is not None else fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
+def _iter_dask(pending: list[dict[str, Any]], record: str, scheduler: str | None,
+               workers: int | None) -> Iterator[dict[str, Any]]:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ValueError('the dask backend needs the optional extra: '
+                         'pip install "fibersim[dask]"') from None
+    import logging
+
+    cluster = None
+    if scheduler is None:
+        # one single-threaded worker process per core: a run is serial (numba kernels), and
+        # processes keep runs apart exactly as on a cluster of machines
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=30)
+        except OSError as exc:
+            raise ValueError(f"scheduler {scheduler!r} cannot be reached: {exc}") from None
+    try:
+        futures = {client.submit(execute_run, run, record, pure=False,
+                                 key=f"fibersim-{record}-{run['run_id']}"): run
+                   for run in pending}
+        for fut in as_completed(futures):
+            try:
+                yield fut.result()
+            except Exception as exc:  # noqa: BLE001 - a lost worker: retried on rerun
+                yield _lost(futures[fut], exc)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+class _Progress:
+    """tqdm bar on stderr: completed / failed / remaining and time left."""
+
+    def __init__(self, total: int, done: int, enabled: bool) -> None:
+        from tqdm import tqdm
+
+        self.ok = self.failed = 0
+        self.total, self.done = total, done
+        self.bar = tqdm(total=total, initial=done, unit="run", file=sys.stderr,
+                        disable=not enabled, dynamic_ncols=True,
+                        bar_format="{l_bar}{bar}| {n}/{total} [{elapsed}<{remaining}] "
+                                   "{postfix}")
+        self._postfix()
+
+    def _postfix(self) -> None:
+        remaining = self.total - self.done
+        self.bar.set_postfix_str(f"ok {self.ok}, failed {self.failed}, remaining {remaining}",
+                                 refresh=False)
+
+    def update(self, status: str) -> None:
+        self.done += 1
+        if status == "ok":
+            self.ok += 1
+        else:
+            self.failed += 1
+        self._postfix()
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLike,
+              backend: str = "local", scheduler: str | None = None, workers: int | None = None,
+              progress: bool = False, retry_failed: bool = False, table_format: str = "auto"
+              ) -> Path:
+    """Execute the unfinished runs of a spec and write the table.
+
+    Parameters
+    ----------
+    spec : path or dict
+        A spec file or a spec dict (``load_spec``/``validate_spec``).
+    out_dir : path
+        Sweep folder: ``runs/``, ``trajectories/``, ``sweep.json`` and the table.
+    backend : {"local", "dask"}
+        Local processes (``concurrent.futures``, spawn), or Dask distributed.
+    scheduler : str or None
+        Dask scheduler address (``tcp://host:port``); None with ``backend="dask"``
+        starts a ``LocalCluster``.
+    workers : int or None
+        Local processes or LocalCluster workers (None: all cores). 1 runs the
+        local backend in this process, one run after another.
+    progress : bool
+        Progress bar on stderr.
+    retry_failed : bool
+        Rerun stored runs that did not finish ok (unstable, failed, invalid).
+    table_format : {"auto", "parquet", "csv"}
+        ``auto``: Parquet when pandas and pyarrow are installed, else CSV.
+
+    Returns
+    -------
+    Path
+        The table. ``DIR/sweep.json`` records this invocation's counts (total,
+        skipped, ran, ok, failed, interrupted) and timing.
+
+    KeyboardInterrupt is re-raised after the finished runs are stored and the
+    table (with the unfinished runs as ``pending``) is written.
+    """
+    spec = _as_spec(spec)
+    if backend not in ("local", "dask"):
+        raise ValueError(f"backend must be 'local' or 'dask', got {backend!r}")
+    if scheduler is not None and backend != "dask":
+        raise ValueError("scheduler needs backend='dask'")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if table_format not in ("auto", "parquet", "csv"):
+        raise ValueError(f"table_format must be auto, parquet or csv, got {table_format!r}")
+    out_dir = Path(out_dir)
+    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    runs = expand(spec)
+    record = spec["record"]
+    pending = [r for r in runs if not is_finished(out_dir, load_record(out_dir, r["run_id"]),
+                                                  record, retry_failed)]
+    stats: dict[str, Any] = {"total": len(runs), "skipped": len(runs) - len(pending), "ran": 0,
+                             "ok": 0, "failed": 0, "lost": 0, "interrupted": 0,
+                             "backend": backend, "scheduler": scheduler, "workers": workers,
+                             "started_at": time.time(), "fibersim_version": __version__}
+    n_workers = workers or os.cpu_count() or 1
+    bar = _Progress(len(runs), stats["skipped"], progress)
+    start = time.perf_counter()
+    interrupted = False
+    try:
+        if not pending:
+            results: Iterable[dict[str, Any]] = ()
+        elif backend == "local":
+            results = _iter_local(pending, record, min(n_workers, len(pending)))
+        else:
+            results = _iter_dask(pending, record, scheduler, workers)
+        for rec in results:
+            if rec["status"] == "interrupted":  # Ctrl-C reached the worker: not finished
+                stats["interrupted"] += 1
+                continue
+            store_record(out_dir, rec)
+            stats["ran"] += 1
+            stats["lost" if rec["status"] == "error" else
+                  "ok" if rec["status"] == "ok" else "failed"] += 1
+            bar.update(rec["status"])
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        stats["wall_time_s"] = time.perf_counter() - start
+        stats["interrupted_by_user"] = interrupted
+        table = assemble_table(spec, out_dir, table_format)
+        stats["table"] = table.name
+        _write_json_atomic(out_dir / "sweep.json", {"spec": _json_safe(spec), "last": stats})
+    if interrupted:
+        raise KeyboardInterrupt
+    return table
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    spec = load_spec(args.spec)
+    out_dir = Path(args.out) if args.out else Path(f"{Path(args.spec).stem}-sweep")
+    runs = expand(spec)
+    if args.dry_run:
+        for r in runs:
+            print(r["run_id"], json.dumps(_json_safe(r["params"]), sort_keys=True))
+        print(f"{len(runs)} runs", file=sys.stderr)
+        return 0
+    backend = "dask" if (args.scheduler or args.local_cluster) else "local"
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    try:
+        table = run_sweep(spec, out_dir, backend=backend, scheduler=args.scheduler,
+                          workers=args.workers, progress=progress,
+                          retry_failed=args.retry_failed, table_format=args.table_format)
+    except KeyboardInterrupt:
+        print(f"fibersim sweep: interrupted; finished runs are kept in {out_dir / 'runs'}, "
+              "rerun the same command to complete the rest", file=sys.stderr)
+        return 130
+    last = json.loads((out_dir / "sweep.json").read_text())["last"]
+    print(f"{last['total']} runs: {last['skipped']} already done, {last['ran']} ran "
+          f"({last['ok']} ok, {last['failed']} failed, {last['lost']} lost) in "
+          f"{last['wall_time_s']:.1f} s; table {table}")
+    if args.plot:
+        from .plot import plot_table
+
+        for path in plot_table(table, out_dir / "plots"):
+            print(f"plot {path}")
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Register ``fibersim sweep`` (and ``fibersim export``)."""
+    p = subparsers.add_parser("sweep", help="run a parameter sweep from a TOML/YAML spec",
+                              description="Run every grid point of SPEC (docs/SWEEPS.md); "
+                                          "rerunning skips finished runs.")
+    p.add_argument("spec", help="sweep spec, .toml (or .yaml with pyyaml)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="run on an existing Dask cluster (needs fibersim[dask])")
+    where.add_argument("--local-cluster", action="store_true",
+                       help="run on a Dask LocalCluster on this machine (testing)")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="local processes or LocalCluster workers (all cores); 1: serial")
+    p.add_argument("--out", default=None, help="sweep folder (SPEC-STEM-sweep)")
+    p.add_argument("--plot", action="store_true", help="draw the charts into OUT/plots")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="rerun stored runs that were not ok")
+    p.add_argument("--table-format", choices=["auto", "parquet", "csv"], default="auto",
+                   help="auto: Parquet with pyarrow, else CSV (auto)")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (when stderr is a terminal)")
+    p.set_defaults(func=cmd_sweep)
+
+    from . import export
+
+    export.add_parser(subparsers)
+
+
+__all__ = ["PARAMETERS", "add_parser", "assemble_table", "build_config", "drift_columns",
+           "execute_run", "expand", "load_spec", "run_id", "run_sweep", "table_row",
+           "validate_spec"]
