@@ -38,8 +38,8 @@ def record_html(settings: AppSettings, times: np.ndarray, states: list[np.ndarra
     try:
         server.scene.configure_environment_map(None)
         server.scene.set_up_direction("+y")
-        server.initial_camera.position = (0.0, 8.0, 55.0)
-        server.initial_camera.look_at = (0.0, 0.0, 0.0)
+        server.initial_camera.position = (6.0, 8.0, 30.0)
+        server.initial_camera.look_at = (2.0, 0.0, 0.0)
         scene = FiberScene(server.scene)
         confs = [model.configuration(y) for y in states]
         scene.build(settings, confs[0].positions, confs[0].r_cm)

@@ -122,6 +122,8 @@ class FiberApp:
         self._remove_stale_temporaries()
         server.scene.configure_environment_map(None)  # the default map stalls software GL
         server.scene.set_up_direction("+y")
+        server.initial_camera.position = (6.0, 8.0, 36.0)
+        server.initial_camera.look_at = (2.0, 0.0, 0.0)
         self.scene = FiberScene(server.scene)
         self._build_gui()
         frame = self.sim.frame()

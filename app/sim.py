@@ -43,6 +43,13 @@ DISPLAY_RTOL = 1e-4
 """Relative tolerance of the display integrator: the error per step is far below a
 pixel (1e-4 of a fiber length of ~18 bead diameters is 2e-3 diameters)."""
 DISPLAY_ATOL = 1e-6
+DISPLAY_DT_MAX = 0.2
+"""Largest display step (time units). The Stepper's guard counts a bead turning by more
+than 0.25 rad in one step as a blow-up; at rtol 1e-4 the adaptive step of a fiber
+spinning about its axis (k_b* = 70, C0 = 0.1) grows to ~0.66 and trips it (0.26 rad)
+although nothing is unstable. Bead angular speeds stay near the fluid's 0.5 (up to
+~1 during flips), so 0.2 keeps every turn below ~0.2 rad; it costs little because
+stiff fibers average ~0.2 anyway."""
 HISTORY_FRAMES = 5000
 """Saved frames kept for export: 50 rigid periods at 100 frames per period."""
 FRAMES_PER_PERIOD = 100
@@ -61,6 +68,14 @@ def display_method(settings: AppSettings) -> tuple[str, float, float]:
     """
     del settings  # the choice does not depend on the parameters yet
     return "seulex3", DISPLAY_RTOL, DISPLAY_ATOL
+
+
+def _limit_step(stepper: Stepper) -> None:
+    """Cap the adaptive step at ``DISPLAY_DT_MAX`` (see there for why)."""
+    integ = stepper.integrator
+    integ.dt_max = DISPLAY_DT_MAX
+    if getattr(integ, "_h", None) is not None and integ._h > DISPLAY_DT_MAX:
+        integ._h = DISPLAY_DT_MAX
 
 
 def classifier_available() -> bool:
@@ -228,6 +243,7 @@ class Simulation:
             st.y = y
         method, _, _ = display_method(new)
         st.replace_model(model, method=method, dt=st.integrator.current_dt)
+        _limit_step(st)
         self.version += 1
 
     def _restart(self, settings: AppSettings) -> None:
@@ -235,6 +251,7 @@ class Simulation:
         method, rtol, atol = display_method(settings)
         model = FiberModel(config.model)
         stepper = Stepper(model, method, config.initial_state(), rtol=rtol, atol=atol)
+        _limit_step(stepper)
         with self.lock:
             self.settings = settings
             self.config = config
@@ -270,15 +287,16 @@ class Simulation:
         elif action == "step":
             self.playing = False
             self.error = None
-            self._advance_by(self.settings.speed * BASE_RATE / 30.0, None)
+            self.advance_time(self.settings.speed * BASE_RATE / 30.0)
 
     def _save(self) -> None:
         st = self.stepper
         self.history.append((st.t, st.strain, st.stats.steps, st.y.copy()))
         self._next_save = st.t + self.save_every
 
-    def _advance_by(self, sim_dt: float, max_wall: float | None) -> bool:
-        """Advance by ``sim_dt``, saving frames on the way; False if out of wall time."""
+    def advance_time(self, sim_dt: float, max_wall: float | None = None) -> bool:
+        """Advance by ``sim_dt``, saving frames on the way; False if out of wall time
+        or stopped by a ``SimulationError`` (then ``error`` is set and the run paused)."""
         st = self.stepper
         t_target = st.t + sim_dt
         start = time.perf_counter()
@@ -315,7 +333,7 @@ class Simulation:
             return AdvanceReport(0.0, 0.0, True, 0.0)
         requested = self.settings.speed * BASE_RATE * wall_dt
         t0, w0 = self.stepper.t, time.perf_counter()
-        reached = self._advance_by(requested, max_wall)
+        reached = self.advance_time(requested, max_wall)
         return AdvanceReport(requested, self.stepper.t - t0, reached,
                              time.perf_counter() - w0)
 

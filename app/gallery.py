@@ -1,0 +1,89 @@
+"""Regenerate the gallery: standalone HTML recordings of the paper's five flexible classes.
+
+    python -m app.gallery --out static/gallery
+
+Each recording runs the preset for ``--periods`` rigid Jeffery periods with the
+display integrator and keeps the last two periods at about 33 frames per period, so a
+page is under a megabyte and plays from ``file://`` without Python.
+"""
+
+from __future__ import annotations
+
+import argparse
+import html
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fibersim.integrators import SimulationError
+
+from .export import atomic_write_bytes
+from .presets import GALLERY_PRESETS, PRESETS
+from .recording import record_html
+from .sim import FRAMES_PER_PERIOD as FRAMES_PER_PAGE_PERIOD_SOURCE
+from .sim import Simulation
+
+FRAMES_PER_PERIOD = 34
+RECORDED_PERIODS = 2.0
+SECONDS_PER_PERIOD = 6.0
+
+
+def record_preset(name: str, periods: float = 3.0) -> tuple[str, dict[str, float]]:
+    """Run preset ``name`` for ``periods`` rigid periods; the HTML of its last two periods.
+
+    Uses the app's own ``Simulation`` (display integrator, step cap, guards), so a
+    gallery page shows exactly what the live app shows.
+    """
+    if name not in PRESETS:
+        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {name!r}")
+    if not RECORDED_PERIODS <= periods <= 50:
+        raise ValueError(f"periods must be in [{RECORDED_PERIODS:g}, 50], got {periods!r}")
+    settings = PRESETS[name]
+    start = time.perf_counter()
+    sim = Simulation(settings)
+    period = sim.config.rigid_period_time()
+    if not sim.advance_time(periods * period):
+        raise SimulationError(f"preset {name!r}: {sim.error}")
+    _, frames, _, _, _ = sim.snapshot_history()
+    keep = [f for f in frames if f[0] >= frames[-1][0] - RECORDED_PERIODS * period]
+    keep = keep[::max(1, round(FRAMES_PER_PAGE_PERIOD_SOURCE / FRAMES_PER_PERIOD))]
+    page = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
+                       SECONDS_PER_PERIOD / period)
+    return page, {"frames": float(len(keep)), "wall_time_s": time.perf_counter() - start}
+
+
+def index_page(entries: list[tuple[str, str]]) -> str:
+    items = "".join(f'<li><a href="{html.escape(f)}">{html.escape(n)}</a></li>'
+                    for f, n in entries)
+    return ("<!doctype html><meta charset='utf-8'><title>fibersim gallery</title>"
+            "<h1>Classes of motion of a flexible fiber in shear flow</h1>"
+            "<p>Standalone recordings (Skjetne, Ross &amp; Klingenberg 1997, N = 15, "
+            "kappas 0.1, k_t*/k_b* = 2/3): the last two rigid periods of each run. "
+            "Open a page and press play; no Python needed.</p>"
+            f"<ul>{items}</ul>")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m app.gallery", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=Path("static/gallery"),
+                        help="output folder (default static/gallery)")
+    parser.add_argument("--periods", type=float, default=3.0,
+                        help="rigid periods simulated per class (default 3)")
+    args = parser.parse_args(argv)
+    entries = []
+    for stem, name in GALLERY_PRESETS.items():
+        start = time.perf_counter()
+        page, info = record_preset(name, args.periods)
+        path = args.out / f"{stem}.html"
+        atomic_write_bytes(path, page.encode("utf-8"))
+        entries.append((path.name, name))
+        print(f"{path}: {int(info['frames'])} frames, {len(page) / 1e6:.2f} MB, "
+              f"{time.perf_counter() - start:.1f} s", flush=True)
+    atomic_write_bytes(args.out / "index.html", index_page(entries).encode("utf-8"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
