@@ -421,38 +421,37 @@ def _rotate_quat(q, rv):
 
 
 @njit(cache=True)
-def elastic_stiffness(y, k, delta=1e-6):
-    """``K[i, j] = d T_i / d alpha_j`` (3x3 blocks, ``|i - j| <= 1``) by central differences.
+def elastic_stiffness(y, k, delta=1e-7):
+    """``K[i, j] = d T_i / d alpha_j`` (3x3 blocks, ``|i - j| <= 1``) by forward differences.
 
     ``alpha_j`` is a small world-frame rotation of bead ``j``. Beads three apart
-    never share a joint, so one perturbation moves every third bead (9 colours x
-    2 signs = 18 torque evaluations, ``O(N)``). Returns ``(N, 3, 3, 3)``: block
+    never share a joint, so one perturbation moves every third bead: 9 perturbed
+    torque evaluations plus the unperturbed one, ``O(N)``. The matrix only enters
+    the linearly implicit step (a W-method), so the ~1e-7 relative error of a
+    forward difference costs nothing in accuracy. Returns ``(N, 3, 3, 3)``: block
     ``K[i, i + d - 1]`` stored at ``[i, d]``.
     """
     n = k[0]
     q0 = _normalized_quats(y, n)
+    e0, u0 = _axes(q0)
+    t0 = _elastic_torques(q0, e0, u0, k[3], k[4], k[5], k[6], k[7])
     out = np.zeros((n, 3, 3, 3))
     qp = q0.copy()
+    rv = np.zeros(3)
     for colour in range(3):
         for ax in range(3):
-            rv = np.zeros(3)
-            tp = np.zeros((n, 3))
-            for sign in (1.0, -1.0):
-                rv[ax] = sign * delta
-                for j in range(colour, n, 3):
-                    qp[j] = _rotate_quat(q0[j], rv)
-                e, u = _axes(qp)
-                t = _elastic_torques(qp, e, u, k[3], k[4], k[5], k[6], k[7])
-                if sign > 0:
-                    tp = t
-                else:
-                    for j in range(colour, n, 3):
-                        for i in range(max(j - 1, 0), min(j + 2, n)):
-                            d = j - i + 1
-                            for c in range(3):
-                                out[i, d, c, ax] = (tp[i, c] - t[i, c]) / (2.0 * delta)
-                for j in range(colour, n, 3):
-                    qp[j] = q0[j]
+            rv[:] = 0.0
+            rv[ax] = delta
+            for j in range(colour, n, 3):
+                qp[j] = _rotate_quat(q0[j], rv)
+            e, u = _axes(qp)
+            t = _elastic_torques(qp, e, u, k[3], k[4], k[5], k[6], k[7])
+            for j in range(colour, n, 3):
+                for i in range(max(j - 1, 0), min(j + 2, n)):
+                    d = j - i + 1
+                    for c in range(3):
+                        out[i, d, c, ax] = (t[i, c] - t0[i, c]) / delta
+                qp[j] = q0[j]
     return out
 
 
@@ -460,8 +459,8 @@ def elastic_stiffness(y, k, delta=1e-6):
 def _band_lu_solve(a, b, kl, ku):
     """Solve a banded system without pivoting, in place; ``a[i, j - i + kl]``.
 
-    Safe here: the unknowns are ordered so every pivot is a positive (bead) or
-    negative definite (joint) Schur complement (docs/INTEGRATORS.md).
+    Safe here: the unknowns are ordered (w_k, X_k) bead by bead, so every pivot
+    block is a positive definite Schur complement (docs/INTEGRATORS.md).
     """
     n = b.shape[0]
     for p in range(n):
@@ -485,17 +484,18 @@ def _band_lu_solve(a, b, kl, ku):
 def implicit_velocities(y, k, stiffness, h):
     """Velocities from the balance with the elastic torque taken at the end of a step.
 
-    Solves ``Zr (Omega - w) + T_el + h K w + T_c = 0`` (linearised elastic torque
-    after a rotation ``h w``) together with the translational balance and the
-    joints, as one banded system ordered ``(v_k, w_k, X_k)`` per bead
-    (bandwidth 11, ``O(N)``). ``h = 0`` gives ``velocities``.
+    Solves ``Zr (Omega - w) + T_el + h K w + T_c = 0`` (the elastic torque
+    linearised after a rotation ``h w``) together with the translational balance
+    and the joints. The bead velocities are eliminated first,
+    ``v_k = U_k + M_t,k (F_k + X_{k-1} - X_k)``, which leaves one banded system in
+    ``(w_k, X_k)`` per bead, bandwidth 8, ``O(N)``. ``h = 0`` gives ``velocities``.
     """
     q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
     n = e.shape[0]
     ball, socket = k[1], k[2]
-    size = 9 * n - 3
-    kl = 11
-    ku = 11
+    size = 6 * n - 3
+    kl = 8
+    ku = 8
     a = np.zeros((size, kl + ku + 1))
     b = np.zeros(size)
     ex = np.zeros((n, 3, 3))
@@ -507,14 +507,10 @@ def implicit_velocities(y, k, stiffness, h):
         ex[i, 2, 0] = -e[i, 1]
         ex[i, 2, 1] = e[i, 0]
     for i in range(n):
-        iv, iw, ix = 9 * i, 9 * i + 3, 9 * i + 6
+        iw, ix = 6 * i, 6 * i + 3
+        # rotation of bead i: Zr w - h K w + b [e] X_i + c [e] X_{i-1} = Zr free_w
         for c in range(3):
-            rt = 1.0 / mob_t[i, c]
             rr = 1.0 / mob_r[i, c]
-            # translation: Zt v + X_i - X_{i-1} = Zt U + F = Zt free_v
-            a[iv + c, kl] = rt
-            b[iv + c] = rt * free_v[i, c]
-            # rotation: Zr w - h K w + b [e] X_i + c [e] X_{i-1} = Zr free_w
             a[iw + c, kl] = rr
             b[iw + c] = rr * free_w[i, c]
         if h != 0.0:
@@ -524,38 +520,40 @@ def implicit_velocities(y, k, stiffness, h):
                     continue
                 for r in range(3):
                     for c in range(3):
-                        col = 9 * jb + 3 + c
-                        a[iw + r, col - (iw + r) + kl] -= h * stiffness[i, d, r, c]
-        if i < n - 1:
+                        a[iw + r, 6 * jb + c - (iw + r) + kl] -= h * stiffness[i, d, r, c]
+        for r in range(3):
             for c in range(3):
-                a[iv + c, ix + c - (iv + c) + kl] += 1.0
-                for r in range(3):
+                if i < n - 1:
                     a[iw + r, ix + c - (iw + r) + kl] += ball * ex[i, r, c]
-        if i > 0:
-            for c in range(3):
-                jx = 9 * (i - 1) + 6 + c
-                a[iv + c, jx - (iv + c) + kl] -= 1.0
-                for r in range(3):
-                    a[iw + r, jx - (iw + r) + kl] += socket * ex[i, r, c]
+                if i > 0:
+                    a[iw + r, 6 * (i - 1) + 3 + c - (iw + r) + kl] += socket * ex[i, r, c]
         if i < n - 1:
-            # joint i: v_{i+1} - v_i + b [e_i] w_i + c [e_{i+1}] w_{i+1} = 0
+            # joint i with v eliminated:
+            # (Mt_{i+1} + Mt_i) X_i - Mt_{i+1} X_{i+1} - Mt_i X_{i-1}
+            #     + b [e_i] w_i + c [e_{i+1}] w_{i+1} = free_v_i - free_v_{i+1}
             for r in range(3):
                 row = ix + r
-                a[row, iv + r - row + kl] -= 1.0
-                a[row, 9 * (i + 1) + r - row + kl] += 1.0
+                a[row, kl] = mob_t[i + 1, r] + mob_t[i, r]
+                if i < n - 2:
+                    a[row, 6 * (i + 1) + 3 + r - row + kl] = -mob_t[i + 1, r]
+                if i > 0:
+                    a[row, 6 * (i - 1) + 3 + r - row + kl] = -mob_t[i, r]
+                b[row] = free_v[i, r] - free_v[i + 1, r]
                 for c in range(3):
                     a[row, iw + c - row + kl] += ball * ex[i, r, c]
-                    a[row, 9 * (i + 1) + 3 + c - row + kl] += socket * ex[i + 1, r, c]
+                    a[row, 6 * (i + 1) + c - row + kl] += socket * ex[i + 1, r, c]
     sol = _band_lu_solve(a, b, kl, ku)
-    v = np.empty((n, 3))
     w = np.empty((n, 3))
-    for i in range(n):
-        for c in range(3):
-            v[i, c] = sol[9 * i + c]
-            w[i, c] = sol[9 * i + 3 + c]
     vcm = np.zeros(3)
     for i in range(n):
-        vcm += v[i]
+        for c in range(3):
+            w[i, c] = sol[6 * i + c]
+            vi = free_v[i, c]
+            if i < n - 1:
+                vi -= mob_t[i, c] * sol[6 * i + 3 + c]
+            if i > 0:
+                vi += mob_t[i, c] * sol[6 * (i - 1) + 3 + c]
+            vcm[c] += vi
     return vcm / n, w, q
 
 

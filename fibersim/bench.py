@@ -1,0 +1,530 @@
+"""``fibersim bench``: speed against accuracy, measured (docs/INTEGRATORS.md).
+
+Produces, in ``--out DIR``:
+
+1. ``work_precision.csv`` / ``.png``: error against wall time and against
+   right-hand-side evaluations for every integrator (and scipy's BDF with a
+   finite-difference Jacobian as the generic baseline) on three cases:
+   ``stiff`` (N = 15, k_b* = 2500, C = inf; relative error of one period),
+   ``planar`` (k_b* = 20, C = inf; max bead-position error after one rigid period),
+   ``flexible3d`` (k_b* = 10, C0 = 0.5; rock-angle error in degrees at the last
+   XZ crossing within three periods). Errors are against a tight reference run
+   (seulex3, rtol 1e-10) of the same case.
+2. ``stability.csv`` / ``.png``: the largest stable fixed step of each explicit
+   method against k_b* and N, found by bisection, beside the linear estimate
+   ``beta / |lambda_max|`` from the Jacobian's spectrum.
+3. ``scaling.csv`` / ``.png``: cost of a right-hand side, of a stiff step and of a
+   period against N (15 to 200) with fitted exponents.
+4. ``summary.md``: the tables printed on stdout, with the machine.
+
+Timings are medians of repeats for runs shorter than a second (single runs
+otherwise), all in one process on one machine, so ratios are comparable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+CASES = ("stiff", "planar", "flexible3d")
+EXPLICIT = ("euler", "rk4")
+
+
+# --- cases ---------------------------------------------------------------------------
+def case_config(case: str, **run_kwargs):
+    """RunConfig of one benchmark case (method settings from ``run_kwargs``)."""
+    from .params import FiberParams, ModelParams
+    from .simulate import RunConfig
+
+    if case == "stiff":
+        fiber, c0, periods = FiberParams(beads=15, bending_stiffness=2500.0), math.inf, 1.6
+    elif case == "planar":
+        fiber, c0, periods = FiberParams(beads=15, bending_stiffness=20.0), math.inf, 1.0
+    elif case == "flexible3d":
+        fiber, c0, periods = FiberParams(beads=15, bending_stiffness=10.0), 0.5, 3.0
+    else:
+        raise ValueError(f"case must be one of {CASES}, got {case!r}")
+    kwargs = {"save_every": 1e9, "check_stability": False, **run_kwargs}
+    return RunConfig(model=ModelParams(fiber=fiber), orbit_constant=c0, periods=periods,
+                     **kwargs)
+
+
+def _crossings_after_start(strains: np.ndarray, times: np.ndarray) -> np.ndarray:
+    return strains[times > 1.0]
+
+
+@dataclass
+class Measurement:
+    """What one run of a case delivers: the quantity compared and the work it took."""
+
+    quantity: Any
+    wall: float
+    nfev: int
+    steps: int
+    status: str
+
+
+def _quantity(case: str, strains: np.ndarray, times: np.ndarray, rock: np.ndarray,
+              positions_end: np.ndarray) -> Any:
+    if case == "stiff":
+        s = _crossings_after_start(strains, times)
+        return float(s[2] - s[0]) if s.size >= 3 else math.nan
+    if case == "planar":
+        return positions_end
+    return rock  # flexible3d: rock angles at every crossing (degrees)
+
+
+def measure_fibersim(case: str, method: str, repeats: int = 3, **settings) -> Measurement:
+    """Run a case with one of fibersim's integrators."""
+    from .simulate import run
+
+    cfg = case_config(case, method=method, **settings)
+    walls, res = [], None
+    for _ in range(repeats):
+        res = run(cfg)
+        walls.append(res.wall_time)
+        if res.wall_time > 1.0 or res.status != "ok":
+            break
+    q = _quantity(case, res.orbit.crossing_strains, res.orbit.crossing_times,
+                  np.degrees(res.orbit.rock_angles), res.positions[-1])
+    return Measurement(q, statistics.median(walls), res.counters["nfev"],
+                       res.counters["steps"], res.status)
+
+
+def measure_scipy(case: str, method: str = "BDF", rtol: float = 1e-6, backend: str = "numpy",
+                  repeats: int = 1) -> Measurement:
+    """scipy.integrate.solve_ivp (finite-difference Jacobian) on fibersim's right-hand side."""
+    from scipy.integrate import solve_ivp
+
+    from .analysis import rock_angle
+    from .model import FiberModel
+
+    cfg = case_config(case)
+    model = FiberModel(cfg.model, backend=backend)
+    y0 = cfg.initial_state()
+    t_end = cfg.duration()
+    rhs = model.rhs if backend == "numba" else (lambda t, y: model.rhs_numpy(y))
+
+    def crossing(t, y):
+        return model.end_to_end(y)[1]
+
+    walls = []
+    for _ in range(repeats):
+        model.nfev = 0
+        start = time.perf_counter()
+        sol = solve_ivp(rhs, (0.0, t_end), y0, method=method, rtol=rtol, atol=rtol * 1e-2,
+                        events=crossing, dense_output=False)
+        walls.append(time.perf_counter() - start)
+    ev_t = sol.t_events[0]
+    ev_y = sol.y_events[0]
+    rock = np.array([math.degrees(float(rock_angle(model.end_to_end(yy)))) for yy in ev_y])
+    # the start lies on the XZ plane (a crossing at t = 0 that event location may miss)
+    if ev_t.size == 0 or ev_t[0] > 1.0:
+        ev_t = np.concatenate([[0.0], ev_t])
+        rock = np.concatenate([[math.degrees(float(rock_angle(model.end_to_end(y0))))], rock])
+    positions_end = model.configuration(sol.y[:, -1]).positions
+    q = _quantity(case, ev_t, ev_t, rock, positions_end)
+    return Measurement(q, statistics.median(walls), int(sol.nfev + sol.njev * y0.size),
+                       int(sol.t.size - 1), "ok" if sol.success else "failed")
+
+
+def error_of(case: str, value: Any, reference: Any) -> float:
+    """Scalar error of a case's quantity against the reference."""
+    if case == "stiff":
+        return abs(value - reference) / reference if math.isfinite(value) else math.nan
+    if case == "planar":
+        return float(np.max(np.linalg.norm(value - reference, axis=-1)))
+    k = min(len(value), len(reference)) - 1
+    if k < len(reference) - 2:  # missed crossings: the run is wrong
+        return math.nan
+    return abs(float(value[k]) - float(reference[k]))
+
+
+# --- 1. work-precision ---------------------------------------------------------------
+def explicit_limit(case: str, method: str) -> float:
+    from .integrators import get_integrator
+    from .model import FiberModel
+    from .stability import stable_step_estimate
+
+    cfg = case_config(case)
+    return stable_step_estimate(FiberModel(cfg.model), cfg.initial_state(),
+                                get_integrator(method).stability_bound)
+
+
+def work_precision(quick: bool = False, log=print) -> list[dict[str, Any]]:
+    rows: list[dict[str, Any]] = []
+    for case in CASES:
+        ref = measure_fibersim(case, "seulex3", repeats=1, rtol=1e-10, atol=1e-12)
+        log(f"[work-precision] {case}: reference done ({ref.wall:.2f} s)")
+        plans: list[tuple[str, dict[str, Any]]] = []
+        tols_adaptive = [1e-3, 1e-5] if quick else [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
+        for method in ("seulex3", "seulex2", "dopri5"):
+            tols = tols_adaptive if method != "seulex2" else tols_adaptive[:4]
+            plans += [(method, {"rtol": r, "atol": r * 1e-2}) for r in tols]
+        for method in EXPLICIT:
+            limit = explicit_limit(case, method)
+            fractions = [0.9] if (quick or case == "stiff") else [0.9, 0.3, 0.1]
+            if method == "euler" and case == "stiff" and quick:
+                fractions = []
+            if method == "rk4" and case == "stiff" and not quick:
+                fractions = [0.9, 0.3]
+            plans += [(method, {"dt": f * limit}) for f in fractions]
+        for method, settings in plans:
+            m = measure_fibersim(case, method, **settings)
+            rows.append(_row(case, method, settings, m, error_of(case, m.quantity,
+                                                                 ref.quantity)))
+            log(f"[work-precision] {case} {method} {settings}: error "
+                f"{rows[-1]['error']:.3g}, {m.wall:.3g} s")
+        baselines = [("scipy-bdf (numpy rhs)", "numpy", r) for r in
+                     ([1e-5] if quick else [1e-4, 1e-5, 1e-6])]
+        baselines += [("scipy-bdf (compiled rhs)", "numba", r) for r in
+                      ([] if quick else [1e-4, 1e-6])]
+        for label, backend, rtol in baselines:
+            m = measure_scipy(case, "BDF", rtol=rtol, backend=backend)
+            rows.append(_row(case, label, {"rtol": rtol}, m,
+                             error_of(case, m.quantity, ref.quantity)))
+            log(f"[work-precision] {case} {label} rtol={rtol}: error {rows[-1]['error']:.3g},"
+                f" {m.wall:.3g} s")
+    return rows
+
+
+def _row(case, method, settings, m: Measurement, error: float) -> dict[str, Any]:
+    cfg = case_config(case)
+    return {"case": case, "method": method, "rtol": settings.get("rtol", ""),
+            "dt": settings.get("dt", ""), "error": error, "wall_s": m.wall,
+            "wall_per_period_s": m.wall / cfg.periods, "nfev": m.nfev, "steps": m.steps,
+            "status": m.status}
+
+
+def cheapest_at(rows, case: str, target: float) -> dict[str, dict[str, Any]]:
+    """For each method, the cheapest run of ``case`` with error <= target."""
+    best: dict[str, dict[str, Any]] = {}
+    for r in rows:
+        if r["case"] != case or not (r["error"] <= target) or r["status"] != "ok":
+            continue
+        if r["method"] not in best or r["wall_s"] < best[r["method"]]["wall_s"]:
+            best[r["method"]] = r
+    return best
+
+
+# --- 2. stability map ----------------------------------------------------------------
+def _is_stable(method: str, beads: int, kb: float, dt: float, steps: int = 2000) -> bool:
+    from . import initial
+    from .integrators import make_integrator
+    from .model import FiberModel
+    from .params import FiberParams, FlowParams, ModelParams
+
+    fiber = FiberParams(beads=beads, bending_stiffness=kb)
+    model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="none")))
+    y = _perturbed(fiber, initial)
+    e0 = model.energy(y)
+    integ = make_integrator(method, model, dt=dt)
+    for i in range(steps):
+        y = integ.fixed_step(i * dt, y, dt)
+        if not np.all(np.isfinite(y)):
+            return False
+    return model.energy(y) <= e0
+
+
+def _perturbed(fiber, initial):
+    rng = np.random.default_rng(7)
+    from .geometry import quat_from_axis_angle, quat_multiply
+    y = initial.straight(fiber, np.array([1.0, 0.0, 0.0]))
+    q = y[3:].reshape(-1, 4)
+    for i in range(q.shape[0]):
+        q[i] = quat_multiply(quat_from_axis_angle(rng.standard_normal(3), 1e-3), q[i])
+    return np.concatenate([y[:3], q.reshape(-1)])
+
+
+def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
+    from . import initial
+    from .integrators import get_integrator
+    from .model import FiberModel
+    from .params import FiberParams, FlowParams, ModelParams
+    from .stability import stable_step_estimate
+
+    kbs = [10.0, 100.0, 2500.0] if quick else [10.0, 30.0, 100.0, 300.0, 1000.0, 2500.0]
+    beads_list = [15] if quick else [5, 15, 50]
+    rows = []
+    for method in EXPLICIT:
+        bound = get_integrator(method).stability_bound
+        for beads in beads_list:
+            for kb in kbs:
+                fiber = FiberParams(beads=beads, bending_stiffness=kb)
+                model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="none")))
+                estimate = stable_step_estimate(model, _perturbed(fiber, initial), bound)
+                lo, hi = 0.25 * estimate, 4.0 * estimate
+                if not _is_stable(method, beads, kb, lo):
+                    lo = hi = math.nan
+                iterations = 6 if quick else 9
+                for _ in range(iterations if math.isfinite(lo) else 0):
+                    mid = math.sqrt(lo * hi)
+                    if _is_stable(method, beads, kb, mid):
+                        lo = mid
+                    else:
+                        hi = mid
+                rows.append({"method": method, "beads": beads, "bending_stiffness": kb,
+                             "dt_stable_measured": lo, "dt_unstable_measured": hi,
+                             "dt_linear_estimate": estimate,
+                             "measured_over_estimate": lo / estimate})
+                log(f"[stability] {method} N={beads} k_b={kb:g}: measured {lo:.4g} "
+                    f"(estimate {estimate:.4g})")
+    return rows
+
+
+# --- 3. scaling ------------------------------------------------------------------------
+def _time_call(func, min_time: float = 0.2) -> float:
+    """Median seconds per call over batches lasting at least ``min_time``."""
+    func()
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < min_time / 5:
+        func()
+        count += 1
+    per_batch = max(1, count)
+    samples = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(per_batch):
+            func()
+        samples.append((time.perf_counter() - t0) / per_batch)
+    return statistics.median(samples)
+
+
+def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
+    from . import initial, jeffery
+    from .integrators import make_integrator
+    from .model import FiberModel
+    from .params import FiberParams, ModelParams
+    from .simulate import RunConfig, run
+
+    beads_list = [15, 50, 200] if quick else [15, 30, 50, 100, 200]
+    rows = []
+    for beads in beads_list:
+        fiber = FiberParams(beads=beads, bending_stiffness=2500.0)
+        model = FiberModel(ModelParams(fiber=fiber))
+        ref_model = FiberModel(ModelParams(fiber=fiber), backend="numpy")
+        y = initial.arc(fiber, 0.01, 0.005)
+        integ = make_integrator("seulex3", model, dt=0.1, rtol=1e-4, atol=1e-6)
+        # the lambdas run right here, inside this iteration (B023 does not apply)
+        rhs_fast = _time_call(lambda: model.rhs(0.0, y))  # noqa: B023
+        rhs_numpy = _time_call(lambda: ref_model.rhs_numpy(y))  # noqa: B023
+        step = _time_call(lambda: integ.fixed_step(0.0, y, 0.1))  # noqa: B023
+        period_time = jeffery.period(initial.rigid_equivalent_aspect_ratio(fiber))
+        fraction = 0.25 if beads > 50 else 1.0
+        cfg = RunConfig(model=ModelParams(fiber=fiber), periods=fraction, method="seulex3",
+                        rtol=1e-4, atol=1e-6, save_every=1e9)
+        res = run(cfg, model=model)
+        rows.append({"beads": beads, "rhs_compiled_s": rhs_fast, "rhs_numpy_s": rhs_numpy,
+                     "seulex3_step_s": step, "period_s": res.wall_time / fraction,
+                     "steps_per_period": res.counters["steps"] / fraction,
+                     "rigid_period": period_time})
+        log(f"[scaling] N={beads}: rhs {rhs_fast * 1e6:.1f} us (numpy {rhs_numpy * 1e6:.0f} us),"
+            f" step {step * 1e6:.0f} us, period {res.wall_time / fraction:.3g} s")
+    return rows
+
+
+def fitted_exponent(ns, values) -> float:
+    return float(np.polyfit(np.log(ns), np.log(values), 1)[0])
+
+
+# --- output ----------------------------------------------------------------------------
+def _write_csv(path: str, rows: list[dict[str, Any]]) -> None:
+    if not rows:
+        return
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def _save_fig(fig, path: str) -> None:
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    os.replace(tmp, path)
+
+
+def plot_work_precision(rows, path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    labels = {"stiff": "stiff N=15, k_b*=2500, C=inf: period rel. error",
+              "planar": "planar k_b*=20, C=inf: bead position error",
+              "flexible3d": "3-D k_b*=10, C0=0.5: rock angle error (deg)"}
+    methods = sorted({r["method"] for r in rows})
+    markers = dict(zip(methods, "osD^v<>p*h"))
+    for col, case in enumerate(CASES):
+        for method in methods:
+            pts = sorted((r["wall_s"], r["nfev"], r["error"]) for r in rows
+                         if r["case"] == case and r["method"] == method
+                         and r["error"] == r["error"] and r["error"] > 0)
+            if not pts:
+                continue
+            w, n, e = zip(*pts)
+            axes[0, col].loglog(w, e, marker=markers[method], label=method)
+            axes[1, col].loglog(n, e, marker=markers[method], label=method)
+        axes[0, col].set_title(labels[case], fontsize=10)
+        axes[0, col].set_xlabel("wall time (s)")
+        axes[1, col].set_xlabel("right-hand-side evaluations")
+        for row in (0, 1):
+            axes[row, col].set_ylabel("error")
+            axes[row, col].grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"fibersim work-precision ({platform.processor() or platform.machine()}, "
+                 f"{os.cpu_count()} cores)")
+    _save_fig(fig, path)
+    plt.close(fig)
+
+
+def plot_stability(rows, path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for method, color in zip(EXPLICIT, ("C0", "C3")):
+        for beads, marker in zip(sorted({r["beads"] for r in rows}), "os^"):
+            pts = sorted((r["bending_stiffness"], r["dt_stable_measured"],
+                          r["dt_linear_estimate"]) for r in rows
+                         if r["method"] == method and r["beads"] == beads)
+            kb, meas, est = zip(*pts)
+            ax.loglog(kb, meas, marker=marker, color=color, ls="none",
+                      label=f"{method} N={beads} measured")
+            ax.loglog(kb, est, color=color, alpha=0.5, lw=1)
+    ax.set_xlabel("bending stiffness k_b*")
+    ax.set_ylabel("largest stable fixed step")
+    ax.set_title("Explicit stability limits (lines: beta / |lambda_max|)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    _save_fig(fig, path)
+    plt.close(fig)
+
+
+def plot_scaling(rows, path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ns = [r["beads"] for r in rows]
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for key, label in (("rhs_compiled_s", "rhs (compiled)"), ("rhs_numpy_s", "rhs (numpy)"),
+                       ("seulex3_step_s", "seulex3 step"), ("period_s", "period (k_b*=2500)")):
+        vals = [r[key] for r in rows]
+        ax.loglog(ns, vals, marker="o", label=f"{label}: N^{fitted_exponent(ns, vals):.2f}")
+    ax.set_xlabel("beads N")
+    ax.set_ylabel("seconds")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    _save_fig(fig, path)
+    plt.close(fig)
+
+
+def machine_line() -> str:
+    return (f"{platform.node()} {platform.machine()} {platform.processor() or ''} "
+            f"{os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"numpy {np.__version__}").strip()
+
+
+def summary_tables(wp, stab, scal) -> str:
+    lines = [f"Machine: {machine_line()}", ""]
+    if wp:
+        lines += ["## Stiff standard fiber (N=15, k_b*=2500, C=inf): cheapest run with period "
+                  "error <= 1e-4", "", "| method | setting | error | wall per period (s) | "
+                  "rhs evals | steps |", "|---|---|---|---|---|---|"]
+        best = cheapest_at(wp, "stiff", 1e-4)
+        for method, r in sorted(best.items(), key=lambda kv: kv[1]["wall_s"]):
+            setting = f"rtol {r['rtol']:g}" if r["rtol"] != "" else f"dt {r['dt']:.3g}"
+            lines.append(f"| {method} | {setting} | {r['error']:.2g} | "
+                         f"{r['wall_per_period_s']:.4g} | {r['nfev']} | {r['steps']} |")
+        if "seulex3" in best:
+            for other in ("scipy-bdf (numpy rhs)", "euler", "rk4", "dopri5"):
+                if other in best:
+                    ratio = best[other]["wall_s"] / best["seulex3"]["wall_s"]
+                    lines.append(f"\nseulex3 is {ratio:.0f}x faster than {other} at period "
+                                 "error <= 1e-4.")
+        lines += ["", "## Flexible planar (k_b*=20, C=inf): cheapest run with position error "
+                  "<= 1e-3", "", "| method | setting | error | wall per period (s) |",
+                  "|---|---|---|---|"]
+        for method, r in sorted(cheapest_at(wp, "planar", 1e-3).items(),
+                                key=lambda kv: kv[1]["wall_s"]):
+            setting = f"rtol {r['rtol']:g}" if r["rtol"] != "" else f"dt {r['dt']:.3g}"
+            lines.append(f"| {method} | {setting} | {r['error']:.2g} | "
+                         f"{r['wall_per_period_s']:.4g} |")
+    if stab:
+        lines += ["", "## Stability limits of explicit fixed steps", "",
+                  "| method | N | k_b* | measured | linear estimate | ratio |",
+                  "|---|---|---|---|---|---|"]
+        for r in stab:
+            lines.append(f"| {r['method']} | {r['beads']} | {r['bending_stiffness']:g} | "
+                         f"{r['dt_stable_measured']:.4g} | {r['dt_linear_estimate']:.4g} | "
+                         f"{r['measured_over_estimate']:.3f} |")
+    if scal:
+        ns = [r["beads"] for r in scal]
+        lines += ["", "## Cost against N", "", "| N | rhs compiled (us) | rhs numpy (us) | "
+                  "seulex3 step (us) | one stiff period (s) |", "|---|---|---|---|---|"]
+        for r in scal:
+            lines.append(f"| {r['beads']} | {r['rhs_compiled_s'] * 1e6:.1f} | "
+                         f"{r['rhs_numpy_s'] * 1e6:.0f} | {r['seulex3_step_s'] * 1e6:.0f} | "
+                         f"{r['period_s']:.3g} |")
+        lines.append("")
+        for key in ("rhs_compiled_s", "rhs_numpy_s", "seulex3_step_s", "period_s"):
+            lines.append(f"fitted exponent of {key} in N: "
+                         f"{fitted_exponent(ns, [r[key] for r in scal]):.2f}")
+    return "\n".join(lines) + "\n"
+
+
+def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str:
+    os.makedirs(out, exist_ok=True)
+    wp = stab = scal = []
+    if "work-precision" in parts:
+        wp = work_precision(quick, log)
+        _write_csv(os.path.join(out, "work_precision.csv"), wp)
+        plot_work_precision(wp, os.path.join(out, "work_precision.png"))
+    if "stability" in parts:
+        stab = stability_map(quick, log)
+        _write_csv(os.path.join(out, "stability.csv"), stab)
+        plot_stability(stab, os.path.join(out, "stability.png"))
+    if "scaling" in parts:
+        scal = scaling(quick, log)
+        _write_csv(os.path.join(out, "scaling.csv"), scal)
+        plot_scaling(scal, os.path.join(out, "scaling.png"))
+    text = summary_tables(wp, stab, scal)
+    tmp = os.path.join(out, "summary.md.tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, os.path.join(out, "summary.md"))
+    return text
+
+
+PARTS = ("work-precision", "stability", "scaling")
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    parts = args.only or list(PARTS)
+    text = run_bench(args.out, parts, quick=args.quick,
+                     log=lambda msg: print(msg, file=sys.stderr, flush=True))
+    print(text)
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="speed against accuracy: work-precision, stability, "
+                                      "scaling charts")
+    p.add_argument("--out", default="bench-out", help="output folder (bench-out)")
+    p.add_argument("--quick", action="store_true", help="fewer points (a few minutes)")
+    p.add_argument("--only", action="append", choices=PARTS,
+                   help="run only this part (repeatable)")
+    p.set_defaults(func=cmd_bench)
