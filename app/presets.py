@@ -73,6 +73,16 @@ class AppSettings:
     speed: float = 1.0
 
     def __post_init__(self) -> None:
+        for name in ("bending_stiffness", "twist_ratio", "orbit_constant", "wall_distance",
+                     "wall_shift"):
+            value = getattr(self, name)
+            try:  # text from the GUI ("inf", "0.5") is accepted; ranges are checked below
+                number = float(value.strip() if isinstance(value, str) else value)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a number, got {value!r}") from None
+            object.__setattr__(self, name, number)
+        if not isinstance(self.wall, bool):
+            raise ValueError(f"wall must be True or False, got {self.wall!r}")
         if self.flow not in FLOW_KINDS:
             raise ValueError(f"flow must be one of {FLOW_KINDS}, got {self.flow!r}")
         if not isinstance(self.beads, int) or not 2 <= self.beads <= 200:

@@ -112,10 +112,12 @@ class FiberApp:
         self.real_time_factor = 0.0
         self.keeping_up = True
         self.sim_cpu_seconds = 0.0
+        self.loop_errors = 0
         self._shown_playing: bool | None = None
         self._shown_version = -1
         self._shown_settings_version = -1
         self._shown_crossings = -1
+        self._shown_status: tuple = ()
         self._frame_counter = 0
         self.last_projection_html = ""
         self.show_projections = True
@@ -251,12 +253,12 @@ class FiberApp:
         self.c0_text.value = _c0_str(slider_to_c0(u))
 
     def _on_c0_text(self) -> None:
+        text = self.c0_text.value
+        self.sim.submit(orbit_constant=text)  # the simulation validates (and may reject) it
         try:
-            c0 = parse_c0(self.c0_text.value)
-        except ValueError as exc:
-            self.sim.notice = f"change rejected: {exc}"
+            c0 = parse_c0(text)
+        except ValueError:
             return
-        self.sim.submit(orbit_constant=c0)
         u = round(c0_to_slider(c0), 3)
         if abs(self.c0_slider.value - u) > 1e-9:
             self.c0_slider.value = u
@@ -325,7 +327,12 @@ class FiberApp:
             wall_dt = min(start - last, 2.0 * period)
             last = start
             cpu0 = time.thread_time()
-            self.tick(wall_dt, SIM_SHARE_OF_FRAME * period)
+            try:
+                self.tick(wall_dt, SIM_SHARE_OF_FRAME * period)
+            except Exception as exc:  # keep serving; show it, pause, count it (tests: 0)
+                self.loop_errors += 1
+                self.sim.playing = False
+                self.sim.error = f"internal error: {exc!r}"
             self.sim_cpu_seconds += time.thread_time() - cpu0
             sleep = period - (time.perf_counter() - start)
             if sleep > 0:
@@ -391,7 +398,9 @@ class FiberApp:
                     self.projections.content = self.last_projection_html
             self._shown_version = sim.version
             self.frames_sent += 1
-        if force or self._frame_counter % 6 == 0:  # readouts at 5 Hz
+        status = (sim.error, sim.notice, sim.playing, self.keeping_up)
+        if force or status != self._shown_status or self._frame_counter % 6 == 0:
+            self._shown_status = status  # messages at once, numbers at 5 Hz
             self._render_readouts()
 
     def readout_rows(self) -> list[tuple[str, str]]:

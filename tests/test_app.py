@@ -1,0 +1,512 @@
+"""The web app without a browser: controls, presets, threads, memory, exports, shutdown.
+
+A real viser server runs on a free local port; no browser connects. Setting a
+handle's ``.value`` from Python fires its ``on_update`` synchronously (viser
+1.1.1), exactly as a browser change does, so every control is exercised through
+the same callback. ``FiberApp.tick`` runs one display frame of the simulation
+thread by hand, so most tests are deterministic; the thread tests start the real
+simulation thread.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+import tracemalloc
+import types
+from importlib.machinery import ModuleSpec
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import viser
+
+from app import export
+from app.panels import bend_colors, projection_svg
+from app.presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
+from app.server import FiberApp, c0_to_slider, parse_args, round_sig, slider_to_c0
+from app.sim import DISPLAY_DT_MAX, Simulation, display_method
+from fibersim import flows, jeffery
+from fibersim.h5md import read_trajectory
+from fibersim.initial import rigid_equivalent_aspect_ratio
+from fibersim.integrators import SimulationError
+from fibersim.simulate import UnstableError
+
+FRAME = 1.0 / 30.0
+
+
+@pytest.fixture
+def make_app(tmp_path):
+    servers, apps = [], []
+
+    def factory(settings: AppSettings | None = None, **kwargs) -> FiberApp:
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        app = FiberApp(server, settings, export_dir=tmp_path / "exports", **kwargs)
+        servers.append(server)
+        apps.append(app)
+        return app
+
+    yield factory
+    for app in apps:
+        app.stop()
+    for server in servers:
+        server.stop()
+
+
+def run_ticks(app: FiberApp, n: int, wall_dt: float = FRAME) -> None:
+    for _ in range(n):
+        app.tick(wall_dt, None)  # no deadline: deterministic sim time per tick
+
+
+def end_to_end(app: FiberApp) -> np.ndarray:
+    return app.sim.frame().end_to_end
+
+
+# Controls --------------------------------------------------------------------
+
+def test_stiffness_box_and_log_slider_apply_live(make_app) -> None:
+    app = make_app()
+    run_ticks(app, 10)
+    t_before, y_before = app.sim.stepper.t, app.sim.stepper.y.copy()
+    app.kb_number.value = 70.0
+    app.tick(FRAME, None)
+    fiber = app.sim.stepper.model.params.fiber
+    assert np.all(fiber.bending_stiffness == 70.0)
+    # the twist ratio is kept, so k_t follows k_b
+    assert np.allclose(fiber.twisting_stiffness, 70.0 * 2.0 / 3.0, rtol=1e-12)
+    assert app.kb_slider.value == pytest.approx(math.log10(70.0), abs=0.005)
+    # live: the state was kept (no restart), time went on by one frame at x1
+    assert app.sim.restarts == 1
+    assert app.sim.stepper.t == pytest.approx(t_before + BASE_RATE * FRAME, rel=1e-9)
+    assert not np.array_equal(app.sim.stepper.y, y_before)
+    app.kb_slider.value = 2.0  # log10 k_b* = 2
+    app.tick(FRAME, None)
+    assert app.kb_number.value == 100.0
+    assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 100.0)
+
+
+def test_softening_a_stiff_fiber_makes_it_bend(make_app) -> None:
+    """The stiffness change reaches the physics: a floppy fiber bends as it flips."""
+    app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf))
+    run_ticks(app, 150)  # 40 time units: the first flip (period ~80)
+    stiff_bend = float(np.max(app.sim.frame().bead_bend))
+    app.kb_number.value = 10.0
+    bends = []
+    for _ in range(300):  # 80 time units, at least one more flip
+        app.tick(FRAME, None)
+        bends.append(float(np.max(app.sim.frame().bead_bend)))
+    # A rigid chain at k_b* = 2500 bends by ~ (viscous torque)/k_b ~ 1e-3 rad per joint;
+    # at k_b* = 10 the paper's fibers bend visibly (tens of degrees) during a flip.
+    assert stiff_bend < 0.02
+    assert max(bends) > 0.15
+
+
+def test_twist_ratio_and_wall_shift_apply_live(make_app) -> None:
+    app = make_app(AppSettings(wall=True, wall_distance=9.0))
+    run_ticks(app, 3)
+    app.twist.value = 1.5
+    app.wall_shift.value = 0.2
+    app.tick(FRAME, None)
+    params = app.sim.stepper.model.params
+    assert np.allclose(params.fiber.twisting_stiffness, 1.5 * 2500.0, rtol=1e-12)
+    assert params.wall.shift == 0.2
+    assert app.sim.restarts == 1 and app.sim.stepper.t > 0
+
+
+def test_parabolic_flow_applies_live_at_unit_shear_rate(make_app) -> None:
+    app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf))
+    run_ticks(app, 5)
+    app.flow.value = "parabolic"
+    app.tick(FRAME, None)
+    st = app.sim.stepper
+    flow = st.model.params.flow
+    assert flow.kind == "parabolic" and app.sim.restarts == 1
+    # moved to the height where the local shear rate is 1 (the paper's parabolic runs)
+    assert st.y[1] == pytest.approx(-0.5 * flow.channel_height, abs=0.05)
+    assert float(flows.local_shear_rate(flow, st.y[1])) == pytest.approx(1.0, abs=0.01)
+    strain0, t0 = st.strain, st.t
+    run_ticks(app, 30)
+    # strain is the integral of the local rate at the centre: ~ time at rate ~1
+    assert (st.strain - strain0) / (st.t - t0) == pytest.approx(1.0, abs=0.02)
+    # the flow arrows now show a parabola: relative velocity is not linear in y
+    arrows = app.server.scene._handle_from_node_name["/flow/arrows"].points
+    du = arrows[:, 1, 0] - arrows[:, 0, 0]
+    assert abs(du[0] + du[-1] - 2 * du[len(du) // 2]) > 0.1
+
+
+def test_restart_controls_restart_with_the_new_initial_state(make_app) -> None:
+    app = make_app()
+    run_ticks(app, 5)
+    app.beads.value = 10
+    app.tick(FRAME, None)
+    assert app.sim.stepper.model.n_beads == 10
+    assert app.scene.beads.batched_positions.shape == (10, 3)
+    assert "restart" in app.sim.notice and app.sim.restarts == 2
+    # C0 = 0.5 through the text box: the fiber starts in the XZ plane at
+    # tan(theta0) = C0 a_re (fibersim.initial.start_angle_for_orbit)
+    app.c0_text.value = "0.5"
+    app.tick(FRAME, None)
+    assert app.sim.settings.orbit_constant == 0.5
+    assert app.c0_slider.value == pytest.approx(1.0 / 3.0, abs=0.001)
+    a_re = rigid_equivalent_aspect_ratio(app.sim.config.model.fiber)
+    theta0 = math.atan(0.5 * a_re)
+    app.reset_button.value = True  # a click
+    app.sim.drain()
+    assert app.sim.stepper.t == 0.0
+    assert end_to_end(app)[2] == pytest.approx(math.cos(theta0), abs=1e-9)
+    # the C0 slider: u = C0/(1+C0), 1 is inf
+    app.c0_slider.value = 1.0
+    app.tick(FRAME, None)
+    assert math.isinf(app.sim.settings.orbit_constant) and app.c0_text.value == "inf"
+    # the wall: on, H = 50, the centre of mass starts d_cm above y = -H/2
+    app.wall.value = True
+    app.wall_distance.value = 6.0
+    app.tick(FRAME, None)
+    params = app.sim.stepper.model.params
+    assert params.wall.enabled and params.flow.channel_height == 50.0
+    assert app.sim.history[0][3][1] == pytest.approx(-25.0 + 6.0, abs=1e-12)
+    assert app.scene.wall.visible
+
+
+def test_play_pause_step_speed(make_app) -> None:
+    app = make_app()
+    app.speed.value = "x4"
+    app.tick(FRAME, None)
+    assert app.sim.settings.speed == 4.0
+    t0 = app.sim.stepper.t
+    app.tick(FRAME, None)
+    assert app.sim.stepper.t - t0 == pytest.approx(4.0 * BASE_RATE * FRAME, rel=1e-9)
+    app.play_button.value = True  # pause
+    app.tick(FRAME, None)
+    assert not app.sim.playing and app.play_button.label == "Play"
+    t_paused = app.sim.stepper.t
+    run_ticks(app, 5)
+    assert app.sim.stepper.t == t_paused
+    app.step_button.value = True
+    app.tick(FRAME, None)
+    assert app.sim.stepper.t - t_paused == pytest.approx(4.0 * BASE_RATE / 30.0, rel=1e-9)
+    app.play_button.value = True  # play again
+    app.tick(FRAME, None)
+    assert app.sim.playing and app.play_button.label == "Pause"
+    assert set(SPEEDS.values()) == {0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0}
+
+
+def test_view_toggles_skip_hidden_work(make_app) -> None:
+    app = make_app()
+    run_ticks(app, 3)
+    app.projection_box.value = False
+    html = app.projections.content
+    run_ticks(app, 10)
+    assert app.projections.content == html and not app.projections.visible
+    app.projection_box.value = True
+    run_ticks(app, 2)
+    assert app.projections.content != html
+    app.sphere_box.value = False
+    trail = app.scene.trail.points.copy()
+    run_ticks(app, 5)
+    assert not app.scene.trail.visible and np.array_equal(app.scene.trail.points, trail)
+
+
+def test_bad_values_are_rejected_and_controls_revert(make_app) -> None:
+    app = make_app()
+    app.kb_number.value = -5.0
+    app.tick(FRAME, None)
+    assert "rejected" in app.sim.notice and "bending_stiffness" in app.sim.notice
+    assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 2500.0)
+    assert app.kb_number.value == 2500.0  # reverted to what the simulation runs
+    app.c0_text.value = "lots"
+    app.tick(FRAME, None)
+    assert "orbit_constant" in app.sim.notice and app.c0_text.value == "1"
+    # a wall distance that puts the beads (radius 0.5) into the wall
+    app.wall.value = True
+    app.wall_distance.value = 0.4
+    app.tick(FRAME, None)
+    assert "rejected" in app.sim.notice and not app.sim.settings.wall
+
+
+# Presets ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_presets_load_exact_parameters(make_app, name: str) -> None:
+    app = make_app()
+    app.speed.value = "x2"
+    run_ticks(app, 2)
+    app.preset.value = name
+    app.tick(FRAME, None)
+    expected = PRESETS[name]
+    assert app.sim.settings == expected.with_changes(speed=2.0)  # speed is the viewer's
+    assert app.sim.stepper.model.params.to_dict() == expected.model_params().to_dict()
+    assert app.sim.history[0][0] == 0.0
+    assert np.array_equal(app.sim.history[0][3], expected.run_config().initial_state())
+    # the controls show the exact values
+    assert app.kb_number.value == expected.bending_stiffness
+    assert app.c0_text.value == ("inf" if math.isinf(expected.orbit_constant)
+                                 else f"{expected.orbit_constant:g}")
+    assert app.wall.value == expected.wall
+
+
+def test_paper_presets_are_the_issue_cases() -> None:
+    table = {(p.bending_stiffness, p.orbit_constant) for p in PRESETS.values()}
+    for case in [(70.0, math.inf), (20.0, math.inf), (50.0, 0.5), (10.0, 0.5), (70.0, 0.1)]:
+        assert case in table
+
+
+# Physics through the app -------------------------------------------------------
+
+def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
+    """The display integrator (rtol 1e-4, step cap) still measures Jeffery's period.
+
+    A stiff chain's period equals Jeffery's for its rigid equivalent aspect ratio
+    to better than 0.5 % (tests/test_jeffery_rigid.py); 1 % leaves room for
+    rtol = 1e-4 and the finite k_b* = 2500.
+    """
+    app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf, speed=8.0))
+    while app.sim.crossing_count < 3:
+        app.tick(FRAME, None)
+    r = app.sim.readouts()
+    expected = jeffery.period(rigid_equivalent_aspect_ratio(app.sim.config.model.fiber))
+    assert r.last_period == pytest.approx(expected, rel=0.01)
+    assert r.periods_completed == 1
+    assert math.isinf(r.apparent_orbit_constant) or r.apparent_orbit_constant > 5
+    assert app.sim.stepper.integrator.dt_max == DISPLAY_DT_MAX
+    assert display_method(app.sim.settings)[0] == app.sim.stepper.method == "seulex3"
+
+
+def test_simulation_error_pauses_and_never_streams_nan(make_app) -> None:
+    app = make_app()
+    run_ticks(app, 3)
+    shown = app.scene.beads.batched_positions.copy()
+
+    def blow_up(t_stop: float) -> None:
+        raise UnstableError("unstable: test blow-up; reduce dt")
+
+    app.sim.stepper.step = blow_up
+    app.tick(FRAME, None)
+    assert not app.sim.playing and "test blow-up" in app.sim.error
+    assert "paused: unstable: test blow-up" in app.readout.content
+    assert np.all(np.isfinite(app.scene.beads.batched_positions))
+    assert np.array_equal(app.scene.beads.batched_positions, shown)
+    assert app.nonfinite_blocked == 0
+    assert issubclass(UnstableError, SimulationError)
+
+
+def test_cant_keep_up_flag(make_app) -> None:
+    app = make_app(AppSettings(speed=8.0))
+    for _ in range(10):
+        app.tick(FRAME, 1e-5)  # a deadline no step can meet: at most one step per frame
+    assert not app.keeping_up
+    assert app.real_time_factor < 0.9 * 8.0
+    assert "can't keep up" in app.readout.content
+    for _ in range(40):
+        app.tick(FRAME, None)
+    assert app.keeping_up and app.real_time_factor == pytest.approx(8.0, rel=1e-6)
+    assert "can't keep up" not in app.readout.content
+
+
+def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None:
+    app = make_app(AppSettings(speed=8.0))
+    assert app.sim.readouts().class_label == "classifier not available yet"
+    fake = types.ModuleType("fibersim.classify")
+    fake.__spec__ = ModuleSpec("fibersim.classify", None)
+    seen = []
+
+    def classify_window(positions):
+        seen.append(positions.shape)
+        return types.SimpleNamespace(label="springy rotation")
+
+    fake.classify_window = classify_window
+    monkeypatch.setitem(sys.modules, "fibersim.classify", fake)
+    while app.sim.crossing_count < 2:
+        app.tick(FRAME, None)
+    assert app.sim.readouts().class_label == "springy rotation"
+    assert seen and seen[0][1:] == (15, 3) and seen[0][0] > 50  # one period of frames
+
+
+# Threads, NaN, memory ----------------------------------------------------------
+
+def test_random_changes_from_threads(make_app) -> None:
+    """1000 random control changes from 4 threads while the sim thread runs."""
+    app = make_app(AppSettings(beads=8))
+    app.start()
+    errors: list[BaseException] = []
+    presets = list(PRESETS)
+
+    def actions(rng: random.Random) -> list:
+        return [
+            lambda: setattr(app.kb_number, "value", round(10 ** rng.uniform(0.7, 4.2), 2)),
+            lambda: setattr(app.kb_slider, "value", round(rng.uniform(1.0, 4.0), 2)),
+            lambda: setattr(app.kb_number, "value", rng.choice([-1.0, 0.0])),  # rejected
+            lambda: setattr(app.twist, "value", round(rng.uniform(0.0, 2.0), 2)),
+            lambda: setattr(app.flow, "value", rng.choice(["simple shear", "parabolic"])),
+            lambda: setattr(app.wall_shift, "value", round(rng.uniform(0, 0.5), 2)),
+            lambda: setattr(app.beads, "value", rng.randint(2, 20)),
+            lambda: setattr(app.c0_slider, "value", round(rng.random(), 3)),
+            lambda: setattr(app.c0_text, "value", rng.choice(["0", "0.1", "inf", "x"])),
+            lambda: setattr(app.wall, "value", rng.random() < 0.5),
+            lambda: setattr(app.wall_distance, "value", round(rng.uniform(0.6, 24), 1)),
+            lambda: setattr(app.speed, "value", rng.choice(list(SPEEDS))),
+            lambda: setattr(app.play_button, "value", True),
+            lambda: setattr(app.step_button, "value", True),
+            lambda: setattr(app.reset_button, "value", True),
+            lambda: setattr(app.preset, "value", rng.choice(presets)),
+        ]
+
+    def worker(seed: int) -> None:
+        rng = random.Random(seed)
+        todo = actions(rng)
+        try:
+            for _ in range(250):
+                rng.choice(todo)()
+                time.sleep(rng.uniform(0.0, 0.02))
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    start = time.perf_counter()
+    threads = [threading.Thread(target=worker, args=(seed,)) for seed in range(4)]
+    for th in threads:
+        th.start()
+    finite = True
+    while any(th.is_alive() for th in threads):
+        finite &= bool(np.all(np.isfinite(app.scene.beads.batched_positions)))
+        time.sleep(0.01)
+    elapsed = time.perf_counter() - start
+    assert not errors, errors
+    assert elapsed < 60.0
+    assert finite and app.nonfinite_blocked == 0 and app.loop_errors == 0
+    # still alive and running
+    app.sim.submit(beads=15, bending_stiffness=100.0, wall=False)
+    app.sim.submit_action("play")
+    time.sleep(0.5)
+    t0 = app.sim.stepper.t
+    time.sleep(0.5)
+    assert app.sim.stepper.t > t0 and app._thread.is_alive()
+    assert np.all(np.isfinite(app.sim.stepper.y))
+
+
+def test_memory_flat_over_a_long_run(make_app) -> None:
+    """Once the bounded stores are full, 1000 more frames allocate almost nothing.
+
+    Bound: 100 kB. Any per-frame leak shows well above it: an unbounded store of
+    the state (63 floats + tuple, ~600 B per frame) would add ~600 kB over 1000
+    frames, a new scene node name per frame ~1 MB of buffered messages. What does
+    legitimately grow is small: a few crossings (<= 400 kept) and viser's
+    per-property latest-message entries.
+    """
+    app = make_app(AppSettings(speed=2.0), history_frames=100)
+    run_ticks(app, 200)  # fills the 100-frame history (1 frame per 0.8 time units)
+    assert len(app.sim.history) == 100
+    tracemalloc.start()
+    # a full turnover of the history under tracing, so "before" already holds its frames
+    run_ticks(app, 160)
+    before = tracemalloc.take_snapshot()
+    run_ticks(app, 1000)
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    growth = sum(stat.size_diff for stat in after.compare_to(before, "filename"))
+    assert growth < 100_000, growth
+    assert len(app.sim.history) == 100 and app.sim.stepper.observer.crossings == []
+
+
+# Exports -------------------------------------------------------------------------
+
+def test_exports_h5md_csv_html(make_app, tmp_path) -> None:
+    app = make_app(AppSettings(bending_stiffness=50.0, orbit_constant=0.5, speed=4.0))
+    run_ticks(app, 60)  # 64 time units
+    app.kb_number.value = 60.0  # a live change, recorded in the file
+    run_ticks(app, 10)
+    path = app._export("h5", None)
+    data = read_trajectory(path)
+    frames = list(app.sim.history)
+    n_t = len(frames)
+    assert data["position"]["value"].shape == (n_t, 15, 3)
+    assert np.allclose(data["position"]["time"], [f[0] for f in frames])
+    assert data["config"]["model"]["fiber"]["beads"] == 15
+    expected = app.sim.stepper.model.configuration(frames[-1][3]).positions
+    assert np.allclose(data["position"]["value"][-1], expected, atol=1e-12)
+    with h5py.File(path) as f:
+        assert "bending_stiffness" in f["parameters"].attrs["app.parameter_changes"]
+    csv_path = app._export("csv", None)
+    rows = csv_path.read_text().splitlines()
+    assert rows[0] == "time,strain,bead,x,y,z" and len(rows) == 1 + 15 * n_t
+    last = np.array([[float(v) for v in r.split(",")[3:]] for r in rows[-15:]])
+    assert np.allclose(last, expected, rtol=1e-5, atol=1e-5)  # 6 significant digits
+    html_path = app._export("html", None)
+    page = html_path.read_text()
+    assert "__VISER_EMBED_DATA__" in page and len(page) > 100_000
+    assert app._export("png", None) is None  # no browser connected
+    assert "screenshot needs a connected browser" in app.export_status.content
+    assert not list(html_path.parent.glob(".tmp-*"))
+
+
+def test_interrupted_export_leaves_no_file(tmp_path, monkeypatch) -> None:
+    target = tmp_path / "out.csv"
+
+    def interrupted(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        export.atomic_write_bytes(target, b"x" * 1000)
+    assert not target.exists() and not list(tmp_path.iterdir())
+
+
+# Helpers, command line, shutdown -------------------------------------------------
+
+def test_helpers() -> None:
+    assert round_sig(69.984, 3) == 70.0 and round_sig(123456.0, 3) == 123000.0
+    for c0 in (0.0, 0.1, 0.5, 1.0, 7.0):
+        assert slider_to_c0(c0_to_slider(c0)) == pytest.approx(c0, rel=2e-3)
+    assert math.isinf(slider_to_c0(1.0)) and c0_to_slider(math.inf) == 1.0
+    colors = bend_colors(np.array([0.0, 0.35, 1.0]))
+    assert tuple(colors[0]) == (40, 110, 230) and tuple(colors[1]) == tuple(colors[2]) == (
+        230, 50, 40)
+    pos = np.stack([np.linspace(-5, 5, 6), np.zeros(6), np.zeros(6)], axis=1)
+    svg = projection_svg(pos, bend_colors(np.zeros(6)), 6.0)
+    assert svg.count("<circle") == 18 and svg.count("<svg") == 3
+    rotated = pos[:, [1, 0, 2]]
+    assert projection_svg(rotated, bend_colors(np.zeros(6)), 6.0) != svg
+    with pytest.raises(ValueError, match="flow"):
+        AppSettings(flow="couette")
+    with pytest.raises(ValueError, match="beads"):
+        AppSettings(beads=1)
+    with pytest.raises(ValueError, match="action"):
+        Simulation().submit_action("fly")
+
+
+def test_command_line_defaults_to_localhost() -> None:
+    args = parse_args([])
+    assert args.host == "127.0.0.1" and args.port == 8080
+    assert parse_args(["--share"]).host == "0.0.0.0"
+    with pytest.raises(SystemExit):
+        parse_args(["--port", "70000"])
+
+
+def test_ctrl_c_shuts_down_cleanly(tmp_path) -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            cwd=Path(__file__).resolve().parent.parent)
+    try:
+        deadline = time.time() + 60
+        lines = []
+        while time.time() < deadline:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "fibersim app at http://127.0.0.1:" in line:
+                break
+        else:
+            pytest.fail("the app did not start: " + "".join(lines))
+        time.sleep(1.0)  # the sim thread is running
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    assert "fibersim app stopped" in out and "Traceback" not in out
