@@ -201,6 +201,7 @@ class SimulationResult:
     strain_end: float = 0.0
     max_joint_gap: float = 0.0
     dt_last: float | None = None
+    method_reason: str = ""
 
     def raise_for_status(self) -> SimulationResult:
         if self.status != "ok":
@@ -219,6 +220,7 @@ class SimulationResult:
             "status": self.status,
             "message": self.message,
             "method": self.method,
+            "method_reason": self.method_reason,
             "beads": fib.beads,
             "aspect_ratio": fib.aspect_ratio,
             "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
@@ -243,13 +245,50 @@ class SimulationResult:
         }
 
 
-def choose_method(config: RunConfig) -> tuple[str, float | None]:
-    """The integrator and step used for ``method="auto"``.
+# Cost model of the automatic choice, calibrated by `fibersim bench` on the standard fiber
+# (docs/INTEGRATORS.md): seulex3's accepted step is about SEULEX3_STEP_SCALE * rtol^0.4,
+# dopri5's is capped by stability at DOPRI5_STABILITY / |lambda_max| (lambda_max ~ 3.9 k_b),
+# and one seulex3 step costs SEULEX3_STEP_COST dopri5 steps.
+SEULEX3_STEP_SCALE = 6.0
+DOPRI5_STABILITY = 3.0
+SEULEX3_STEP_COST = 2.5
 
-    Adaptive Dormand-Prince with the run's tolerances: error-controlled, so it
-    stays stable at any stiffness (at a cost that grows with ``k_b``).
+
+@dataclass(frozen=True)
+class MethodChoice:
+    """The integrator ``method="auto"`` picked, and why."""
+
+    method: str
+    dt: float | None
+    reason: str
+
+
+def choose_method(config: RunConfig, model: FiberModel | None = None) -> MethodChoice:
+    """The cheapest stable integrator for this fiber at the requested tolerance.
+
+    Both candidates are error-controlled, so either is stable; the choice is by
+    cost. dopri5 (explicit) wins only when its stability-limited step
+    ``3 / |lambda_max|`` (spectrum estimated at the initial state, ~40 right-hand
+    sides) is long enough to beat seulex3's accuracy-limited step at ``rtol``;
+    that happens for soft fibers at tight tolerances. Explicit fixed-step
+    methods are never chosen: they are cheapest only at loose accuracy and fail
+    outright past their stability limit.
     """
-    return "seulex3", config.dt
+    from .stability import dominant_eigenvalue
+
+    model = FiberModel(config.model) if model is None else model
+    rho = abs(dominant_eigenvalue(model, config.initial_state()))
+    h_dopri = DOPRI5_STABILITY / rho if rho > 0 else math.inf
+    h_seulex = SEULEX3_STEP_SCALE * config.rtol ** 0.4
+    if h_dopri * SEULEX3_STEP_COST > h_seulex:
+        return MethodChoice("dopri5", config.dt,
+                            f"auto: dopri5 (soft fiber: its stability-limited step {h_dopri:.3g} "
+                            f"is cheaper than seulex3's expected step {h_seulex:.3g} at rtol "
+                            f"{config.rtol:g}, which costs {SEULEX3_STEP_COST}x more)")
+    return MethodChoice("seulex3", config.dt,
+                        f"auto: seulex3 (stiff: |lambda_max| = {rho:.3g} limits explicit steps "
+                        f"to {h_dopri:.3g}; seulex3 expects {h_seulex:.3g} at rtol "
+                        f"{config.rtol:g})")
 
 
 def _rotation_angles(q_old: np.ndarray, q_new: np.ndarray) -> np.ndarray:
@@ -357,8 +396,11 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     on Ctrl-C) and the frames completed before it.
     """
     model = FiberModel(config.model) if model is None else model
-    method, dt = (choose_method(config) if config.method == "auto"
-                  else (config.method, config.dt))
+    if config.method == "auto":
+        choice = choose_method(config, model)
+        method, dt, reason = choice.method, choice.dt, choice.reason
+    else:
+        method, dt, reason = config.method, config.dt, f"chosen by the user: {config.method}"
     fib, flow = config.model.fiber, config.model.flow
     t_end = config.duration()
     save_every = config.save_every
@@ -433,7 +475,7 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
         quaternions=quats, directors=directors, steps=np.array(frames_step), orbit=orbit,
         counters=stepper.stats.as_dict(), wall_time=wall, status=status, message=message,
         time_end=stepper.t, strain_end=stepper.strain, max_joint_gap=gap,
-        dt_last=stepper.integrator.current_dt)
+        dt_last=stepper.integrator.current_dt, method_reason=reason)
 
 
 def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str:

@@ -104,3 +104,27 @@ def test_stiff_method_stays_stable_far_beyond_explicit_limit():
     rigid = 2 * math.pi * (lambda r: r + 1 / r)(initial.rigid_equivalent_aspect_ratio(
         params.fiber))
     assert abs(result.orbit.periods[1:].mean() - rigid) / rigid < 1e-4
+
+
+def test_stiff_solver_really_is_efficient():
+    """At k_b* = 2500 the stiff method needs far fewer evaluations than explicit dopri5."""
+    from fibersim.simulate import RunConfig, run
+
+    params = model_params(beads=15, kb=2500.0)
+    work = {}
+    for method in ("dopri5", "seulex3"):
+        res = run(RunConfig(model=params, time=8.0, method=method, rtol=1e-5, atol=1e-7))
+        assert res.status == "ok"
+        work[method] = res.counters["nfev"]
+    # one seulex3 evaluation (an implicit substep) costs ~2.5 explicit ones: demand 20x
+    assert work["dopri5"] > 20 * 2.5 * work["seulex3"], work
+
+
+@pytest.mark.parametrize("kb,rtol,expected", [(2500.0, 1e-4, "seulex3"), (100.0, 1e-4, "seulex3"),
+                                              (10.0, 1e-7, "dopri5")])
+def test_auto_method_choice_is_stated(kb, rtol, expected):
+    from fibersim.simulate import RunConfig, run
+
+    res = run(RunConfig(model=model_params(beads=15, kb=kb), time=0.5, rtol=rtol))
+    assert res.method == expected
+    assert res.summary()["method_reason"].startswith(f"auto: {expected}")

@@ -24,6 +24,9 @@ _A = [
     [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
     [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
 ]
+_A_MATRIX = np.zeros((7, 7))
+for _i, _row in enumerate(_A):
+    _A_MATRIX[_i, :len(_row)] = _row
 _B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
 _B_LOW = np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100,
                    1 / 40])
@@ -59,17 +62,17 @@ class DormandPrince(Integrator):
         h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
         return min(max(h0, self.dt_min), self.dt_max)
 
-    def _stages(self, t: float, y: np.ndarray, h: float, k_first: np.ndarray
-                ) -> list[np.ndarray]:
-        ks = [k_first]
+    def _stages(self, t: float, y: np.ndarray, h: float, k_first: np.ndarray) -> np.ndarray:
+        """The seven stage derivatives (7, n); stage 7 is at the 5th-order solution."""
+        ks = np.empty((7, y.size))
+        ks[0] = k_first
         for i in range(1, 7):
-            yi = y + h * sum(a * k for a, k in zip(_A[i], ks) if a != 0.0)
-            ks.append(self.f(t + _C[i] * h, yi))
+            ks[i] = self.f(t + _C[i] * h, y + h * (_A_MATRIX[i, :i] @ ks[:i]))
         return ks
 
     def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         ks = self._stages(t, y, h, self.f(t, y))
-        return self.model.project(y + h * sum(b * k for b, k in zip(_B, ks) if b != 0.0))
+        return self.model.project(y + h * (_B @ ks))
 
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
         if self._k_first is None:
@@ -80,9 +83,8 @@ class DormandPrince(Integrator):
             h = min(self._h, self.dt_max, t_stop - t)
             last = h >= t_stop - t
             ks = self._stages(t, y, h, self._k_first)
-            # stage 7 was evaluated at the 5th-order solution (FSAL)
-            y_new = y + h * sum(b * k for b, k in zip(_B, ks) if b != 0.0)
-            err_vec = h * sum(e * k for e, k in zip(_E, ks) if e != 0.0)
+            y_new = y + h * (_B @ ks)
+            err_vec = h * (_E @ ks)
             err = rms_error_norm(err_vec, y, y_new, self.rtol, self.atol)
             accepted = err <= 1.0 and math.isfinite(err)
             proposal = self.controller.propose(h, err, accepted)
