@@ -147,7 +147,8 @@ class FiberApp:
             self.step_button = gui.add_button("Step (one frame)",
                                               icon=viser.Icon.PLAYER_TRACK_NEXT)
             self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH)
-            self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value="x1",
+            speed_label = min(SPEEDS, key=lambda k: abs(SPEEDS[k] - s.speed))
+            self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=speed_label,
                                           hint=f"x1 = {BASE_RATE:g} strain units per second")
             self.preset = gui.add_dropdown("Preset", (PRESET_PLACEHOLDER, *PRESETS),
                                            initial_value=PRESET_PLACEHOLDER)
@@ -161,8 +162,9 @@ class FiberApp:
                                                 min=1e-3, max=1e6, step=0.1)
                 self.twist = gui.add_slider("k_t*/k_b* (twist ratio)", 0.0, 2.0, 0.01,
                                             round(s.twist_ratio, 2))
-                self.flow = gui.add_dropdown("Flow", tuple(FLOW_LABELS),
-                                             initial_value="simple shear")
+                self.flow = gui.add_dropdown(
+                    "Flow", tuple(FLOW_LABELS),
+                    initial_value=next(k for k, v in FLOW_LABELS.items() if v == s.flow))
                 self.wall_shift = gui.add_slider("wall shift delta_shift", 0.0, 0.5, 0.01,
                                                  s.wall_shift, hint="range of the wall "
                                                  "repulsion; only with the wall on")
