@@ -331,7 +331,9 @@ def run_id(params: dict[str, Any]) -> str:
     recorded: rerunning the same grid after an upgrade reuses the finished runs
     (delete ``DIR/runs`` to recompute), and each record states its version.
     """
-    payload = _canonical_json({"schema": SCHEMA_VERSION, "params": params})
+    canonical = {canonical_name(k): normalize_value(canonical_name(k), v)
+                 for k, v in params.items()}
+    payload = _canonical_json({"schema": SCHEMA_VERSION, "params": canonical})
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
@@ -451,7 +453,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
     dict
         ``run_id``, ``index``, ``params``, ``status`` ("ok", "unstable", "failed",
         "interrupted", "invalid" for a bad parameter, "error" for anything
-        unexpected), ``message``, ``wall_time_s``, ``resolved`` parameters,
+        unexpected), ``message``, ``wall_time_s``, ``cpu_time_s``, ``resolved`` parameters,
         ``summary`` (``SimulationResult.summary()``), ``host``, ``pid``.
     """
     from .simulate import run as simulate_run
@@ -462,6 +464,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
                            "status": "error", "message": "", "wall_time_s": 0.0,
                            "resolved": None, "summary": None}
     start = time.perf_counter()
+    cpu_start = time.process_time()  # CPU seconds: the run's cost however loaded the host is
     try:
         config = build_config(_from_json_safe(run["params"]))
         rec["resolved"] = _json_safe(resolved_parameters(config))
@@ -475,7 +478,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
                    wall_time_s=time.perf_counter() - start)
         return rec
     rec.update(status=result.status, message=result.message, wall_time_s=result.wall_time,
-               summary=_json_safe(result.summary()))
+               cpu_time_s=time.process_time() - cpu_start, summary=_json_safe(result.summary()))
     if record == "trajectory" and result.status != "interrupted":
         from .h5md import write_trajectory
 
@@ -597,7 +600,8 @@ def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
     if rec is None:
         row.update(status="pending", message="not run yet (or interrupted)")
         return row
-    row.update(status=rec["status"], message=rec["message"], wall_time_s=rec["wall_time_s"])
+    row.update(status=rec["status"], message=rec["message"], wall_time_s=rec["wall_time_s"],
+               cpu_time_s=rec.get("cpu_time_s"))
     s = _from_json_safe(rec.get("summary") or {})
     lam = [float(v) for v in s.get("rock_angles_deg", [])]
     cs = [(math.inf if v is None else float(v)) for v in s.get("apparent_orbit_constants", [])]
@@ -863,6 +867,10 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
         raise ValueError(f"table_format must be auto, parquet or csv, got {table_format!r}")
     out_dir = Path(out_dir)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    # temporary files are the writes a kill cut short (one sweep per folder at a time)
+    for folder in ("runs", "trajectories"):
+        for stale in (out_dir / folder).glob(".tmp-*"):
+            stale.unlink(missing_ok=True)
     runs = expand(spec)
     record = spec["record"]
     pending = [r for r in runs if not is_finished(out_dir, load_record(out_dir, r["run_id"]),
