@@ -13,11 +13,13 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed
 
-# Until the web app lands this runs the embedded demo simulation.
+# The web app on http://127.0.0.1:8080 (embedded default: the paper's S-turn fiber).
 app: setup
-	$(PY) -m fibersim simulate --bending-stiffness 20 --orbit-constant inf --periods 2 --progress
+	$(PY) -m app
 
-demo: app
+# A terminal demo without the browser.
+demo: setup
+	$(PY) -m fibersim simulate --bending-stiffness 20 --orbit-constant inf --periods 2 --progress
 
 test: setup
 	$(PY) -m pytest -q
