@@ -126,20 +126,23 @@ def fmt_number(x: float, digits: int = 4) -> str:
 
 def readout_html(rows: list[tuple[str, str]], flag: str | None, error: str | None,
                  notice: str) -> str:
-    """The readout table with the can't-keep-up flag and any error, as HTML."""
-    body = "".join(f"<tr><td style='color:#555;padding-right:8px'>{k}</td>"
-                   f"<td><b>{v}</b></td></tr>" for k, v in rows)
+    """The readout table with the can't-keep-up flag and any error (styles: static/app.css)."""
+    body = "".join(f"<tr><td class='key'>{k}</td><td><b>{_escape(v)}</b></td></tr>"
+                   for k, v in rows)
     parts = []
     if error:
-        parts.append(f"<div class='sim-error' style='background:#fdd;color:#900;padding:4px;"
-                     f"border-radius:4px;margin-bottom:4px'>paused: {_escape(error)}</div>")
+        parts.append(f"<div class='fs-error sim-error'>paused: {_escape(error)}</div>")
     if flag:
-        parts.append(f"<div class='keepup-flag' style='background:#fe8;color:#630;padding:3px;"
-                     f"border-radius:4px;margin-bottom:4px'>{_escape(flag)}</div>")
-    parts.append(f"<table style='font-size:12px'>{body}</table>")
+        parts.append(f"<div class='fs-flag keepup-flag'>{_escape(flag)}</div>")
+    parts.append(f"<table class='fs-readout'>{body}</table>")
     if notice:
-        parts.append(f"<div style='font-size:11px;color:#357'>{_escape(notice)}</div>")
+        parts.append(f"<div class='fs-notice'>{_escape(notice)}</div>")
     return "".join(parts)
+
+
+def stylesheet_html() -> str:
+    """``<style>`` element with static/app.css."""
+    return "<style>" + (STATIC_DIR / "app.css").read_text(encoding="utf-8") + "</style>"
 
 
 def _escape(text: str) -> str:

@@ -35,6 +35,7 @@ from .panels import (
     projection_svg,
     readout_html,
     scatter_svg,
+    stylesheet_html,
 )
 from .presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
 from .scene import FiberScene
@@ -136,6 +137,7 @@ class FiberApp:
     def _build_gui(self) -> None:
         gui = self.server.gui
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        gui.add_html(stylesheet_html())
         gui.add_markdown("**fibersim**: one flexible fiber in shear flow (bead chain, "
                          "Skjetne, Ross & Klingenberg 1997). See the *Help* tab.")
         self.readout = gui.add_html("")

@@ -1,0 +1,152 @@
+"""Benchmarks of the web app (numbers quoted in docs/APP.md).
+
+    .venv/bin/python benchmarks/app_bench.py            # everything (~2 min)
+    .venv/bin/python benchmarks/app_bench.py --no-browser
+
+1. Real-time factor: the largest speed (multiple of x1 = 8 time units per wall
+   second) the simulation alone sustains for k_b* = 10, 100, 2500 (N = 15, C0 = inf),
+   and what the app's frame loop delivers at x8 against its render deadline.
+2. With one headless Chromium connected (software WebGL): frames the server sends
+   per second, distinct fiber frames the browser receives per second, the browser's
+   own render rate, and the simulation thread's share of one core (thread CPU time
+   over wall time; the thread also builds the frame messages).
+3. Latency from one slider key press in the browser to the new value shown in
+   the page's readout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import tempfile
+import time
+
+import psutil
+import viser
+
+from app.panels import fmt_number
+from app.presets import BASE_RATE, AppSettings
+from app.server import FiberApp, round_sig
+from app.sim import Simulation
+
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync"]
+FPS_JS = """() => { window.__fps = {frames: 0, changes: 0, last: null};
+  const f = () => { const n = window.__viserSceneTree.getState()['/fiber/beads'];
+    const p = n && n.message.props.batched_positions;
+    if (p !== window.__fps.last) { window.__fps.changes++; window.__fps.last = p; }
+    window.__fps.frames++; requestAnimationFrame(f); };
+  requestAnimationFrame(f); }"""
+
+
+def max_speed(kb: float, sim_time: float = 400.0) -> dict[str, float]:
+    sim = Simulation(AppSettings(bending_stiffness=kb, orbit_constant=math.inf))
+    sim.advance_time(5.0)  # warm-up (compiled kernels)
+    start = time.perf_counter()
+    sim.advance_time(sim_time)
+    wall = time.perf_counter() - start
+    return {"kb": kb, "time_units_per_s": sim_time / wall,
+            "max_speed_multiple": sim_time / wall / BASE_RATE,
+            "steps_per_time": sim.stepper.stats.steps / (sim.stepper.t)}
+
+
+def loop_rtf(kb: float, speed: float = 8.0, seconds: float = 5.0) -> dict[str, float]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    app = FiberApp(server, AppSettings(bending_stiffness=kb, orbit_constant=math.inf,
+                                       speed=speed))
+    app.start()
+    time.sleep(1.0)
+    t0, w0, c0 = app.sim.stepper.t, time.perf_counter(), app.sim_cpu_seconds
+    f0 = app.frames_sent
+    time.sleep(seconds)
+    wall = time.perf_counter() - w0
+    out = {"kb": kb, "speed": speed,
+           "real_time_factor": (app.sim.stepper.t - t0) / wall / BASE_RATE,
+           "keeping_up": app.keeping_up, "frames_sent_per_s": (app.frames_sent - f0) / wall,
+           "sim_thread_core_share": (app.sim_cpu_seconds - c0) / wall}
+    app.stop()
+    server.stop()
+    return out
+
+
+def browser(seconds: float = 15.0, speed: float = 1.0) -> dict[str, float]:
+    from playwright.sync_api import sync_playwright
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    app = FiberApp(server, AppSettings(speed=speed))
+    app.start()
+    proc = psutil.Process()
+    out: dict[str, float] = {"speed": speed}
+    try:
+        with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+            ctx = pw.chromium.launch_persistent_context(
+                profile, executable_path="/usr/bin/chromium", headless=True,
+                args=CHROMIUM_ARGS, viewport={"width": 1400, "height": 900})
+            page = ctx.new_page()
+            page.goto(f"http://127.0.0.1:{server.get_port()}")
+            page.wait_for_function("!document.body.innerText.includes('Connecting')",
+                                   timeout=60_000)
+            page.wait_for_function(
+                "window.__viserTestpoints?.rendererInfo?.render?.triangles > 0",
+                timeout=60_000)
+            for button in page.locator(".mantine-Notification-closeButton").all():
+                button.click()
+            time.sleep(3.0)
+            page.evaluate(FPS_JS)
+            f0, c0, w0 = app.frames_sent, app.sim_cpu_seconds, time.perf_counter()
+            cpu0 = proc.cpu_times()
+            time.sleep(seconds)
+            wall = time.perf_counter() - w0
+            cpu1 = proc.cpu_times()
+            fps = page.evaluate("window.__fps")
+            out.update({
+                "server_frames_per_s": (app.frames_sent - f0) / wall,
+                "browser_fiber_frames_per_s": fps["changes"] / wall,
+                "browser_render_fps": fps["frames"] / wall,
+                "sim_thread_core_share": (app.sim_cpu_seconds - c0) / wall,
+                "python_process_core_share": (cpu1.user + cpu1.system - cpu0.user
+                                              - cpu0.system) / wall})
+            # latency: one key press on the log k_b* slider -> the readout shows the value
+            slider = f'[id="{app.kb_slider._impl.uuid}"] [role=slider]'
+            latencies = []
+            for i in range(10):
+                page.focus(slider)
+                key = "ArrowLeft" if i % 2 == 0 else "ArrowRight"
+                value = app.kb_slider.value + (-0.01 if key == "ArrowLeft" else 0.01)
+                text = f"{fmt_number(round_sig(10.0 ** round(value, 2), 3))}, 0.667"
+                start = time.perf_counter()
+                page.keyboard.press(key)
+                page.wait_for_function(f"document.body.innerText.includes({text!r})",
+                                       polling="raf", timeout=30_000)
+                latencies.append(time.perf_counter() - start)
+                time.sleep(0.3)
+            out.update({"latency_median_ms": 1e3 * statistics.median(latencies),
+                        "latency_max_ms": 1e3 * max(latencies)})
+            ctx.close()
+    finally:
+        app.stop()
+        server.stop()
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--no-browser", action="store_true")
+    args = parser.parse_args()
+    results: dict[str, object] = {
+        "max_speed": [max_speed(kb) for kb in (10.0, 100.0, 2500.0)],
+        "loop_x8": [loop_rtf(kb) for kb in (10.0, 100.0, 2500.0)],
+    }
+    if not args.no_browser:
+        results["browser_x1"] = browser(speed=1.0)
+        results["browser_x8"] = browser(speed=8.0, seconds=10.0)
+    print(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
