@@ -32,6 +32,9 @@ DRIFT_STYLE = {"up": ("#d7301f", "\u2191"), "down": ("#2171b5", "\u2193"),
                "none": ("#bdbdbd", "\u00d7"), "undetermined": ("#ffffff", "?")}
 """Colour and Table II symbol of each ``drift_provisional`` value."""
 NOT_OK_COLOUR = "#252525"
+TEXT_COLUMNS = frozenset({"run_id", "status", "message", "host", "trajectory",
+                          "fibersim_version", "rock_angles_deg", "orbit_periods"})
+"""Columns read from CSV as text even when they look like numbers (a hex run_id may)."""
 
 
 def _parse_csv_value(text: str) -> Any:
@@ -64,8 +67,8 @@ def read_table(path: str | os.PathLike) -> list[dict[str, Any]]:
                 for r in rows]
     if path.suffix == ".csv":
         with open(path, newline="") as f:
-            return [{k: _parse_csv_value(v) for k, v in row.items()}
-                    for row in csv.DictReader(f)]
+            return [{k: ((v or None) if k in TEXT_COLUMNS else _parse_csv_value(v))
+                     for k, v in row.items()} for row in csv.DictReader(f)]
     raise ValueError(f"table must be a .parquet or .csv file, got {str(path)!r}")
 
 

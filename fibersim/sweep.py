@@ -170,7 +170,7 @@ def normalize_value(name: str, value: Any) -> Any:
 # Spec: load, validate, expand
 # --------------------------------------------------------------------------------------------
 
-def load_spec(path: str | os.PathLike) -> dict[str, Any]:
+def load_spec(path: str | os.PathLike) -> Spec:
     """Read and validate a sweep spec (``.toml``; ``.yaml``/``.yml`` with pyyaml).
 
     Returns
@@ -244,7 +244,11 @@ def _axis_values(name: str, axis: Any) -> list[Any]:
                      f"{{start, stop, num, log}}, got {axis!r}")
 
 
-def validate_spec(raw: Any) -> dict[str, Any]:
+class Spec(dict):
+    """A validated spec (what ``validate_spec`` returns; a plain dict otherwise)."""
+
+
+def validate_spec(raw: Any) -> Spec:
     """Check a spec's structure and names, and return it normalized.
 
     Spec-level mistakes (unknown keys or parameter names, an empty axis, no
@@ -308,15 +312,15 @@ def validate_spec(raw: Any) -> dict[str, Any]:
     name = raw.get("name", "")
     if not isinstance(name, str):
         raise ValueError(f"name must be a string, got {name!r}")
-    return {"name": name, "description": str(raw.get("description", "")), "record": record,
-            "fixed": fixed, "axes": axes, "drift_threshold_deg": float(threshold)}
+    return Spec(name=name, description=str(raw.get("description", "")), record=record,
+                fixed=fixed, axes=axes, drift_threshold_deg=float(threshold))
 
 
-def _as_spec(spec: dict[str, Any] | str | os.PathLike) -> dict[str, Any]:
+def _as_spec(spec: dict[str, Any] | str | os.PathLike) -> Spec:
     if isinstance(spec, (str, os.PathLike)):
         return load_spec(spec)
-    if {"fixed", "axes", "record"} <= set(spec) and "drift_threshold_deg" in spec:
-        return spec  # already validated by load_spec/validate_spec
+    if isinstance(spec, Spec):
+        return spec
     return validate_spec(spec)
 
 
@@ -987,6 +991,6 @@ def add_parser(subparsers) -> None:
     export.add_parser(subparsers)
 
 
-__all__ = ["PARAMETERS", "add_parser", "assemble_table", "build_config", "drift_columns",
+__all__ = ["PARAMETERS", "Spec", "add_parser", "assemble_table", "build_config", "drift_columns",
            "execute_run", "expand", "load_spec", "run_id", "run_sweep", "table_row",
            "validate_spec"]

@@ -20,6 +20,7 @@ from fibersim import initial, run
 from fibersim.cli import main
 from fibersim.plot import choose_axes, read_table
 from fibersim.sweep import (
+    assemble_table,
     build_config,
     drift_columns,
     expand,
@@ -131,7 +132,7 @@ def test_drift_columns_on_synthetic_rock_angles():
 
 def test_local_processes_and_dask_local_cluster_give_identical_results(tmp_path):
     """The tiny spec (8 runs of 1.1 periods, N = 6) on 2 local processes and on a Dask
-    LocalCluster of 2 worker processes.
+    LocalCluster of 2 worker processes, reached through its scheduler address.
 
     processes=True: each Dask worker is its own process, as on a cluster of machines, so
     the runs cross a pickle boundary and every worker imports fibersim and loads the
@@ -139,8 +140,15 @@ def test_local_processes_and_dask_local_cluster_give_identical_results(tmp_path)
     Tolerance zero: the same compiled code on the same machine, one run per process at a
     time, must give bit-identical numbers; any difference means state leaks between runs.
     """
+    from dask.distributed import LocalCluster
+
     local = read_table(run_sweep(TINY, tmp_path / "local", backend="local", workers=2))
-    dask = read_table(run_sweep(TINY, tmp_path / "dask", backend="dask", workers=2))
+    # through the scheduler address, as --scheduler tcp://host:port reaches a real cluster
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        dask = read_table(run_sweep(TINY, tmp_path / "dask", backend="dask",
+                                    scheduler=cluster.scheduler_address))
+        assert _stats(tmp_path / "dask")["scheduler"].startswith("tcp://")
     assert len(local) == len(dask) == 8
     assert all(r["status"] == "ok" for r in local + dask)
     assert all(r["n_crossings"] >= 3 for r in local)  # enough for a drift estimate
@@ -270,6 +278,15 @@ def test_cli_sweep_with_progress_csv_table_and_plots(tmp_path, capsys):
     direct = run(build_config(expand(TINY)[2]["params"])).summary()
     assert rows[2]["rock_angle_last_deg"] == direct["rock_angles_deg"][-1]
     assert choose_axes(rows) == ("bending_stiffness", "orbit_constant", "flow")
+    # the same folder assembled as Parquet holds the same values (CSV writes repr(float),
+    # which round-trips a double exactly; empty CSV cells are nulls)
+    parquet = read_table(assemble_table(TINY, out, "parquet"))
+    for a, b in zip(rows, parquet):
+        for key in a:
+            if isinstance(b[key], float) and math.isnan(b[key]):
+                assert a[key] is None, key
+            else:
+                assert a[key] == (b[key] if b[key] != "" else None), key
     pngs = sorted((out / "plots").glob("*.png"))
     assert {p.name for p in pngs} >= {"grid_drift_provisional.png", "rock_angles.png"}
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
@@ -285,8 +302,11 @@ def test_trajectories_are_recorded_per_run_as_h5md(tmp_path):
                                           '[fixed]\nbeads = 6\n[axes]\n'
                                           'bending_stiffness = [30, 300]\n')
     out = tmp_path / "out"
-    frame = pd.read_parquet(run_sweep(spec, out, workers=1))
+    # on a Dask LocalCluster (--local-cluster): the H5MD files are written on the worker,
+    # travel back as bytes and are stored by the client (no shared file system needed)
+    frame = pd.read_parquet(run_sweep(spec, out, backend="dask", workers=1))
     assert list(frame["status"]) == ["ok", "ok"]
+    assert all(pid != os.getpid() for pid in frame["pid"])
     for _, row in frame.iterrows():
         with h5py.File(out / row["trajectory"], "r") as f:
             assert f["parameters"].attrs["run_id"] == row["run_id"]
