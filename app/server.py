@@ -55,6 +55,8 @@ C0_SLIDER_STEP = 0.001
 PRESET_PLACEHOLDER = "(choose a preset)"
 FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
 EXPORT_DIR = STATIC_DIR / "exports"
+DEFAULT_PRESET = "S-turn (k_b*=20, C0=inf)"
+"""What ``fibersim-app`` shows first: a flexible fiber that visibly bends as it flips."""
 
 
 def round_sig(x: float, digits: int = 3) -> float:
@@ -505,8 +507,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         "viser moves to the next free port if it is busy)")
     parser.add_argument("--share", action="store_true",
                         help="bind every interface (same as --host 0.0.0.0)")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default=None,
-                        help="start with one of the paper's cases")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default=DEFAULT_PRESET,
+                        help=f"the paper's case to start with (default: {DEFAULT_PRESET})")
     args = parser.parse_args(argv)
     if not 0 <= args.port <= 65535:
         parser.error(f"--port must be in [0, 65535], got {args.port}")
@@ -519,7 +521,7 @@ def main(argv: list[str] | None = None) -> int:
     """Console entry point ``fibersim-app``: serve until Ctrl-C, then shut down cleanly."""
     args = parse_args(argv)
     server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
-    settings = PRESETS[args.preset] if args.preset else None
+    settings = PRESETS[args.preset]
     app = FiberApp(server, settings)
     app.start()
     print(f"fibersim app at http://{args.host}:{server.get_port()}  (Ctrl-C to stop)",

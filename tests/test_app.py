@@ -483,6 +483,7 @@ def test_helpers() -> None:
 def test_command_line_defaults_to_localhost() -> None:
     args = parse_args([])
     assert args.host == "127.0.0.1" and args.port == 8080
+    assert PRESETS[args.preset].bending_stiffness == 20.0  # the S-turn
     assert parse_args(["--share"]).host == "0.0.0.0"
     with pytest.raises(SystemExit):
         parse_args(["--port", "70000"])
