@@ -119,6 +119,11 @@ def _levels(rows, name: str | None, descending: bool = False) -> list[Any]:
     if name is None:
         return [None]
     values = {json.dumps(r.get(name), default=str): r.get(name) for r in rows}
+    if name == "flow":  # the paper's order: shear, then parabolic (in parentheses in Table II)
+        from .params import FLOWS
+
+        return sorted(values.values(), key=lambda v: (FLOWS.index(v) if v in FLOWS else 9,
+                                                      str(v)))
     return sorted(values.values(), key=_sort_key, reverse=descending)
 
 
@@ -169,8 +174,8 @@ def plot_grid(rows: list[dict[str, Any]], column: str, out: str | os.PathLike,
         bound = max(abs(lo), abs(hi)) or 1.0
         lo, hi = -bound, bound
     norm = matplotlib.colors.Normalize(lo, hi if hi > lo else lo + 1.0)
-    fig, axes = plt.subplots(1, len(fs), figsize=(1.1 * len(xs) * len(fs) + 2.5,
-                                                  0.55 * len(ys) + 1.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(fs), figsize=(0.8 * len(xs) * len(fs) + 2.5,
+                                                  0.6 * len(ys) + 1.6), squeeze=False)
     for ax, fval in zip(axes[0], fs):
         for i, yval in enumerate(ys):
             for j, xval in enumerate(xs):
@@ -181,7 +186,9 @@ def plot_grid(rows: list[dict[str, Any]], column: str, out: str | os.PathLike,
                     continue
                 r = match[0]
                 value, status = r.get(column), r.get("status")
-                if status != "ok":
+                if status == "pending":  # not run yet: no result, but no failure either
+                    colour, text, tcolour = "#ffffff", "pending", "#969696"
+                elif status != "ok":
                     colour, text, tcolour = NOT_OK_COLOUR, str(status), "white"
                 elif numeric:
                     if value is None or not math.isfinite(float(value)):
@@ -219,7 +226,10 @@ def plot_grid(rows: list[dict[str, Any]], column: str, out: str | os.PathLike,
 def plot_rock_angles(rows: list[dict[str, Any]], out: str | os.PathLike,
                      x: str | None = None, y: str | None = None, facet: str | None = None
                      ) -> Path:
-    """Rock angle (degrees) at each crossing against periods (crossing k at k/2)."""
+    """Rock angle (degrees) at each crossing against rotation periods (crossing k at k/2).
+
+    Flexible fibers rotate faster than the rigid one, so a run of 20 rigid periods can
+    show more than 20 rotations."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -250,11 +260,12 @@ def plot_rock_angles(rows: list[dict[str, Any]], out: str | os.PathLike,
             ax.set_title(title, fontsize=9)
             ax.set_ylabel("rock angle (deg)")
     for ax in axes[-1]:
-        ax.set_xlabel("periods")
+        ax.set_xlabel("rotation periods (crossing k at k/2)")
     if x:
         handles, labels = axes[0, 0].get_legend_handles_labels()
-        fig.legend(handles, labels, title=x, loc="upper right", fontsize=8)
-    fig.tight_layout(rect=(0, 0, 0.9, 1))
+        fig.legend(handles, labels, title=x, loc="upper left", bbox_to_anchor=(0.87, 0.99),
+                   fontsize=8)
+    fig.tight_layout(rect=(0, 0, 0.86, 1))
     path = _savefig(fig, Path(out))
     plt.close(fig)
     return path
