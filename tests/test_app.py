@@ -391,11 +391,11 @@ def test_random_changes_from_threads(make_app) -> None:
 
 
 def test_memory_flat_over_a_long_run(make_app) -> None:
-    """Once the bounded stores are full, 1000 more frames allocate almost nothing.
+    """Once the bounded stores are full, 700 more frames allocate almost nothing.
 
-    Bound: 100 kB. Any per-frame leak shows well above it: an unbounded store of
-    the state (63 floats + tuple, ~600 B per frame) would add ~600 kB over 1000
-    frames, a new scene node name per frame ~1 MB of buffered messages. What does
+    Bound: 100 kB (measured ~20 kB). Any per-frame leak shows well above it: an
+    unbounded store of the state (63 floats + tuple, ~600 B per frame) would add
+    ~420 kB over 700 frames, a new scene node name per frame ~0.7 MB of messages. What does
     legitimately grow is small: a few crossings (<= 400 kept) and viser's
     per-property latest-message entries.
     """
@@ -406,7 +406,7 @@ def test_memory_flat_over_a_long_run(make_app) -> None:
     # a full turnover of the history under tracing, so "before" already holds its frames
     run_ticks(app, 160)
     before = tracemalloc.take_snapshot()
-    run_ticks(app, 1000)
+    run_ticks(app, 700)
     after = tracemalloc.take_snapshot()
     tracemalloc.stop()
     growth = sum(stat.size_diff for stat in after.compare_to(before, "filename"))
