@@ -136,6 +136,21 @@ class FixedStepIntegrator(Integrator):
         return t + h, y_new
 
 
+MAX_TURN_PER_STEP = 0.12
+"""Radians any bead may turn in one adaptive step: the error estimate of a stiff method can
+be small while a step skips over the tumbling it should resolve, so adaptive methods also
+reject steps that turn a bead further than this (half the run guard's 0.25 rad)."""
+
+
+def largest_turn(y0: np.ndarray, y1: np.ndarray) -> float:
+    """Largest rotation angle of any bead between two states (radians)."""
+    q0 = y0[3:].reshape(-1, 4)
+    q1 = y1[3:].reshape(-1, 4)
+    dots = np.abs(np.sum(q0 * q1, axis=1)) / (np.linalg.norm(q0, axis=1)
+                                               * np.linalg.norm(q1, axis=1))
+    return float(2.0 * np.arccos(min(1.0, float(np.min(dots)))))
+
+
 REGISTRY: dict[str, type[Integrator]] = {}
 
 

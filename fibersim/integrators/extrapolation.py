@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .base import Integrator, StepFailure, register, rms_error_norm
+from .base import MAX_TURN_PER_STEP, Integrator, StepFailure, largest_turn, register, rms_error_norm
 from .controller import PIController
 
 
@@ -68,6 +68,11 @@ class LinearlyImplicitExtrapolation(Integrator):
             err = rms_error_norm(err_vec, y, y_new, self.rtol, self.atol)
             accepted = err <= 1.0 and math.isfinite(err)
             proposal = self.controller.propose(h, err, accepted)
+            if accepted:
+                turn = largest_turn(y, y_new)
+                if turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
+                    accepted = False
+                    proposal = min(proposal, 0.7 * h * MAX_TURN_PER_STEP / turn)
             if accepted:
                 self.stats.steps += 1
                 if not last or proposal < self._h:
