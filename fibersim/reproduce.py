@@ -1,0 +1,669 @@
+"""``fibersim reproduce NAME --out DIR``: the paper's rigid and near-wall results.
+
+NAME is one of fig4, fig5, fig6, table1, fig7, fig8, fig9 or all (Skjetne, Ross &
+Klingenberg 1997, Secs. III A-B). Each writes ``NAME.png`` (matplotlib, Agg),
+``NAME.csv`` (the plotted data) and ``NAME.md`` (the comparison with the paper's
+numbers) into DIR, atomically. The same is available from Python::
+
+    from fibersim import reproduce
+    numbers = reproduce.fig4("out", quick=True)   # dict of the measured numbers
+
+``quick=True`` (``--quick``) uses fewer points and shorter runs (the test suite's
+reduced versions). Parameters, measurement definitions and the discussion of
+every difference from the paper are in docs/VALIDATION.md. Everything is
+dimensionless; periods are strain units.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from . import initial, jeffery
+from .reproduce_core import (
+    DEFAULT_RTOL,
+    WallRun,
+    contact_distance,
+    end_to_end_vectors,
+    jeffery_rotation_rate,
+    last_period_window,
+    measured_orbit_constant,
+    measured_period,
+    measured_rock_angles,
+    measured_spin_count,
+    save_figure,
+    stiff_fiber,
+    unbounded_run,
+    wall_run,
+    write_csv,
+    write_text,
+)
+
+KAPPA_PAIRS = ((0.1, 0.1), (0.1, 0.0))
+"""``(kappa1, kappa2)`` of Figs. 4-5 (squares and circles of the paper)."""
+
+FIG4_ORBITS = (0.05, 0.1, 0.2, 0.5, 2.0, 189.0)
+"""The paper's orbit constants for the period scan (Sec. III A)."""
+
+TABLE1_ORBITS = (math.inf, 2.0, 0.5, 0.1, 0.05)
+FIG6_ORBITS = (0.05, 0.1, 0.5)
+ORBIT_RTOL = 1e-7
+"""Tolerance of the Fig. 6 / Table I runs. At 1e-5 the integration error alone drifts the
+C0 = 0.05 orbit by -0.01 deg of lambda_xz per half period (0.998 in Table I's C column after
+two periods); at 1e-7 the drift is below 1e-3 deg per half period (measured, N = 15)."""
+WALL_FIBER = {"beads": 15, "kappa1": 0.0, "kappa2": 0.1}
+"""Fig. 7 fiber (paper: N = 15, kappa1 = 0, kappa2 = 0.1); used for Figs. 8-9 as well."""
+
+FIG7_START = 7.5
+"""Initial centre-of-mass height of Fig. 7 (the paper does not state it): 0.915 of the
+contact distance a_r/2 = 8.2, so the C = inf orbit would penetrate the wall by 0.7."""
+
+FIG7_TREATMENTS = {
+    "a": {"hydrodynamics": False, "shift": 0.0, "label": "(a) repulsion only"},
+    "b": {"hydrodynamics": True, "shift": 0.0, "label": "(b) + wall hydrodynamics"},
+    "c": {"hydrodynamics": True, "shift": 0.05, "label": "(c) + delta_shift = 0.05"},
+}
+FIG8_ORBITS = (0.05, 0.1, 0.5, math.inf)
+FIG8_CASES = (("shear", 30.0), ("shear", 2500.0), ("parabolic", 2500.0))
+
+NAMES = ("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9")
+
+_CACHE: dict[tuple[str, bool], Any] = {}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _check_out(out_dir: str) -> str:
+    if not isinstance(out_dir, str) or not out_dir:
+        raise ValueError(f"out must be a directory path, got {out_dir!r}")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise ValueError(f"out must be a directory, but {out_dir!r} is a file")
+    os.makedirs(out_dir, exist_ok=True)
+    return out_dir
+
+
+def _fmt_c(c: float) -> str:
+    return "inf" if math.isinf(c) else f"{c:g}"
+
+
+def _md_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+# Fig. 4 and 5: period scan ------------------------------------------------------------
+def _period_scan(quick: bool) -> dict[str, Any]:
+    key = ("scan", quick)
+    if key in _CACHE:
+        return _CACHE[key]
+    beads = (4, 12, 20) if quick else tuple(range(4, 21))
+    orbits = (0.05, math.inf) if quick else FIG4_ORBITS
+    periods = 2.2
+    rows, start = [], time.perf_counter()
+    for k1, k2 in KAPPA_PAIRS:
+        for n in beads:
+            fiber = stiff_fiber(n, k1, k2)
+            closed = initial.rigid_equivalent_aspect_ratio(fiber)
+            for c0 in orbits:
+                for flow in ("shear", "parabolic"):
+                    res = unbounded_run(fiber, flow, c0, periods)
+                    rows.append({"kappa1": k1, "kappa2": k2, "beads": n,
+                                 "aspect_ratio": fiber.aspect_ratio, "orbit_constant": c0,
+                                 "flow": flow, "period": measured_period(res),
+                                 "closed_form_a_re": closed,
+                                 "closed_form_period": jeffery.period(closed),
+                                 "wall_time_s": res.wall_time})
+    scan = {"rows": rows, "wall_time_s": time.perf_counter() - start, "periods": periods}
+    _CACHE[key] = scan
+    return scan
+
+
+def _per_fiber(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    fibers: dict[tuple[float, float, int], list[dict[str, Any]]] = {}
+    for r in rows:
+        fibers.setdefault((r["kappa1"], r["kappa2"], r["beads"]), []).append(r)
+    out = []
+    for (k1, k2, n), rs in fibers.items():
+        p = np.array([r["period"] for r in rs])
+        mean = float(p.mean())
+        a_re = jeffery.aspect_ratio_from_period(mean)
+        out.append({"kappa1": k1, "kappa2": k2, "beads": n,
+                    "aspect_ratio": rs[0]["aspect_ratio"], "period_mean": mean,
+                    "spread": float((p.max() - p.min()) / mean),
+                    "shear_vs_parabolic": float(max(
+                        abs(a["period"] - b["period"]) / mean
+                        for a in rs for b in rs if a["flow"] == "shear"
+                        and b["flow"] == "parabolic"
+                        and a["orbit_constant"] == b["orbit_constant"])),
+                    "a_re": a_re, "a_re_over_a_r": a_re / rs[0]["aspect_ratio"],
+                    "closed_form_a_re": rs[0]["closed_form_a_re"]})
+    return out
+
+
+def fig4(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """Orbit period against aspect ratio, N = 4..20, both kappa pairs, both flows.
+
+    Returns ``max_spread`` (largest relative spread of the period over C and flow
+    for one fiber), ``max_shear_vs_parabolic``, ``max_closed_form_error`` (relative
+    deviation from the closed-form rigid-chain period) and the per-fiber table.
+    """
+    out_dir = _check_out(out_dir)
+    scan = _period_scan(quick)
+    fibers = _per_fiber(scan["rows"])
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    grid = np.linspace(3.5, 25, 200)
+    ax.plot(grid, [jeffery.period(r) for r in grid], "k-", label="Jeffery, spheroid r = a_r")
+    for (k1, k2), marker in zip(KAPPA_PAIRS, ("s", "o")):
+        fs = [f for f in fibers if (f["kappa1"], f["kappa2"]) == (k1, k2)]
+        ax.plot([f["aspect_ratio"] for f in fs], [f["period_mean"] for f in fs], marker,
+                mfc="none", label=f"chain, kappas ({k1:g}, {k2:g})")
+    ax.set_xlabel("aspect ratio a_r")
+    ax.set_ylabel("period T gammadot (strain)")
+    ax.set_title("Fig. 4: orbit period (all C, shear and parabolic)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(out_dir, "fig4.png"))
+    header = ["kappa1", "kappa2", "beads", "aspect_ratio", "orbit_constant", "flow", "period",
+              "closed_form_period", "wall_time_s"]
+    write_csv(os.path.join(out_dir, "fig4.csv"), header,
+              [[r[h] if not isinstance(r[h], float) or math.isfinite(r[h]) else "inf"
+                for h in header] for r in scan["rows"]])
+    max_spread = max(f["spread"] for f in fibers)
+    max_flow = max(f["shear_vs_parabolic"] for f in fibers)
+    closed_err = max(abs(r["period"] - r["closed_form_period"]) / r["closed_form_period"]
+                     for r in scan["rows"])
+    md = [f"# Fig. 4: orbit period against aspect ratio{' (quick)' if quick else ''}\n",
+          "Paper: \"The period is independent of orbit constant, and identical for simple "
+          "shear and parabolic velocity profiles.\" Issue 4: within 1e-4.\n",
+          f"- runs: {len(scan['rows'])} ({scan['periods']} periods each, seulex3, rtol "
+          f"{DEFAULT_RTOL:g}), wall time {scan['wall_time_s']:.1f} s",
+          f"- orbit constants: {', '.join(_fmt_c(c) for c in sorted({r['orbit_constant'] for r in scan['rows']}))}",  # noqa: E501
+          f"- largest relative spread of one fiber's period over C and flow: {max_spread:.2e}",
+          f"- largest shear-vs-parabolic difference at equal C: {max_flow:.2e}",
+          f"- largest deviation from the closed-form rigid-chain period: {closed_err:.2e}",
+          f"- verdict: {'MATCH' if max_spread < 1e-4 else 'DIFFERS'} (spread < 1e-4)\n",
+          _md_table(["kappas", "N", "a_r", "T (mean)", "spread", "a_re/a_r"],
+                    [[f"({f['kappa1']:g}, {f['kappa2']:g})", str(f["beads"]),
+                      f"{f['aspect_ratio']:.2f}", f"{f['period_mean']:.4f}",
+                      f"{f['spread']:.1e}", f"{f['a_re_over_a_r']:.4f}"] for f in fibers])]
+    write_text(os.path.join(out_dir, "fig4.md"), "\n".join(md))
+    return {"max_spread": max_spread, "max_shear_vs_parabolic": max_flow,
+            "max_closed_form_error": closed_err, "fibers": fibers,
+            "runs": len(scan["rows"]), "wall_time_s": scan["wall_time_s"]}
+
+
+def fig5(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """``a_re/a_r`` against ``a_r`` for both kappa pairs, with Burgers' and Cox's references.
+
+    Returns ``ratios`` {(kappa1, kappa2): [(a_r, a_re/a_r), ...]} sorted by a_r,
+    ``min``/``max`` of all ratios and ``falling`` (True if each series decreases).
+    """
+    out_dir = _check_out(out_dir)
+    fibers = _per_fiber(_period_scan(quick)["rows"])
+    series = {}
+    for pair in KAPPA_PAIRS:
+        fs = sorted((f for f in fibers if (f["kappa1"], f["kappa2"]) == pair),
+                    key=lambda f: f["aspect_ratio"])
+        series[pair] = [(f["aspect_ratio"], f["a_re_over_a_r"], f["closed_form_a_re"]
+                         / f["aspect_ratio"]) for f in fs]
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    for pair, marker in zip(KAPPA_PAIRS, ("s", "o")):
+        ax.plot([s[0] for s in series[pair]], [s[1] for s in series[pair]], marker,
+                mfc="none", label=f"chain, kappas ({pair[0]:g}, {pair[1]:g})")
+    grid = np.linspace(4, 25, 100)
+    ax.axhline(0.74, color="k", label="Burgers: 0.74")
+    ax.plot(grid, 1.24 / np.sqrt(np.log(grid)), "k--", label="Cox: 1.24/sqrt(ln a_r)")
+    ax.set_ylim(0.69, 0.90)
+    ax.set_xlabel("aspect ratio a_r")
+    ax.set_ylabel("a_re / a_r")
+    ax.set_title("Fig. 5: equivalent aspect ratio")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(out_dir, "fig5.png"))
+    rows = [[pair[0], pair[1], a, r, c] for pair in KAPPA_PAIRS for a, r, c in series[pair]]
+    write_csv(os.path.join(out_dir, "fig5.csv"),
+              ["kappa1", "kappa2", "aspect_ratio", "a_re_over_a_r", "closed_form_ratio"], rows)
+    values = [s[1] for pair in KAPPA_PAIRS for s in series[pair]]
+    falling = all(all(b[1] < a[1] for a, b in zip(series[p], series[p][1:]))
+                  for p in KAPPA_PAIRS)
+    closed_dev = max(abs(s[1] - s[2]) for p in KAPPA_PAIRS for s in series[p])
+    md = [f"# Fig. 5: a_re/a_r against a_r{' (quick)' if quick else ''}\n",
+          "Paper: a_re/a_r about 0.71 to 0.75, decreasing with a_r; Burgers 0.74 for long "
+          "cylinders.\n",
+          f"- range measured: {min(values):.4f} to {max(values):.4f}",
+          f"- falling with a_r in both series: {falling}",
+          f"- largest deviation from the closed form sqrt(1 + l^2 (N^2-1)/2)/a_r: "
+          f"{closed_dev:.1e}",
+          f"- verdict: {'MATCH' if falling and 0.70 < min(values) and max(values) < 0.76 else 'DIFFERS'}\n",  # noqa: E501
+          _md_table(["kappas", "a_r", "a_re/a_r", "closed form"],
+                    [[f"({r[0]:g}, {r[1]:g})", f"{r[2]:.2f}", f"{r[3]:.5f}", f"{r[4]:.5f}"]
+                     for r in rows])]
+    write_text(os.path.join(out_dir, "fig5.md"), "\n".join(md))
+    return {"ratios": series, "min": min(values), "max": max(values), "falling": falling,
+            "max_closed_form_deviation": closed_dev}
+
+
+# Fig. 6 and Table I: orbits of the standard stiff fiber ---------------------------------------
+def _orbit_run(c0: float, quick: bool, periods: float, frames: int, flow: str = "shear"):
+    key = (f"orbit-{c0}-{periods}-{frames}-{flow}", quick)
+    if key not in _CACHE:
+        _CACHE[key] = unbounded_run(stiff_fiber(), flow, c0, periods, rtol=ORBIT_RTOL,
+                                    frames_per_period=frames)
+    return _CACHE[key]
+
+
+def fig6(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """End-to-end trajectories (4th period) against Jeffery's orbits, C = 0.05, 0.1, 0.5.
+
+    Jeffery's curves use the equivalent aspect ratio measured from the run's
+    period and the orbit constant measured along the plotted period. Returns
+    ``max_deviation_deg`` {C: largest |theta_sim - theta_Jeffery(phi_sim)|}.
+    """
+    out_dir = _check_out(out_dir)
+    periods = 2.2 if quick else 4.05
+    plt = _plt()
+    fig = plt.figure(figsize=(9, 4.2))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+    u, v = np.mgrid[0:2 * np.pi:30j, 0:np.pi:15j]
+    ax3.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v),
+                       color="0.85", linewidth=0.4)
+    deviations, rows, start = {}, [], time.perf_counter()
+    for c0 in FIG6_ORBITS:
+        res = _orbit_run(c0, quick, periods, 100)
+        a_re = jeffery.aspect_ratio_from_period(measured_period(res))
+        c_meas = measured_orbit_constant(res, a_re)
+        t0, t1 = last_period_window(res)
+        use = (res.times >= t0) & (res.times <= t1)
+        p = end_to_end_vectors(res.positions)[use]
+        p = p * np.sign(p[:, 2:3] + 1e-300)  # the axis p ~ -p: upper hemisphere
+        theta = np.arccos(np.clip(p[:, 2], -1, 1))
+        phi = np.arctan2(p[:, 0], p[:, 1])
+        expected = jeffery.theta_of_phi(phi, a_re, c_meas)
+        deviations[c0] = float(np.degrees(np.max(np.abs(theta - expected))))
+        grid = np.linspace(-np.pi, np.pi, 400)
+        th = jeffery.theta_of_phi(grid, a_re, c_meas)
+        ax3.plot(p[:, 0], p[:, 1], p[:, 2], "o", mfc="none", ms=3)
+        ax3.plot(np.sin(th) * np.sin(grid), np.sin(th) * np.cos(grid), np.cos(th), "k-", lw=1)
+        ax2.plot(np.degrees(phi), np.degrees(theta), "o", mfc="none", ms=3,
+                 label=f"C = {c0:g} (measured {c_meas:.4f})")
+        ax2.plot(np.degrees(grid), np.degrees(th), "k-", lw=1)
+        rows += [[c0, float(a), float(b), float(e)] for a, b, e in zip(phi, theta, expected)]
+    ax3.set_xlabel("X (flow)")
+    ax3.set_ylabel("Y")
+    ax3.set_zlabel("Z (vorticity)")
+    ax3.set_title("Fig. 6: end-to-end vector, last period")
+    ax2.set_xlabel("phi (deg, from Y)")
+    ax2.set_ylabel("theta (deg, from Z)")
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(out_dir, "fig6.png"))
+    write_csv(os.path.join(out_dir, "fig6.csv"),
+              ["orbit_constant", "phi_rad", "theta_rad", "theta_jeffery_rad"], rows)
+    md = [f"# Fig. 6: trajectories against Jeffery's orbits{' (quick)' if quick else ''}\n",
+          "Paper: \"The agreement is excellent\" (N = 15, kappas 0.1, k_b* = 2500, the fourth "
+          "full period).\n",
+          f"- periods run: {periods}; plotted: the last full period; wall time "
+          f"{time.perf_counter() - start:.1f} s (shared with Table I when cached)",
+          _md_table(["C0", "max abs(theta - theta_Jeffery) (deg)"],
+                    [[f"{c:g}", f"{d:.2e}"] for c, d in deviations.items()])]
+    write_text(os.path.join(out_dir, "fig6.md"), "\n".join(md))
+    return {"max_deviation_deg": deviations}
+
+
+def table1(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """Ratios of simulated to Jeffery quantities, N = 15, kappas 0.1, k_b* = 2500.
+
+    Columns: period ``T`` (Jeffery at the closed-form rigid-chain ``a_re``), spin
+    count ``n``, ``lambda_xz``, ``lambda_yz`` and the orbit constant ``C`` (Jeffery
+    values at the same ``a_re`` and the start's ``C0``). Returns
+    ``ratios`` {C0: {column: ratio}} and ``absolute`` (the measured values).
+    """
+    out_dir = _check_out(out_dir)
+    periods = 2.2 if quick else 3.05
+    fiber = stiff_fiber()
+    a_re = initial.rigid_equivalent_aspect_ratio(fiber)
+    ratios, absolute, rows, start = {}, {}, [], time.perf_counter()
+    for c0 in TABLE1_ORBITS:
+        res = _orbit_run(c0, quick, periods, 400)
+        period = measured_period(res)
+        spin = measured_spin_count(res)
+        lam_xz, lam_yz = measured_rock_angles(res)
+        c_meas = measured_orbit_constant(res, a_re)
+        theory = {"T": jeffery.period(a_re), "n": jeffery.spin_count(a_re, c0),
+                  "lambda_xz": jeffery.rock_angle_xz(a_re, c0),
+                  "lambda_yz": jeffery.rock_angle_yz(c0), "C": c0}
+        sim = {"T": period, "n": spin, "lambda_xz": lam_xz, "lambda_yz": lam_yz, "C": c_meas}
+        ratio = {}
+        for k in theory:
+            if math.isinf(theory[k]):
+                ratio[k] = 1.0 if math.isinf(sim[k]) else math.nan
+            elif theory[k] == 0.0:
+                ratio[k] = math.nan  # n = 0 at C = inf: a ratio has no meaning
+            else:
+                ratio[k] = sim[k] / theory[k]
+        ratios[c0], absolute[c0] = ratio, {"sim": sim, "jeffery": theory}
+        rows.append([c0] + [sim[k] for k in theory] + [theory[k] for k in theory]
+                    + [ratio[k] for k in theory])
+    wall = time.perf_counter() - start
+    cols = ["T", "n", "lambda_xz", "lambda_yz", "C"]
+
+    def cell(r: float) -> str:
+        return "-" if math.isnan(r) else f"{r:.3f}"
+
+    table_rows = [[_fmt_c(c)] + [cell(ratios[c][k]) for k in cols] for c in TABLE1_ORBITS]
+    inf_spin = absolute[math.inf]["sim"]["n"]
+    md = [f"# Table I: simulation / Jeffery{' (quick)' if quick else ''}\n",
+          "Paper: every ratio 1.00 (N = 15, kappas 0.1, k_b* = 2500). Jeffery values at the "
+          f"closed-form a_re = {a_re:.6f} and the start's C0.\n",
+          _md_table(["C0"] + cols, table_rows),
+          f"\n- C0 = inf: Jeffery's n is 0; measured n = {inf_spin:.1e} (no ratio).",
+          f"- runs of {periods} periods (rtol {ORBIT_RTOL:g}), frames every period/400; "
+          f"wall time {wall:.1f} s",
+          "- T: mean full period after the first; n: |integral of w_mid . p dt|/(2 pi) over "
+          "the last period; lambda_xz: angle of p from Z at the last two XZ crossings; "
+          "lambda_yz: largest YZ-projection angle over the last period; C: mean of Eq. 2 "
+          "along the last period."]
+    text = "\n".join(md)
+    write_text(os.path.join(out_dir, "table1.md"), text)
+    header = (["orbit_constant"] + [f"sim_{k}" for k in cols] + [f"jeffery_{k}" for k in cols]
+              + [f"ratio_{k}" for k in cols])
+    write_csv(os.path.join(out_dir, "table1.csv"), header,
+              [[("inf" if isinstance(v, float) and math.isinf(v) else
+                 "" if isinstance(v, float) and math.isnan(v) else v) for v in r] for r in rows])
+    _table_png(os.path.join(out_dir, "table1.png"), ["C0"] + cols, table_rows)
+    return {"ratios": ratios, "absolute": absolute, "a_re": a_re, "wall_time_s": wall,
+            "text": _md_table(["C0"] + cols, table_rows)}
+
+
+def _table_png(path: str, header: list[str], rows: list[list[str]]) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 0.4 * (len(rows) + 2)))
+    ax.axis("off")
+    ax.table(cellText=rows, colLabels=header, loc="center")
+    ax.set_title("Table I: simulated / Jeffery (N = 15, kappas 0.1, k_b* = 2500)", fontsize=9)
+    save_figure(fig, path)
+
+
+# Fig. 7-9: the wall ----------------------------------------------------------------------
+def _wall_fiber(bending_stiffness: float = 2500.0):
+    return stiff_fiber(WALL_FIBER["beads"], WALL_FIBER["kappa1"], WALL_FIBER["kappa2"],
+                       bending_stiffness)
+
+
+def _fig7_runs(quick: bool) -> dict[str, WallRun]:
+    key = ("fig7", quick)
+    if key not in _CACHE:
+        periods = 2.2 if quick else 6.05
+        _CACHE[key] = {name: wall_run(_wall_fiber(), "shear", t["hydrodynamics"], t["shift"],
+                                      FIG7_START, math.inf, periods)
+                       for name, t in FIG7_TREATMENTS.items()}
+    return _CACHE[key]
+
+
+def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """Pole-vaulting near the wall: treatments (a), (b), (c) (C = inf, H = 50, kappas (0, 0.1)).
+
+    Returns, per treatment, ``status``, ``d_start``, ``d_final`` (centre-of-mass
+    height at the end), ``d_max``, ``period`` (mean after the first),
+    ``period_unbounded`` and ``min_clearance``.
+    """
+    out_dir = _check_out(out_dir)
+    runs = _fig7_runs(quick)
+    fiber = _wall_fiber()
+    unbounded = jeffery.period(initial.rigid_equivalent_aspect_ratio(fiber))
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, figsize=(10, 6), gridspec_kw={"height_ratios": [1.3, 1]})
+    numbers, rows = {}, []
+    for col, (name, run_) in enumerate(runs.items()):
+        ax = axes[0, col]
+        # snapshots through the first flip, equally spaced in phi from 120 to 240 deg
+        phi = np.degrees(np.unwrap(np.arctan2(run_.directions[:, 0], run_.directions[:, 1])))
+        for j, target in enumerate(np.linspace(120.0, 240.0, 9)):
+            k = int(np.argmin(np.abs(phi - target)))
+            pos = run_.positions[k]
+            ax.plot(pos[:, 0] - pos[:, 0].mean(), pos[:, 1], "-", lw=2,
+                    color=plt.cm.viridis(j / 8))
+        ax.axhline(0.0, color="k", lw=1.5)
+        ax.set_aspect("equal")
+        ax.set_ylim(-1, 19)
+        ax.set_title(FIG7_TREATMENTS[name]["label"], fontsize=9)
+        ax.set_xlabel("x - x_cm")
+        axes[1, col].plot(run_.strains, run_.heights, "-")
+        axes[1, col].axhline(0.5 * fiber.aspect_ratio, color="0.6", ls=":", label="a_r/2")
+        axes[1, col].set_xlabel("strain")
+        axes[1, col].set_ylabel("d_cm")
+        if run_.status != "ok":
+            axes[1, col].annotate("stopped: gap collapsed" if run_.status == "contact"
+                                  else "unstable", (run_.strains[-1], run_.heights[-1]),
+                                  fontsize=8)
+        axes[1, col].legend(fontsize=7)
+        period = run_.period_mean(1)
+        numbers[name] = {"status": run_.status, "message": run_.message,
+                         "d_start": float(run_.heights[0]), "d_final": float(run_.heights[-1]),
+                         "d_max": float(run_.heights.max()), "period": period,
+                         "periods": run_.periods.tolist(), "period_unbounded": unbounded,
+                         "min_clearance": float(run_.clearances.min()),
+                         "strain_end": float(run_.strains[-1]), "wall_time_s": run_.wall_time}
+        rows += [[name, float(s), float(t), float(h), float(c)] for s, t, h, c in
+                 zip(run_.strains, run_.times, run_.heights, run_.clearances)]
+    axes[0, 0].set_ylabel("y (wall at 0)")
+    fig.suptitle(f"Fig. 7: pole-vault, N = 15, kappas (0, 0.1), k_b* = 2500, C = inf, "
+                 f"d_cm(0) = {FIG7_START:g}; snapshots at phi = 120..240 deg (first flip)",
+                 fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(out_dir, "fig7.png"))
+    write_csv(os.path.join(out_dir, "fig7.csv"),
+              ["treatment", "strain", "time", "d_cm", "min_clearance"], rows)
+    md_rows = []
+    for name, n in numbers.items():
+        md_rows.append([FIG7_TREATMENTS[name]["label"], n["status"], f"{n['d_start']:.2f}",
+                        f"{n['d_max']:.3f}", f"{n['d_final']:.3f}",
+                        "-" if math.isnan(n["period"]) else f"{n['period']:.3f}",
+                        f"{n['min_clearance']:.2g}", f"{n['strain_end']:.1f}",
+                        f"{n['wall_time_s']:.1f}"])
+    md = [f"# Fig. 7: pole-vaulting near a wall{' (quick)' if quick else ''}\n",
+          "Paper: (a) pole-vaults, no period slow-down; (b) does not pole-vault irreversibly; "
+          "(c) pole-vaults and slows down; the centre of mass ends about half a fiber length "
+          f"(a_r/2 = {0.5 * fiber.aspect_ratio:.2f}) from the wall. Unbounded period "
+          f"{unbounded:.3f}.\n",
+          _md_table(["treatment", "status", "d_cm start", "d_cm max", "d_cm end",
+                     "period (after 1st)", "min gap", "strain run", "wall s"], md_rows)]
+    md += [f"\n- {name}: {n['message']}" for name, n in numbers.items() if n["message"]]
+    write_text(os.path.join(out_dir, "fig7.md"), "\n".join(md))
+    return numbers
+
+
+def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """``a_re/a_r`` against ``d_cm/(a_r/2)`` near the wall (treatment (c)).
+
+    Starts at the contact distance ``l(C0)`` and ``2 l`` (``contact_distance``);
+    ``d_cm`` is the mean centre-of-mass height over the measured periods (after the
+    first). Returns the list of points and the unbounded ratio.
+    """
+    out_dir = _check_out(out_dir)
+    cases = FIG8_CASES[1:2] if quick else FIG8_CASES
+    orbits = (0.5, math.inf) if quick else FIG8_ORBITS
+    factors = (1.0,) if quick else (1.0, 2.0)
+    periods = 2.2
+    points, start = [], time.perf_counter()
+    for flow, kb in cases:
+        fiber = _wall_fiber(kb)
+        for c0 in orbits:
+            ell = contact_distance(fiber, c0)
+            for f in factors:
+                r = wall_run(fiber, flow, True, 0.05, f * ell, c0, periods)
+                period = r.period_mean(1)
+                a_re = jeffery.aspect_ratio_from_period(period)
+                first = r.crossing_strains[2] if r.crossing_strains.size > 2 else 0.0
+                use = r.strains >= first
+                d_mean = float(np.mean(r.heights[use]))
+                points.append({"flow": flow, "bending_stiffness": kb, "orbit_constant": c0,
+                               "d_start": f * ell, "contact_distance": ell, "d_mean": d_mean,
+                               "x": d_mean / (0.5 * fiber.aspect_ratio), "period": period,
+                               "a_re_over_a_r": a_re / fiber.aspect_ratio,
+                               "status": r.status, "wall_time_s": r.wall_time})
+    fiber = _wall_fiber()
+    unbounded = initial.rigid_equivalent_aspect_ratio(fiber) / fiber.aspect_ratio
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    styles = {("shear", 30.0): ("o", "simple shear, k_b* = 30"),
+              ("shear", 2500.0): ("^", "simple shear, k_b* = 2500"),
+              ("parabolic", 2500.0): ("s", "parabolic, k_b* = 2500")}
+    for case in cases:
+        ps = [p for p in points if (p["flow"], p["bending_stiffness"]) == case]
+        ax.plot([p["x"] for p in ps], [p["a_re_over_a_r"] for p in ps], styles[case][0],
+                mfc="none", label=styles[case][1])
+    ax.axhline(unbounded, color="k", label="unbounded (rigid)")
+    ax.set_xlabel("d_cm / (a_r/2)")
+    ax.set_ylabel("a_re / a_r")
+    ax.set_title("Fig. 8: near-wall equivalent aspect ratio (treatment c)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(out_dir, "fig8.png"))
+    header = ["flow", "bending_stiffness", "orbit_constant", "contact_distance", "d_start",
+              "d_mean", "x", "period", "a_re_over_a_r", "status", "wall_time_s"]
+    write_csv(os.path.join(out_dir, "fig8.csv"), header,
+              [[("inf" if isinstance(p[h], float) and math.isinf(p[h]) else p[h])
+                for h in header] for p in points])
+    md = [f"# Fig. 8: a_re/a_r near the wall{' (quick)' if quick else ''}\n",
+          "Paper: near-wall a_re/a_r above the unbounded value, rising as d_cm falls "
+          f"(agreeing fairly with experiments). Unbounded (rigid) a_re/a_r = {unbounded:.4f}. "
+          f"Wall time {time.perf_counter() - start:.1f} s.\n",
+          _md_table(["flow", "k_b*", "C0", "l(C0)", "d start", "d mean", "d/(a_r/2)",
+                     "period", "a_re/a_r", "status"],
+                    [[p["flow"], f"{p['bending_stiffness']:g}", _fmt_c(p["orbit_constant"]),
+                      f"{p['contact_distance']:.3f}", f"{p['d_start']:.3f}",
+                      f"{p['d_mean']:.3f}", f"{p['x']:.3f}", f"{p['period']:.3f}",
+                      f"{p['a_re_over_a_r']:.4f}", p["status"]] for p in points])]
+    write_text(os.path.join(out_dir, "fig8.md"), "\n".join(md))
+    return {"points": points, "unbounded": unbounded, "wall_time_s": time.perf_counter() - start}
+
+
+def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """Rotation-rate deviation near the wall against ``phi`` (treatment (c), C = inf).
+
+    Uses the last full period of the Fig. 7(c) run: ``dphi/dt`` from the frames
+    against Jeffery's at the run's own equivalent aspect ratio (the paper's
+    comparison) and at the unbounded one. Returns the mean deviations near
+    alignment (|phi - 90 deg| < 20 deg) and across the flow (phi within 20 deg of
+    0 or 180).
+    """
+    out_dir = _check_out(out_dir)
+    run_ = _fig7_runs(quick)["c"]
+    fiber = _wall_fiber()
+    if run_.crossing_strains.size < 3:
+        raise RuntimeError("the Fig. 7(c) run has no full period to analyse")
+    t0, t1 = run_.crossing_strains[-3], run_.crossing_strains[-1]
+    use = (run_.strains >= t0) & (run_.strains <= t1)
+    p = run_.directions[use]
+    strain = run_.strains[use]
+    phi = np.unwrap(np.arctan2(p[:, 0], p[:, 1]))
+    rate = np.gradient(phi, strain)
+    a_wall = jeffery.aspect_ratio_from_period(t1 - t0)
+    a_free = initial.rigid_equivalent_aspect_ratio(fiber)
+    folded = np.mod(phi, np.pi)
+    dev_same = rate - jeffery_rotation_rate(folded, a_wall)
+    dev_free = rate - jeffery_rotation_rate(folded, a_free)
+    deg = np.degrees(folded)
+    aligned = np.abs(deg - 90) < 20
+    across = (deg < 20) | (deg > 160)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    order = np.argsort(deg)
+    ax.plot(deg[order], dev_same[order], "o", mfc="none", ms=3,
+            label=f"vs Jeffery at a_re = {a_wall:.3f} (same)")
+    ax.plot(deg[order], dev_free[order], ".", ms=3,
+            label=f"vs unbounded (a_re = {a_free:.3f})")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlabel("phi (deg; 90 = aligned with the flow)")
+    ax.set_ylabel("dphi/dt - dphi/dt Jeffery")
+    ax.set_title("Fig. 9: rotation-rate deviation near the wall (c), C = inf")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, os.path.join(out_dir, "fig9.png"))
+    write_csv(os.path.join(out_dir, "fig9.csv"),
+              ["phi_deg", "rate", "deviation_same_a_re", "deviation_unbounded"],
+              [[float(a), float(b), float(c), float(d)] for a, b, c, d in
+               zip(deg, rate, dev_same, dev_free)])
+    numbers = {"a_re_wall": a_wall, "a_re_unbounded": a_free, "period": float(t1 - t0),
+               "aligned_same": float(np.mean(dev_same[aligned])),
+               "across_same": float(np.mean(dev_same[across])),
+               "aligned_unbounded": float(np.mean(dev_free[aligned])),
+               "across_unbounded": float(np.mean(dev_free[across])),
+               "aligned_relative_unbounded": float(np.mean(
+                   dev_free[aligned] / jeffery_rotation_rate(folded[aligned], a_free)))}
+    md = [f"# Fig. 9: rotation rate near the wall{' (quick)' if quick else ''}\n",
+          "Paper: the rotation rate decreases as the fiber aligns with the flow, relative to "
+          "the unbounded fiber; the slowdown is non-uniform.\n",
+          f"- last full period of Fig. 7(c): {t1 - t0:.3f} (a_re = {a_wall:.4f}; unbounded "
+          f"{a_free:.4f})",
+          f"- mean deviation from the unbounded rate, aligned (|phi-90| < 20 deg): "
+          f"{numbers['aligned_unbounded']:.3e} (relative {numbers['aligned_relative_unbounded']:.3f})",  # noqa: E501
+          f"- ... across the flow (phi within 20 deg of 0/180): "
+          f"{numbers['across_unbounded']:.3e}",
+          f"- mean deviation from Jeffery at the same a_re, aligned: "
+          f"{numbers['aligned_same']:.3e}; across: {numbers['across_same']:.3e}"]
+    write_text(os.path.join(out_dir, "fig9.md"), "\n".join(md))
+    return numbers
+
+
+COMMANDS: dict[str, Callable[..., dict[str, Any]]] = {
+    "fig4": fig4, "fig5": fig5, "fig6": fig6, "table1": table1, "fig7": fig7, "fig8": fig8,
+    "fig9": fig9}
+
+
+def reproduce_all(out_dir: str, quick: bool = False) -> dict[str, Any]:
+    """Every result in order; returns {name: numbers} plus ``wall_times_s``."""
+    results, walls = {}, {}
+    for name, func in COMMANDS.items():
+        start = time.perf_counter()
+        results[name] = func(out_dir, quick=quick)
+        walls[name] = time.perf_counter() - start
+    results["wall_times_s"] = walls
+    lines = ["# Reproduction wall times (s)\n"] + [f"- {k}: {v:.1f}" for k, v in walls.items()]
+    lines.append(f"- total: {sum(walls.values()):.1f}")
+    write_text(os.path.join(out_dir, "timings.md"), "\n".join(lines) + "\n")
+    return results
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    name = args.name
+    if name != "all" and name not in COMMANDS:
+        raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
+    start = time.perf_counter()
+    if name == "all":
+        results = reproduce_all(args.out, quick=args.quick)
+        for k, v in results["wall_times_s"].items():
+            print(f"{k:8s} {v:7.1f} s")
+    else:
+        COMMANDS[name](args.out, quick=args.quick)
+    print(f"wrote {name} to {args.out} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Register ``fibersim reproduce NAME --out DIR [--quick]``."""
+    p = subparsers.add_parser("reproduce", help="reproduce the paper's rigid and wall results",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("name", help=f"one of {', '.join(NAMES)}, all")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--quick", action="store_true", help="fewer points, shorter runs")
+    p.set_defaults(func=cmd_reproduce)
