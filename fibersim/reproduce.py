@@ -369,11 +369,15 @@ def table1(out_dir: str, quick: bool = False) -> dict[str, Any]:
         return "-" if math.isnan(r) else f"{r:.3f}"
 
     table_rows = [[_fmt_c(c)] + [cell(ratios[c][k]) for k in cols] for c in TABLE1_ORBITS]
+    fine_rows = [[_fmt_c(c)] + ["-" if math.isnan(ratios[c][k]) else f"{ratios[c][k]:.6f}"
+                                for k in cols] for c in TABLE1_ORBITS]
     inf_spin = absolute[math.inf]["sim"]["n"]
     md = [f"# Table I: simulation / Jeffery{' (quick)' if quick else ''}\n",
           "Paper: every ratio 1.00 (N = 15, kappas 0.1, k_b* = 2500). Jeffery values at the "
           f"closed-form a_re = {a_re:.6f} and the start's C0.\n",
           _md_table(["C0"] + cols, table_rows),
+          "\nThe same ratios to six decimals:\n",
+          _md_table(["C0"] + cols, fine_rows),
           f"\n- C0 = inf: Jeffery's n is 0; measured n = {inf_spin:.1e} (no ratio).",
           f"- runs of {periods} periods (rtol {ORBIT_RTOL:g}), frames every period/400; "
           f"wall time {wall:.1f} s",
@@ -522,8 +526,18 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
                                "status": r.status, "wall_time_s": r.wall_time})
     fiber = _wall_fiber()
     unbounded = initial.rigid_equivalent_aspect_ratio(fiber) / fiber.aspect_ratio
+    # the k_b* = 30 fiber bends in the compressional quadrants, so its own unbounded
+    # value differs from the rigid one: measure it (shear, no wall)
+    flexible = {}
+    for flow, kb in cases:
+        if kb < 1000:
+            res = unbounded_run(_wall_fiber(kb), flow, math.inf, 2.2)
+            flexible[kb] = (jeffery.aspect_ratio_from_period(measured_period(res))
+                            / fiber.aspect_ratio)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    for kb, value in flexible.items():
+        ax.axhline(value, color="C0", ls="--", label=f"unbounded, k_b* = {kb:g}")
     styles = {("shear", 30.0): ("o", "simple shear, k_b* = 30"),
               ("shear", 2500.0): ("^", "simple shear, k_b* = 2500"),
               ("parabolic", 2500.0): ("s", "parabolic, k_b* = 2500")}
@@ -545,7 +559,9 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
                 for h in header] for p in points])
     md = [f"# Fig. 8: a_re/a_r near the wall{' (quick)' if quick else ''}\n",
           "Paper: near-wall a_re/a_r above the unbounded value, rising as d_cm falls "
-          f"(agreeing fairly with experiments). Unbounded (rigid) a_re/a_r = {unbounded:.4f}. "
+          f"(agreeing fairly with experiments). Unbounded (rigid) a_re/a_r = {unbounded:.4f}"
+          + "".join(f"; unbounded k_b* = {kb:g}: {v:.4f}" for kb, v in flexible.items())
+          + ". "
           f"Wall time {time.perf_counter() - start:.1f} s.\n",
           _md_table(["flow", "k_b*", "C0", "l(C0)", "d start", "d mean", "d/(a_r/2)",
                      "period", "a_re/a_r", "status"],
@@ -554,7 +570,8 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
                       f"{p['d_mean']:.3f}", f"{p['x']:.3f}", f"{p['period']:.3f}",
                       f"{p['a_re_over_a_r']:.4f}", p["status"]] for p in points])]
     write_text(os.path.join(out_dir, "fig8.md"), "\n".join(md))
-    return {"points": points, "unbounded": unbounded, "wall_time_s": time.perf_counter() - start}
+    return {"points": points, "unbounded": unbounded, "unbounded_flexible": flexible,
+            "wall_time_s": time.perf_counter() - start}
 
 
 def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
@@ -585,9 +602,15 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
     deg = np.degrees(folded)
     aligned = np.abs(deg - 90) < 20
     across = (deg < 20) | (deg > 160)
+    rel_free = rate / jeffery_rotation_rate(folded, a_free) - 1.0
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, (ax, axr) = plt.subplots(1, 2, figsize=(9, 3.8))
     order = np.argsort(deg)
+    axr.plot(deg[order], rel_free[order], ".", ms=3, color="C1")
+    axr.axhline(0, color="k", lw=0.8)
+    axr.set_xlabel("phi (deg)")
+    axr.set_ylabel("rate / unbounded rate - 1")
+    axr.set_title("relative to the unbounded fiber", fontsize=9)
     ax.plot(deg[order], dev_same[order], "o", mfc="none", ms=3,
             label=f"vs Jeffery at a_re = {a_wall:.3f} (same)")
     ax.plot(deg[order], dev_free[order], ".", ms=3,
@@ -595,21 +618,23 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xlabel("phi (deg; 90 = aligned with the flow)")
     ax.set_ylabel("dphi/dt - dphi/dt Jeffery")
-    ax.set_title("Fig. 9: rotation-rate deviation near the wall (c), C = inf")
+    ax.set_title("Fig. 9: rotation-rate deviation near the wall (c), C = inf", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig9.png"))
     write_csv(os.path.join(out_dir, "fig9.csv"),
-              ["phi_deg", "rate", "deviation_same_a_re", "deviation_unbounded"],
-              [[float(a), float(b), float(c), float(d)] for a, b, c, d in
-               zip(deg, rate, dev_same, dev_free)])
+              ["phi_deg", "rate", "deviation_same_a_re", "deviation_unbounded",
+               "relative_to_unbounded"],
+              [[float(a), float(b), float(c), float(d), float(e)] for a, b, c, d, e in
+               zip(deg, rate, dev_same, dev_free, rel_free)])
     numbers = {"a_re_wall": a_wall, "a_re_unbounded": a_free, "period": float(t1 - t0),
                "aligned_same": float(np.mean(dev_same[aligned])),
                "across_same": float(np.mean(dev_same[across])),
                "aligned_unbounded": float(np.mean(dev_free[aligned])),
                "across_unbounded": float(np.mean(dev_free[across])),
-               "aligned_relative_unbounded": float(np.mean(
-                   dev_free[aligned] / jeffery_rotation_rate(folded[aligned], a_free)))}
+               "aligned_relative_unbounded": float(np.mean(rel_free[aligned])),
+               "across_relative_unbounded": float(np.mean(rel_free[across])),
+               "mean_relative_unbounded": float(np.mean(rel_free))}
     md = [f"# Fig. 9: rotation rate near the wall{' (quick)' if quick else ''}\n",
           "Paper: the rotation rate decreases as the fiber aligns with the flow, relative to "
           "the unbounded fiber; the slowdown is non-uniform.\n",
@@ -618,7 +643,9 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
           f"- mean deviation from the unbounded rate, aligned (|phi-90| < 20 deg): "
           f"{numbers['aligned_unbounded']:.3e} (relative {numbers['aligned_relative_unbounded']:.3f})",  # noqa: E501
           f"- ... across the flow (phi within 20 deg of 0/180): "
-          f"{numbers['across_unbounded']:.3e}",
+          f"{numbers['across_unbounded']:.3e} (relative "
+          f"{numbers['across_relative_unbounded']:.3f}; mean over the period "
+          f"{numbers['mean_relative_unbounded']:.3f})",
           f"- mean deviation from Jeffery at the same a_re, aligned: "
           f"{numbers['aligned_same']:.3e}; across: {numbers['across_same']:.3e}"]
     write_text(os.path.join(out_dir, "fig9.md"), "\n".join(md))

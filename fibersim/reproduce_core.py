@@ -72,6 +72,9 @@ def _atomic_bytes(path: str, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would make the outputs private
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
