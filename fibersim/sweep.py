@@ -612,6 +612,7 @@ def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
     periods = [float(v) for v in s.get("periods", [])]
     row.update(
         integrator=s.get("method"),
+        integrator_reason=s.get("method_reason"),
         n_crossings=len(lam),
         n_periods=len(periods),
         period_mean=_finite(s.get("period_mean")),
