@@ -601,3 +601,38 @@ def extrapolation_step(y, k, stiffness, h, order):
     best = cur[order - 1].copy()
     err = cur[order - 1] - cur[order - 2]
     return best, err
+
+
+@njit(cache=True)
+def step_check(y0, y1, err, rtol, atol):
+    """Weighted RMS norm of ``err`` (Hairer's) and the largest bead turn from ``y0`` to ``y1``.
+
+    One pass for the two numbers every adaptive step needs; ``err`` may be empty
+    (size 0) when only the turn is wanted. A non-finite ``y1`` gives an infinite turn.
+    """
+    m = y0.shape[0]
+    total = 0.0
+    if err.shape[0] == m:
+        for i in range(m):
+            scale = atol + rtol * max(abs(y0[i]), abs(y1[i]))
+            total += (err[i] / scale) ** 2
+        total = math.sqrt(total / m)
+    n = (m - 3) // 4
+    turn = 0.0
+    for b in range(n):
+        d = 0.0
+        s0 = 0.0
+        s1 = 0.0
+        for c in range(4):
+            a0 = y0[3 + 4 * b + c]
+            a1 = y1[3 + 4 * b + c]
+            d += a0 * a1
+            s0 += a0 * a0
+            s1 += a1 * a1
+        cosine = abs(d) / math.sqrt(s0 * s1)
+        if not cosine == cosine:  # NaN state
+            return total, math.inf
+        angle = 2.0 * math.acos(min(1.0, cosine))
+        if angle > turn:
+            turn = angle
+    return total, turn

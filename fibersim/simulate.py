@@ -24,6 +24,7 @@ from . import flows, initial, jeffery
 from .analysis import OrbitObserver, OrbitSummary, summarize_orbit
 from .geometry import joint_gaps
 from .integrators import SimulationError, StepFailure, get_integrator, make_integrator
+from .integrators.base import largest_turn
 from .model import FiberModel
 from .params import C0_MAPPINGS, ModelParams, _finite
 from .stability import stable_step_estimate
@@ -291,11 +292,6 @@ def choose_method(config: RunConfig, model: FiberModel | None = None) -> MethodC
                         f"{config.rtol:g})")
 
 
-def _rotation_angles(q_old: np.ndarray, q_new: np.ndarray) -> np.ndarray:
-    dots = np.abs(np.sum(q_old * q_new, axis=1))
-    return 2.0 * np.arccos(np.minimum(dots, 1.0))
-
-
 class Stepper:
     """One fiber advanced step by step, with the guards and the orbit observer.
 
@@ -325,7 +321,6 @@ class Stepper:
         fib = model.params.fiber
         self.observer = OrbitObserver(fib.ball_arm, fib.socket_arm)
         self.observer.update(self.t, self.strain, model.end_to_end(self.y))
-        self._q_prev = model.unpack(self.y)[1]
 
     def _install(self, model: FiberModel) -> None:
         self.model = model
@@ -362,11 +357,10 @@ class Stepper:
         integ, model = self.integrator, self.model
         t_new, y_new = integ.step(self.t, self.y, t_stop)
         dt = integ.dt if not integ.adaptive else integ.current_dt
-        if not np.all(np.isfinite(y_new)):
+        turn = largest_turn(self.y, y_new)
+        if not math.isfinite(turn) or not np.all(np.isfinite(y_new)):
             raise UnstableError(_unstable_message(self.method, self.t, dt,
                                                   "the state became non-finite (NaN/inf)"))
-        _, q_new = model.unpack(y_new)
-        turn = float(np.max(_rotation_angles(self._q_prev, q_new)))
         if turn > MAX_ROTATION_PER_STEP:
             raise UnstableError(_unstable_message(
                 self.method, self.t, dt, f"a bead turned {turn:.2f} rad in one step (blow-up)"))
@@ -374,7 +368,7 @@ class Stepper:
             raise UnstableError(_unstable_message(self.method, self.t, dt,
                                                   "a bead entered the wall"))
         self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
-        self.t, self.y, self._q_prev = t_new, y_new, q_new
+        self.t, self.y = t_new, y_new
         self.observer.update(self.t, self.strain, model.end_to_end(y_new))
 
     def advance_to(self, t_target: float, max_wall: float | None = None) -> bool:

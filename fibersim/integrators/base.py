@@ -18,7 +18,6 @@ Counters live in ``stats`` (``steps``, ``nfev``, ``njev``, ``nrejected``, ``nlu`
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import ClassVar, Protocol
 
@@ -143,12 +142,21 @@ reject steps that turn a bead further than this (half the run guard's 0.25 rad).
 
 
 def largest_turn(y0: np.ndarray, y1: np.ndarray) -> float:
-    """Largest rotation angle of any bead between two states (radians)."""
-    q0 = y0[3:].reshape(-1, 4)
-    q1 = y1[3:].reshape(-1, 4)
-    dots = np.abs(np.sum(q0 * q1, axis=1)) / (np.linalg.norm(q0, axis=1)
-                                               * np.linalg.norm(q1, axis=1))
-    return float(2.0 * np.arccos(min(1.0, float(np.min(dots)))))
+    """Largest rotation angle of any bead between two states (radians; inf if non-finite)."""
+    from ..kernels import step_check
+
+    return step_check(y0, y1, _NO_ERROR, 1.0, 1.0)[1]
+
+
+def error_norm_and_turn(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float,
+                        atol: float) -> tuple[float, float]:
+    """``rms_error_norm`` and ``largest_turn`` in one compiled pass."""
+    from ..kernels import step_check
+
+    return step_check(y0, y1, err, rtol, atol)
+
+
+_NO_ERROR = np.zeros(0)
 
 
 REGISTRY: dict[str, type[Integrator]] = {}
@@ -173,11 +181,3 @@ def make_integrator(name: str, model: OdeModel, **kwargs) -> Integrator:
     return get_integrator(name)(model, **kwargs)
 
 
-ErrorNorm = Callable[[np.ndarray, np.ndarray, np.ndarray, float, float], float]
-
-
-def rms_error_norm(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float,
-                   atol: float) -> float:
-    """Hairer's weighted RMS norm of a local error estimate."""
-    scale = atol + rtol * np.maximum(np.abs(y0), np.abs(y1))
-    return float(np.sqrt(np.mean((err / scale) ** 2)))

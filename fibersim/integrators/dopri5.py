@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .base import MAX_TURN_PER_STEP, Integrator, StepFailure, largest_turn, register, rms_error_norm
+from .base import MAX_TURN_PER_STEP, Integrator, StepFailure, error_norm_and_turn, register
 from .controller import PIController
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -85,11 +85,10 @@ class DormandPrince(Integrator):
             ks = self._stages(t, y, h, self._k_first)
             y_new = y + h * (_B @ ks)
             err_vec = h * (_E @ ks)
-            err = rms_error_norm(err_vec, y, y_new, self.rtol, self.atol)
+            err, turn = error_norm_and_turn(err_vec, y, y_new, self.rtol, self.atol)
             accepted = err <= 1.0 and math.isfinite(err)
             proposal = self.controller.propose(h, err, accepted)
             if accepted:
-                turn = largest_turn(y, y_new)
                 if turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
                     accepted = False
                     proposal = min(proposal, 0.7 * h * MAX_TURN_PER_STEP / turn)

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .base import MAX_TURN_PER_STEP, Integrator, StepFailure, largest_turn, register, rms_error_norm
+from .base import MAX_TURN_PER_STEP, Integrator, StepFailure, error_norm_and_turn, register
 from .controller import PIController
 
 
@@ -65,11 +65,10 @@ class LinearlyImplicitExtrapolation(Integrator):
             h = min(self._h, self.dt_max, t_stop - t)
             last = h >= t_stop - t
             y_new, err_vec = self._tableau(y, stiffness, h)
-            err = rms_error_norm(err_vec, y, y_new, self.rtol, self.atol)
+            err, turn = error_norm_and_turn(err_vec, y, y_new, self.rtol, self.atol)
             accepted = err <= 1.0 and math.isfinite(err)
             proposal = self.controller.propose(h, err, accepted)
             if accepted:
-                turn = largest_turn(y, y_new)
                 if turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
                     accepted = False
                     proposal = min(proposal, 0.7 * h * MAX_TURN_PER_STEP / turn)
