@@ -370,9 +370,11 @@ def plot_work_precision(rows, path: str) -> None:
     markers = dict(zip(methods, "osD^v<>p*h"))
     for col, case in enumerate(CASES):
         for method in methods:
-            pts = sorted((r["wall_s"], r["nfev"], r["error"]) for r in rows
-                         if r["case"] == case and r["method"] == method
-                         and r["error"] == r["error"] and r["error"] > 0)
+            # in the order of the setting (error falls), so timing noise cannot zigzag a line
+            pts = sorted(((r["wall_s"], r["nfev"], r["error"]) for r in rows
+                          if r["case"] == case and r["method"] == method
+                          and r["error"] == r["error"] and r["error"] > 0),
+                         key=lambda p: -p[2])
             if not pts:
                 continue
             w, n, e = zip(*pts)
@@ -467,12 +469,12 @@ def summary_tables(wp, stab, scal) -> str:
                          f"{r['wall_per_period_s']:.4g} |")
     if stab:
         lines += ["", "## Stability limits of explicit fixed steps", "",
-                  "| method | N | k_b* | measured | linear estimate | ratio |",
-                  "|---|---|---|---|---|---|"]
+                  "| method | N | k_b* | largest stable step | smallest unstable step | "
+                  "linear estimate | stable / estimate |", "|---|---|---|---|---|---|---|"]
         for r in stab:
             lines.append(f"| {r['method']} | {r['beads']} | {r['bending_stiffness']:g} | "
-                         f"{r['dt_stable_measured']:.4g} | {r['dt_linear_estimate']:.4g} | "
-                         f"{r['measured_over_estimate']:.3f} |")
+                         f"{r['dt_stable_measured']:.4g} | {r['dt_unstable_measured']:.4g} | "
+                         f"{r['dt_linear_estimate']:.4g} | {r['measured_over_estimate']:.3f} |")
     if scal:
         ns = [r["beads"] for r in scal]
         lines += ["", "## Cost against N", "", "| N | rhs compiled (us) | rhs numpy (us) | "
@@ -514,7 +516,45 @@ def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str
 PARTS = ("work-precision", "stability", "scaling")
 
 
+def read_csv_rows(path: str) -> list[dict[str, Any]]:
+    """Rows of a CSV this module wrote, numbers parsed back (for ``--replot``)."""
+    if not os.path.exists(path):
+        return []
+    out = []
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            parsed: dict[str, Any] = {}
+            for k, v in row.items():
+                try:
+                    parsed[k] = int(v) if v.lstrip("-").isdigit() else float(v)
+                except ValueError:
+                    parsed[k] = v
+            out.append(parsed)
+    return out
+
+
+def replot(out: str) -> str:
+    """Redraw the charts and the summary from the CSV files in ``out`` (no new runs)."""
+    wp = read_csv_rows(os.path.join(out, "work_precision.csv"))
+    stab = read_csv_rows(os.path.join(out, "stability.csv"))
+    scal = read_csv_rows(os.path.join(out, "scaling.csv"))
+    if wp:
+        plot_work_precision(wp, os.path.join(out, "work_precision.png"))
+    if stab:
+        plot_stability(stab, os.path.join(out, "stability.png"))
+    if scal:
+        plot_scaling(scal, os.path.join(out, "scaling.png"))
+    text = summary_tables(wp, stab, scal)
+    with open(os.path.join(out, "summary.md.tmp"), "w") as f:
+        f.write(text)
+    os.replace(os.path.join(out, "summary.md.tmp"), os.path.join(out, "summary.md"))
+    return text
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    if args.replot:
+        print(replot(args.out))
+        return 0
     parts = args.only or list(PARTS)
     text = run_bench(args.out, parts, quick=args.quick,
                      log=lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -529,4 +569,6 @@ def add_parser(sub) -> None:
     p.add_argument("--quick", action="store_true", help="fewer points (a few minutes)")
     p.add_argument("--only", action="append", choices=PARTS,
                    help="run only this part (repeatable)")
+    p.add_argument("--replot", action="store_true",
+                   help="redraw charts and summary from the CSV files in --out (no runs)")
     p.set_defaults(func=cmd_bench)
