@@ -148,15 +148,75 @@ def largest_turn(y0: np.ndarray, y1: np.ndarray) -> float:
     return step_check(y0, y1, _NO_ERROR, 1.0, 1.0)[1]
 
 
-def error_norm_and_turn(err: np.ndarray, y0: np.ndarray, y1: np.ndarray, rtol: float,
-                        atol: float) -> tuple[float, float]:
-    """``rms_error_norm`` and ``largest_turn`` in one compiled pass."""
-    from ..kernels import step_check
-
-    return step_check(y0, y1, err, rtol, atol)
-
-
 _NO_ERROR = np.zeros(0)
+
+
+class AdaptiveIntegrator(Integrator):
+    """Error-controlled stepping shared by every adaptive method.
+
+    Subclasses give ``_attempt(t, y, h) -> (y_new, err_vec)`` (one trial step and
+    its local error estimate) and may override ``_begin_step`` (work done once per
+    accepted step, e.g. a Jacobian), ``_on_accept`` and ``_first_step``. The loop
+    here accepts or rejects with the PI controller, enforces the step bounds and
+    the per-step turn limit, and raises ``StepFailure`` at ``dt_min``.
+    """
+
+    adaptive = True
+    error_order: ClassVar[int] = 0
+    failure_advice: ClassVar[str] = "loosen rtol/atol"
+
+    def __init__(self, model: OdeModel, **kwargs) -> None:
+        super().__init__(model, **kwargs)
+        from .controller import PIController
+
+        self.controller = PIController(order=self.error_order or self.order)
+        self._h = self.dt
+
+    @property
+    def current_dt(self) -> float | None:
+        return self._h
+
+    def _first_step(self, t: float, y: np.ndarray) -> float:
+        return min(0.05, self.dt_max)
+
+    def _begin_step(self, t: float, y: np.ndarray) -> None:
+        """Once per accepted step, before the first trial."""
+
+    def _attempt(self, t: float, y: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError  # the contract; subclasses implement it
+
+    def _on_accept(self) -> None:
+        """After a trial step was accepted."""
+
+    def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
+        from ..kernels import step_check
+
+        self._begin_step(t, y)
+        if self._h is None:
+            self._h = self._first_step(t, y)
+        while True:
+            h = min(self._h, self.dt_max, t_stop - t)
+            last = h >= t_stop - t
+            y_new, err_vec = self._attempt(t, y, h)
+            err, turn = step_check(y, y_new, err_vec, self.rtol, self.atol)
+            accepted = err <= 1.0 and math.isfinite(err)
+            proposal = self.controller.propose(h, err, accepted)
+            if accepted and turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
+                accepted = False
+                proposal = min(proposal, 0.7 * h * MAX_TURN_PER_STEP / turn)
+            if accepted:
+                self.stats.steps += 1
+                if not last or proposal < self._h:
+                    self._h = min(max(proposal, self.dt_min), self.dt_max)
+                self._on_accept()
+                return (t_stop if last else t + h), self.model.project(y_new)
+            self.stats.nrejected += 1
+            if h <= self.dt_min * (1 + 1e-12):
+                raise StepFailure(
+                    f"{self.name} could not make a step at t = {t:.6g}: the error estimate "
+                    f"{err:.3g} stays above tolerance at the smallest step dt_min = "
+                    f"{self.dt_min:g}; {self.failure_advice}")
+            self._h = max(proposal, self.dt_min)
 
 
 REGISTRY: dict[str, type[Integrator]] = {}

@@ -7,12 +7,9 @@ work-precision chart shows).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .base import MAX_TURN_PER_STEP, Integrator, StepFailure, error_norm_and_turn, register
-from .controller import PIController
+from .base import AdaptiveIntegrator, register
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = [
@@ -34,31 +31,26 @@ _E = _B - _B_LOW
 
 
 @register
-class DormandPrince(Integrator):
+class DormandPrince(AdaptiveIntegrator):
     """Adaptive explicit Runge-Kutta 5(4) (FSAL), error per unit step below ``rtol``/``atol``."""
 
     name = "dopri5"
     order = 5
-    adaptive = True
     description = "Dormand-Prince 5(4), adaptive explicit"
+    failure_advice = "loosen rtol/atol or use a stiff method"
 
     def __init__(self, model, **kwargs) -> None:
         super().__init__(model, **kwargs)
-        self.controller = PIController(order=5)
         self._k_first: np.ndarray | None = None
-        self._h = self.dt
+        self._ks: np.ndarray | None = None
 
     def reset(self) -> None:
         self._k_first = None
 
-    @property
-    def current_dt(self) -> float | None:
-        return self._h
-
-    def _initial_step(self, t: float, y: np.ndarray, f0: np.ndarray) -> float:
+    def _first_step(self, t: float, y: np.ndarray) -> float:
         scale = self.atol + self.rtol * np.abs(y)
         d0 = np.sqrt(np.mean((y / scale) ** 2))
-        d1 = np.sqrt(np.mean((f0 / scale) ** 2))
+        d1 = np.sqrt(np.mean((self._k_first / scale) ** 2))
         h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
         return min(max(h0, self.dt_min), self.dt_max)
 
@@ -74,36 +66,15 @@ class DormandPrince(Integrator):
         ks = self._stages(t, y, h, self.f(t, y))
         return self.model.project(y + h * (_B @ ks))
 
-    def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
+    def _begin_step(self, t: float, y: np.ndarray) -> None:
         if self._k_first is None:
             self._k_first = self.f(t, y)
-        if self._h is None:
-            self._h = self._initial_step(t, y, self._k_first)
-        while True:
-            h = min(self._h, self.dt_max, t_stop - t)
-            last = h >= t_stop - t
-            ks = self._stages(t, y, h, self._k_first)
-            y_new = y + h * (_B @ ks)
-            err_vec = h * (_E @ ks)
-            err, turn = error_norm_and_turn(err_vec, y, y_new, self.rtol, self.atol)
-            accepted = err <= 1.0 and math.isfinite(err)
-            proposal = self.controller.propose(h, err, accepted)
-            if accepted:
-                if turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
-                    accepted = False
-                    proposal = min(proposal, 0.7 * h * MAX_TURN_PER_STEP / turn)
-            if accepted:
-                self.stats.steps += 1
-                if not last or proposal < self._h:
-                    self._h = min(max(proposal, self.dt_min), self.dt_max)
-                y_proj = self.model.project(y_new)
-                # the projection changes y slightly; the FSAL stage stays a valid derivative
-                self._k_first = ks[6]
-                return (t_stop if last else t + h), y_proj
-            self.stats.nrejected += 1
-            if h <= self.dt_min * (1 + 1e-12):
-                raise StepFailure(
-                    f"dopri5 could not make a step at t = {t:.6g}: the error estimate "
-                    f"{err:.3g} stays above tolerance at the smallest step dt_min = "
-                    f"{self.dt_min:g}; loosen rtol/atol or use a stiff method")
-            self._h = max(proposal, self.dt_min)
+
+    def _attempt(self, t: float, y: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+        self._ks = self._stages(t, y, h, self._k_first)
+        return y + h * (_B @ self._ks), h * (_E @ self._ks)
+
+    def _on_accept(self) -> None:
+        # FSAL: the last stage is the derivative at the new state (before the projection,
+        # which moves the quaternions by round-off only)
+        self._k_first = self._ks[6]
