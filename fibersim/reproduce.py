@@ -29,6 +29,7 @@ import numpy as np
 from . import initial, jeffery
 from .reproduce_core import (
     DEFAULT_RTOL,
+    WALL_RTOL,
     WallRun,
     contact_distance,
     end_to_end_vectors,
@@ -66,7 +67,10 @@ FIG7_START = 7.5
 contact distance a_r/2 = 8.2, so the C = inf orbit would penetrate the wall by 0.7."""
 
 FIG7_TREATMENTS = {
-    "a": {"hydrodynamics": False, "shift": 0.0, "label": "(a) repulsion only"},
+    # (a) has no lubrication, so the loose tolerance is converged (d_cm after 3 periods
+    # 8.1055 at rtol 1e-5, 1e-6 and 1e-7, measured); (b) and (c) need WALL_RTOL
+    "a": {"hydrodynamics": False, "shift": 0.0, "label": "(a) repulsion only",
+          "rtol": DEFAULT_RTOL},
     "b": {"hydrodynamics": True, "shift": 0.0, "label": "(b) + wall hydrodynamics"},
     "c": {"hydrodynamics": True, "shift": 0.05, "label": "(c) + delta_shift = 0.05"},
 }
@@ -417,7 +421,8 @@ def _fig7_runs(quick: bool) -> dict[str, WallRun]:
     if key not in _CACHE:
         periods = 2.2 if quick else 6.05
         _CACHE[key] = {name: wall_run(_wall_fiber(), "shear", t["hydrodynamics"], t["shift"],
-                                      FIG7_START, math.inf, periods)
+                                      FIG7_START, math.inf, periods,
+                                      rtol=t.get("rtol", WALL_RTOL))
                        for name, t in FIG7_TREATMENTS.items()}
     return _CACHE[key]
 
