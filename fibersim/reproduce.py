@@ -104,6 +104,11 @@ def _fmt_c(c: float) -> str:
     return "inf" if math.isinf(c) else f"{c:g}"
 
 
+def _num(x: float, fmt: str) -> str:
+    """A number for a table; "-" for a missing (NaN) one, never the text 'nan'."""
+    return "-" if isinstance(x, float) and math.isnan(x) else format(x, fmt)
+
+
 def _md_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -560,7 +565,8 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
     header = ["flow", "bending_stiffness", "orbit_constant", "contact_distance", "d_start",
               "d_mean", "x", "period", "a_re_over_a_r", "status", "wall_time_s"]
     write_csv(os.path.join(out_dir, "fig8.csv"), header,
-              [[("inf" if isinstance(p[h], float) and math.isinf(p[h]) else p[h])
+              [[("inf" if isinstance(p[h], float) and math.isinf(p[h]) else
+                 "" if isinstance(p[h], float) and math.isnan(p[h]) else p[h])
                 for h in header] for p in points])
     md = [f"# Fig. 8: a_re/a_r near the wall{' (quick)' if quick else ''}\n",
           "Paper: near-wall a_re/a_r above the unbounded value, rising as d_cm falls "
@@ -572,8 +578,8 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
                      "period", "a_re/a_r", "status"],
                     [[p["flow"], f"{p['bending_stiffness']:g}", _fmt_c(p["orbit_constant"]),
                       f"{p['contact_distance']:.3f}", f"{p['d_start']:.3f}",
-                      f"{p['d_mean']:.3f}", f"{p['x']:.3f}", f"{p['period']:.3f}",
-                      f"{p['a_re_over_a_r']:.4f}", p["status"]] for p in points])]
+                      f"{p['d_mean']:.3f}", f"{p['x']:.3f}", _num(p["period"], ".3f"),
+                      _num(p["a_re_over_a_r"], ".4f"), p["status"]] for p in points])]
     write_text(os.path.join(out_dir, "fig8.md"), "\n".join(md))
     return {"points": points, "unbounded": unbounded, "unbounded_flexible": flexible,
             "wall_time_s": time.perf_counter() - start}
@@ -681,14 +687,22 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if name != "all" and name not in COMMANDS:
         raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
     start = time.perf_counter()
+    try:
+        _dispatch(name, args)
+    except RuntimeError as exc:  # a run went unstable: the core's message says what to change
+        print(f"fibersim reproduce: {exc}", file=sys.stderr)
+        return 3
+    print(f"wrote {name} to {args.out} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _dispatch(name: str, args: argparse.Namespace) -> None:
     if name == "all":
         results = reproduce_all(args.out, quick=args.quick)
         for k, v in results["wall_times_s"].items():
             print(f"{k:8s} {v:7.1f} s")
     else:
         COMMANDS[name](args.out, quick=args.quick)
-    print(f"wrote {name} to {args.out} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
-    return 0
 
 
 def add_parser(subparsers) -> None:
