@@ -324,6 +324,10 @@ class Stepper:
 
     def _install(self, model: FiberModel) -> None:
         self.model = model
+        # With wall hydrodynamics the lubrication functions diverge at contact, so a bead
+        # surface may never reach the wall; with repulsion alone the wall is soft and only a
+        # bead centre crossing it (clearance below -a) is a failure.
+        self._wall_floor = 0.0 if model.params.wall.hydrodynamics_on else -0.5
         self.integrator = make_integrator(self.method, model, dt=self.dt, rtol=self.rtol,
                                           atol=self.atol)
 
@@ -364,7 +368,7 @@ class Stepper:
         if turn > MAX_ROTATION_PER_STEP:
             raise UnstableError(_unstable_message(
                 self.method, self.t, dt, f"a bead turned {turn:.2f} rad in one step (blow-up)"))
-        if model.params.wall.enabled and model.wall_clearance(y_new) <= 0:
+        if model.params.wall.enabled and model.wall_clearance(y_new) <= self._wall_floor:
             raise UnstableError(_unstable_message(self.method, self.t, dt,
                                                   "a bead entered the wall"))
         self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
