@@ -85,7 +85,8 @@ class OrbitObserver:
 
     def update(self, t: float, strain: float, p: np.ndarray) -> None:
         """Record one accepted step: time, strain and the end-to-end unit vector ``p``."""
-        self._hist.append((float(p[1]), t, strain, float(rock_angle(p))))
+        px, py, pz = float(p[0]), float(p[1]), float(p[2])
+        self._hist.append((py, t, strain, math.atan2(math.hypot(px, py), abs(pz))))
         if len(self._hist) > 4:
             self._hist.pop(0)
         h = self._hist

@@ -24,7 +24,14 @@ def velocity(flow: FlowParams, positions: np.ndarray) -> np.ndarray:
 
 
 def local_shear_rate(flow: FlowParams, y: np.ndarray | float) -> np.ndarray | float:
-    """``dU_x/dy`` at height ``y``: ``shear_rate`` in simple shear, ``-2y/H`` in parabolic."""
+    """``dU_x/dy`` at height ``y``: ``shear_rate`` in simple shear, ``-2y/H`` in parabolic.
+
+    A plain float in gives a plain float out (the per-step strain update calls this).
+    """
+    if isinstance(y, float):
+        if flow.kind == "parabolic":
+            return -2.0 * flow.shear_rate * y / flow.channel_height
+        return flow.shear_rate if flow.kind == "shear" else 0.0
     if flow.kind == "shear":
         return flow.shear_rate + 0.0 * np.asarray(y)
     if flow.kind == "parabolic":

@@ -350,7 +350,7 @@ class Stepper:
         return self.integrator.stats
 
     def _rate(self, y: np.ndarray) -> float:
-        return float(flows.local_shear_rate(self.model.params.flow, y[1]))
+        return flows.local_shear_rate(self.model.params.flow, float(y[1]))
 
     def step(self, t_stop: float) -> None:
         """Take one accepted, guarded step towards ``t_stop`` (> ``t``).
@@ -361,8 +361,8 @@ class Stepper:
         integ, model = self.integrator, self.model
         t_new, y_new = integ.step(self.t, self.y, t_stop)
         dt = integ.dt if not integ.adaptive else integ.current_dt
-        turn = largest_turn(self.y, y_new)
-        if not math.isfinite(turn) or not np.all(np.isfinite(y_new)):
+        turn = largest_turn(self.y, y_new)  # inf when any quaternion is non-finite
+        if not (math.isfinite(turn) and math.isfinite(float(y_new[:3].sum()))):
             raise UnstableError(_unstable_message(self.method, self.t, dt,
                                                   "the state became non-finite (NaN/inf)"))
         if turn > MAX_ROTATION_PER_STEP:

@@ -23,6 +23,8 @@ from typing import ClassVar, Protocol
 
 import numpy as np
 
+from ..kernels import step_check
+
 
 class SimulationError(RuntimeError):
     """A run that cannot go on (unstable, a step that cannot be made)."""
@@ -143,8 +145,6 @@ reject steps that turn a bead further than this (half the run guard's 0.25 rad).
 
 def largest_turn(y0: np.ndarray, y1: np.ndarray) -> float:
     """Largest rotation angle of any bead between two states (radians; inf if non-finite)."""
-    from ..kernels import step_check
-
     return step_check(y0, y1, _NO_ERROR, 1.0, 1.0)[1]
 
 
@@ -189,8 +189,6 @@ class AdaptiveIntegrator(Integrator):
         """After a trial step was accepted."""
 
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
-        from ..kernels import step_check
-
         self._begin_step(t, y)
         if self._h is None:
             self._h = self._first_step(t, y)
