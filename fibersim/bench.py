@@ -171,7 +171,7 @@ def work_precision(quick: bool = False, log=print) -> list[dict[str, Any]]:
         for method in ("seulex3", "seulex2", "dopri5"):
             tols = tols_adaptive if method != "seulex2" else tols_adaptive[:4]
             if method == "dopri5" and case == "stiff" and not quick:
-                tols = [1e-3, 1e-5, 1e-7]  # stability-limited: the cost barely moves
+                tols = [1e-3, 1e-6]  # stability-limited: the cost barely moves
             plans += [(method, {"rtol": r, "atol": r * 1e-2}) for r in tols]
         for method in EXPLICIT:
             limit = explicit_limit(case, method)
