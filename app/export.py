@@ -13,11 +13,10 @@ from __future__ import annotations
 import io
 import json
 import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
+from fibersim.atomic import write_bytes
 from fibersim.h5md import write_trajectory
 from fibersim.model import FiberModel
 
@@ -32,19 +31,8 @@ RECORDING_SECONDS_PER_PERIOD = 6.0
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; exports are meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    """Write ``data`` to ``path`` atomically (``fibersim.atomic``)."""
+    write_bytes(path, data)
 
 
 def write_h5md(path: str | os.PathLike, sim: Simulation) -> None:

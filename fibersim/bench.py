@@ -36,6 +36,8 @@ from typing import Any
 
 import numpy as np
 
+from .atomic import atomic_path, write_text
+
 CASES = ("stiff", "planar", "flexible3d")
 EXPLICIT = ("euler", "rk4")
 
@@ -343,18 +345,15 @@ def fitted_exponent(ns, values) -> float:
 def _write_csv(path: str, rows: list[dict[str, Any]]) -> None:
     if not rows:
         return
-    tmp = path + ".tmp"
-    with open(tmp, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    os.replace(tmp, path)
 
 
 def _save_fig(fig, path: str) -> None:
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
 
 
 def plot_work_precision(rows, path: str) -> None:
@@ -506,10 +505,7 @@ def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str
         _write_csv(os.path.join(out, "scaling.csv"), scal)
         plot_scaling(scal, os.path.join(out, "scaling.png"))
     text = summary_tables(wp, stab, scal)
-    tmp = os.path.join(out, "summary.md.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, os.path.join(out, "summary.md"))
+    write_text(os.path.join(out, "summary.md"), text)
     return text
 
 
@@ -545,9 +541,7 @@ def replot(out: str) -> str:
     if scal:
         plot_scaling(scal, os.path.join(out, "scaling.png"))
     text = summary_tables(wp, stab, scal)
-    with open(os.path.join(out, "summary.md.tmp"), "w") as f:
-        f.write(text)
-    os.replace(os.path.join(out, "summary.md.tmp"), os.path.join(out, "summary.md"))
+    write_text(os.path.join(out, "summary.md"), text)
     return text
 
 

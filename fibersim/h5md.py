@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from typing import Any
 
 import h5py
 import numpy as np
 
 from . import __version__
+from .atomic import atomic_path
 
 H5MD_VERSION = (1, 1)
 
@@ -59,19 +59,8 @@ def _flatten(prefix: str, obj: Any, out: dict[str, Any]) -> None:
 
 def write_atomic(path: str | os.PathLike, writer) -> None:
     """Call ``writer(h5py.File)`` on a temporary file, then rename it to ``path``."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            writer(f)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with atomic_path(path, suffix=".h5") as tmp, h5py.File(tmp, "w") as f:
+        writer(f)
 
 
 def write_trajectory(path: str | os.PathLike, result, extra: dict[str, Any] | None = None

@@ -16,15 +16,13 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from . import initial, jeffery
+from . import atomic, initial, jeffery
 from .analysis import summarize_orbit
 from .geometry import quat_conjugate, quat_multiply
 from .integrators import StepFailure
@@ -64,27 +62,9 @@ in period at ~2 s per period."""
 
 
 # Output ---------------------------------------------------------------------
-def _atomic_bytes(path: str, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same directory."""
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would make the outputs private
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def write_text(path: str, text: str) -> None:
     """Atomically write a text file."""
-    _atomic_bytes(path, text.encode("utf-8"))
+    atomic.write_text(path, text)
 
 
 def write_csv(path: str, header: list[str], rows: list[list[Any]]) -> None:
@@ -104,7 +84,7 @@ def save_figure(fig, path: str, dpi: int = 90) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
-    _atomic_bytes(path, buf.getvalue())
+    atomic.write_bytes(path, buf.getvalue())
 
 
 # Fibers and unbounded runs ---------------------------------------------------------
