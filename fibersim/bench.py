@@ -505,11 +505,51 @@ def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str
         _write_csv(os.path.join(out, "scaling.csv"), scal)
         plot_scaling(scal, os.path.join(out, "scaling.png"))
     text = summary_tables(wp, stab, scal)
+    if "targets" in parts:
+        tg = targets(log)
+        _write_csv(os.path.join(out, "targets.csv"), tg)
+        text += "\n" + targets_table(tg)
     write_text(os.path.join(out, "summary.md"), text)
     return text
 
 
-PARTS = ("work-precision", "stability", "scaling")
+PARTS = ("work-precision", "stability", "scaling", "targets")
+
+TARGETS = (("stiff", 1e-4, 0.1), ("planar", 1e-3, 0.05))
+"""(case, error bound, wall-time target per period in s): issue 3's speed targets."""
+
+
+def targets(log=print) -> list[dict[str, Any]]:
+    """seulex3 on a fine tolerance grid: the cheapest setting that meets each error bound.
+
+    Medians of 7 repeats (these runs take tens of milliseconds).
+    """
+    rows = []
+    for case, bound, budget in TARGETS:
+        ref = measure_fibersim(case, "seulex3", repeats=1, rtol=1e-9, atol=1e-11)
+        periods = case_config(case).periods
+        for rtol in (1e-3, 7e-4, 5e-4, 3e-4, 2e-4, 1e-4, 5e-5):
+            m = measure_fibersim(case, "seulex3", repeats=7, rtol=rtol, atol=rtol * 1e-2)
+            err = error_of(case, m.quantity, ref.quantity)
+            rows.append({"case": case, "rtol": rtol, "error": err, "error_bound": bound,
+                         "wall_per_period_s": m.wall / periods, "target_s": budget,
+                         "meets_bound": bool(err <= bound), "status": m.status})
+            log(f"[targets] {case} rtol={rtol:g}: error {err:.3g}, "
+                f"{m.wall / periods:.4f} s per period")
+    return rows
+
+
+def targets_table(rows) -> str:
+    lines = ["## Speed targets (seulex3, median of 7)", "",
+             "| case | error bound | cheapest rtol meeting it | error | wall per period (s) | "
+             "target (s) |", "|---|---|---|---|---|---|"]
+    for case, bound, budget in TARGETS:
+        ok = [r for r in rows if r["case"] == case and r["meets_bound"] and r["status"] == "ok"]
+        if ok:
+            best = min(ok, key=lambda r: r["wall_per_period_s"])
+            lines.append(f"| {case} | {bound:g} | {best['rtol']:g} | {best['error']:.2g} | "
+                         f"{best['wall_per_period_s']:.4f} | {budget:g} |")
+    return "\n".join(lines) + "\n"
 
 
 def read_csv_rows(path: str) -> list[dict[str, Any]]:
@@ -541,6 +581,11 @@ def replot(out: str) -> str:
     if scal:
         plot_scaling(scal, os.path.join(out, "scaling.png"))
     text = summary_tables(wp, stab, scal)
+    tg = read_csv_rows(os.path.join(out, "targets.csv"))
+    if tg:
+        for r in tg:
+            r["meets_bound"] = str(r["meets_bound"]) == "True"
+        text += "\n" + targets_table(tg)
     write_text(os.path.join(out, "summary.md"), text)
     return text
 
