@@ -23,10 +23,10 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest -q
-	$(VENV)/bin/ruff check fibersim tests benchmarks
+	$(VENV)/bin/ruff check fibersim app tests benchmarks
 
 lint: setup
-	$(VENV)/bin/ruff check fibersim tests benchmarks
+	$(VENV)/bin/ruff check fibersim app tests benchmarks
 
 bench: setup
 	$(PY) -m fibersim bench --out bench-out

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from . import __version__, atomic
 
 # --------------------------------------------------------------------------------------------
 # Parameter names
@@ -501,18 +501,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
 # --------------------------------------------------------------------------------------------
 
 def _write_bytes_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    atomic.write_bytes(path, data)
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
@@ -684,13 +673,11 @@ def write_table(rows: list[dict[str, Any]], out_dir: Path, table_format: str = "
         table_format = "parquet" if parquet_available() else "csv"
     columns, rows = _harmonize(rows)
     path = out_dir / f"results.{table_format}"
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-results-", suffix=path.suffix, dir=out_dir)
-    os.close(fd)
-    try:
+    if table_format == "parquet" and not parquet_available():
+        raise ValueError('a Parquet table needs pandas and pyarrow '
+                         '(pip install "fibersim[dask]"); use table_format csv')
+    with atomic.atomic_path(path) as tmp:
         if table_format == "parquet":
-            if not parquet_available():
-                raise ValueError('a Parquet table needs pandas and pyarrow '
-                                 '(pip install "fibersim[dask]"); use table_format csv')
             import pandas as pd
 
             pd.DataFrame(rows, columns=columns).to_parquet(tmp, index=False)
@@ -700,11 +687,6 @@ def write_table(rows: list[dict[str, Any]], out_dir: Path, table_format: str = "
                 writer.writeheader()
                 for row in rows:
                     writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
     return path
 
 
