@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from .atomic import atomic_path
+from .cli import positive_int
 
 FORMATS = ("xyz", "csv")
 
@@ -168,14 +169,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _every(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
+_every = positive_int  # argparse type shared with the main command line
 
 
 def add_parser(subparsers) -> None:

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__, atomic
+from .cli import positive_int
 
 # --------------------------------------------------------------------------------------------
 # Parameter names
@@ -904,14 +905,7 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
 # Command line
 # --------------------------------------------------------------------------------------------
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
+_positive_int = positive_int  # argparse type shared with the main command line
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
