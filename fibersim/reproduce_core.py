@@ -36,18 +36,6 @@ STIFF_BENDING = 2500.0
 WALL_CHANNEL_HEIGHT = 50.0
 """``H`` of the paper's wall runs (bead diameters)."""
 
-SOFT_WALL_OFFSET = 0.5
-"""Extra room (bead diameters) below the wall for runs without wall hydrodynamics.
-
-Treatment (a) has only the soft repulsion ``F0 exp(-10 (h - a))``: the end bead
-sinks up to ~0.45 into the wall (force ~ e^4.5 = 90), which the core's
-"bead entered the wall" guard (clearance ``h - a <= 0``) forbids. Without wall
-hydrodynamics the wall enters only through that repulsion, and simple shear is
-Galilean invariant along X, so lowering the wall by ``d`` (``H -> H + 2 d``) and
-raising ``delta_shift`` by ``d`` is exactly the same model with the guard moved
-``d`` lower. Reported heights are from the true wall.
-"""
-
 DEFAULT_RTOL = 1e-5
 """Tolerance of the reproduction runs: periods come out within ~3e-6 of the
 closed-form rigid value at 1e-5 (1e-5 at 1e-4), measured for N = 15, k_b* = 2500."""
@@ -259,19 +247,16 @@ class WallRun:
 
 
 def wall_model(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float
-               ) -> tuple[ModelParams, float]:
-    """The wall model and the offset of its wall below the true one (see SOFT_WALL_OFFSET).
+               ) -> ModelParams:
+    """The wall model of the paper's treatments: repulsion, optional wall hydrodynamics.
 
-    The offset trick needs Galilean invariance along X, which parabolic flow lacks
-    only through a constant: ``U`` is measured from ``y = -H/2``, so the offset
-    is used for simple shear only.
+    Treatment (a) has only the soft repulsion ``F0 exp(-10 (h - a))``: the end bead
+    sinks up to ~0.45 into the wall (force ~ e^4.5 = 90). The core's guard allows that
+    without wall hydrodynamics (only a bead centre crossing the wall fails a run).
     """
-    offset = SOFT_WALL_OFFSET if (not hydrodynamics and flow == "shear") else 0.0
-    height = WALL_CHANNEL_HEIGHT + 2.0 * offset
-    model = ModelParams(fiber=fiber, flow=FlowParams(kind=flow, channel_height=height),
-                        wall=WallParams(enabled=True, hydrodynamics=hydrodynamics,
-                                        shift=shift + offset))
-    return model, offset
+    return ModelParams(fiber=fiber, flow=FlowParams(kind=flow,
+                                                    channel_height=WALL_CHANNEL_HEIGHT),
+                       wall=WallParams(enabled=True, hydrodynamics=hydrodynamics, shift=shift))
 
 
 def wall_run(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
@@ -286,9 +271,9 @@ def wall_run(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
     (~1e-13 at heights ~25), which happens when the compressive load on the end
     bead exceeds the largest repulsion ``F0 exp(10 delta_shift)`` (docs/VALIDATION.md).
     """
-    model, offset = wall_model(fiber, flow, hydrodynamics, shift)
+    model = wall_model(fiber, flow, hydrodynamics, shift)
     config = RunConfig(model=model, orbit_constant=orbit_constant, periods=periods,
-                       wall_distance=wall_distance + offset, method="seulex3", rtol=rtol,
+                       wall_distance=wall_distance, method="seulex3", rtol=rtol,
                        atol=rtol * 1e-2)
     fm = FiberModel(model)
     stepper = Stepper(fm, "seulex3", config.initial_state(), rtol=rtol, atol=rtol * 1e-2)
@@ -299,9 +284,9 @@ def wall_run(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
 
     def save() -> None:
         pos = fm.configuration(stepper.y).positions.copy()
-        pos[:, 1] += half_h - offset
-        frames.append((stepper.t, stepper.strain, stepper.y[1] + half_h - offset,
-                       fm.wall_clearance(stepper.y) - offset, fm.end_to_end(stepper.y), pos))
+        pos[:, 1] += half_h
+        frames.append((stepper.t, stepper.strain, stepper.y[1] + half_h,
+                       fm.wall_clearance(stepper.y), fm.end_to_end(stepper.y), pos))
 
     save()
     status, message = "ok", ""
@@ -317,7 +302,7 @@ def wall_run(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
         entered = "entered the wall" in str(exc)
         status = "contact" if (entered and hydrodynamics) else "unstable"
         message = (f"lubrication gap collapsed at t = {stepper.t:.4g} (last gap "
-                   f"{fm.wall_clearance(stepper.y) - offset:.2g}): {exc}"
+                   f"{fm.wall_clearance(stepper.y):.2g}): {exc}"
                    if status == "contact" else str(exc))
         save()
     except StepFailure as exc:
