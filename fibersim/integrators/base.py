@@ -18,6 +18,7 @@ Counters live in ``stats`` (``steps``, ``nfev``, ``njev``, ``nrejected``, ``nlu`
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
 from typing import ClassVar, Protocol
 
@@ -56,7 +57,7 @@ class Stats:
         return asdict(self)
 
 
-class Integrator:
+class Integrator(ABC):
     """Base class: holds the model, the counters and the step settings.
 
     Parameters
@@ -102,14 +103,15 @@ class Integrator:
         self.stats.nfev += 1
         return self.model.rhs(t, y)
 
+    @abstractmethod
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
-        raise NotImplementedError  # the contract; subclasses implement it
+        """One accepted step towards ``t_stop`` (the contract above)."""
 
+    @abstractmethod
     def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         """One step of exactly ``h`` without error control (convergence tests, benchmarks)."""
-        raise NotImplementedError  # the contract; subclasses implement it
 
-    def reset(self) -> None:
+    def reset(self) -> None:  # noqa: B027  (a hook: most methods cache nothing)
         """Forget cached stage values (call after the state was changed from outside)."""
 
     @property
@@ -121,8 +123,9 @@ class Integrator:
 class FixedStepIntegrator(Integrator):
     """Fixed-step explicit method: subclasses give ``increment(t, y, h)``."""
 
+    @abstractmethod
     def increment(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
-        raise NotImplementedError  # the contract; subclasses implement it
+        """``y(t + h) - y(t)`` of one step."""
 
     def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         return self.model.project(y + self.increment(t, y, h))
@@ -182,8 +185,9 @@ class AdaptiveIntegrator(Integrator):
     def _begin_step(self, t: float, y: np.ndarray) -> None:
         """Once per accepted step, before the first trial."""
 
+    @abstractmethod
     def _attempt(self, t: float, y: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError  # the contract; subclasses implement it
+        """One trial step of size ``h``: the new state and its local error estimate."""
 
     def _on_accept(self) -> None:
         """After a trial step was accepted."""
