@@ -1,0 +1,530 @@
+"""Automatic classifier of configurational dynamics and the orbit-drift rule (issue 6).
+
+Everything is computed from bead positions alone, so the same code runs on a
+``SimulationResult``, an H5MD trajectory or the app's live window.
+
+Classes (Arlov, Forgacs & Mason, as Skjetne, Ross & Klingenberg 1997 use them,
+MODEL.md): ``"rigid"`` (no significant bending), ``"1"`` flexible spin, ``"2"``
+flexible spin-rotation, ``"3A"`` springy rotation, ``"3B"`` U-turn (snake turn),
+``"3C1"`` pure S-turn, ``"3C2"`` S-loop turn; ``None`` when no rule is clearly
+satisfied. The features, rules and thresholds are documented in docs/CLASSIFY.md.
+All quantities are dimensionless (lengths in bead radii, angles in radians unless
+a name says ``_deg``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+LABELS = ("rigid", "1", "2", "3A", "3B", "3C1", "3C2")
+
+# --- thresholds (justified in docs/CLASSIFY.md) -------------------------------------------
+#: a frame is "bent" when its largest joint turning angle exceeds this [rad] (2 degrees)
+BENT_JOINT_ANGLE = math.radians(2.0)
+#: a window is "rigid" when no frame is bent; the margin scale for confidence [rad]
+RIGID_MARGIN = math.radians(1.0)
+#: symmetric (arc) dominance: fraction of the curvature energy in the even part
+SYMMETRIC_DOMINANT = 0.65
+#: antisymmetric (S) dominance: fraction of the curvature energy in the odd part
+ANTISYMMETRIC_DOMINANT = 0.65
+#: a bend is out of the XY plane when this fraction (rms) of its chord deviation is along Z
+OUT_OF_PLANE_Z = 0.35
+#: Group 3 is "nominally aligned with X at the XZ crossing": largest tilt from Z above this
+GROUP3_TILT = math.radians(60.0)
+#: Group 1 keeps the end-to-end vector within this tilt of Z
+GROUP1_TILT = math.radians(15.0)
+#: the bend "persists" (Groups 1/2) when at least this fraction of frames is bent
+PERSISTENT_FRACTION = 0.8
+#: travelling bend: the curvature centroid sweeps at least this fraction of the chain ...
+TRAVEL_SPAN = 0.45
+#: ... monotonically (|correlation with time| of the centroid within one bent episode)
+TRAVEL_MONOTONE = 0.8
+#: drift: slopes below this are "no drift" [degrees of rock angle per period]
+DRIFT_THRESHOLD_DEG = 0.05
+#: drift: a slope is significant only when it exceeds this many standard errors
+DRIFT_SIGMAS = 2.0
+#: drift: a plateau within this distance of 0 or 90 degrees is "extreme", not intermediate
+DRIFT_EXTREME_DEG = 5.0
+
+
+@dataclass
+class Classification:
+    """One call of the classifier.
+
+    Attributes
+    ----------
+    label : str or None
+        One of ``LABELS`` or None when undecided.
+    confidence : float
+        0..1, from the margin of the deciding features to their thresholds
+        (0.5 = on a threshold, 1 = at least one margin scale beyond every one).
+    features : dict
+        The measured numbers behind the call (JSON-safe floats, bools and str).
+    """
+
+    label: str | None
+    confidence: float
+    features: dict[str, Any] = field(default_factory=dict)
+
+
+def _validate_positions(positions: Any) -> np.ndarray:
+    pos = np.asarray(positions, dtype=float)
+    if pos.ndim == 2:
+        pos = pos[None]
+    if pos.ndim != 3 or pos.shape[2] != 3 or pos.shape[1] < 3 or pos.shape[0] < 1:
+        raise ValueError(f"positions must have shape (T, N, 3) with T >= 1 and N >= 3, "
+                         f"got {pos.shape}")
+    if not np.all(np.isfinite(pos)):
+        raise ValueError("positions must be finite (got NaN or inf)")
+    return pos
+
+
+def curvature_profiles(positions: np.ndarray) -> np.ndarray:
+    """Signed turning angle at every interior bead, per frame.
+
+    Parameters
+    ----------
+    positions : (T, N, 3) array
+        Bead centres.
+
+    Returns
+    -------
+    (T, N-2) array [rad]
+        Angle between consecutive bonds at beads 2..N-1, signed by the normal of the
+        frame's best-fit plane (smallest principal axis of the centred positions), so
+        an arc has one sign and an S changes sign. The overall sign per frame is
+        arbitrary (the normal's orientation), which does not matter for the even/odd
+        decomposition.
+    """
+    pos = _validate_positions(positions)
+    bonds = np.diff(pos, axis=1)
+    bonds /= np.linalg.norm(bonds, axis=-1, keepdims=True)
+    centred = pos - pos.mean(axis=1, keepdims=True)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    normal = vt[:, 2, :]  # (T, 3)
+    cross = np.cross(bonds[:, :-1], bonds[:, 1:])
+    sin_signed = np.einsum("tjk,tk->tj", cross, normal)
+    cos = np.einsum("tjk,tjk->tj", bonds[:, :-1], bonds[:, 1:])
+    unsigned = np.arctan2(np.linalg.norm(cross, axis=-1), cos)
+    # sign from the plane normal; the magnitude is the full 3D turning angle
+    return np.where(sin_signed < 0.0, -unsigned, unsigned)
+
+
+def _bent_episodes(bent: np.ndarray) -> list[tuple[int, int]]:
+    """Contiguous runs [start, stop) of bent frames."""
+    episodes = []
+    start = None
+    for k, b in enumerate(bent):
+        if b and start is None:
+            start = k
+        elif not b and start is not None:
+            episodes.append((start, k))
+            start = None
+    if start is not None:
+        episodes.append((start, len(bent)))
+    return episodes
+
+
+def _travel(centroid: np.ndarray, bent: np.ndarray) -> tuple[float, float]:
+    """Largest monotone sweep of the curvature centroid within one bent episode.
+
+    Returns (span, correlation): the signed sweep (last - first fitted value, as a
+    fraction of the chain) and the episode's |correlation| with frame index, for the
+    episode with the largest |span| among those at least monotone enough.
+    """
+    best_span, best_corr = 0.0, 0.0
+    for start, stop in _bent_episodes(bent):
+        if stop - start < 4:
+            continue
+        s = centroid[start:stop]
+        k = np.arange(stop - start, dtype=float)
+        if np.ptp(s) == 0.0:
+            continue
+        corr = float(abs(np.corrcoef(k, s)[0, 1]))
+        slope = np.polyfit(k, s, 1)[0]
+        span = float(slope * (k[-1] - k[0]))
+        if corr >= TRAVEL_MONOTONE and abs(span) > abs(best_span):
+            best_span, best_corr = span, corr
+        elif best_corr < TRAVEL_MONOTONE and corr > best_corr:
+            best_corr = corr
+    return best_span, best_corr
+
+
+def window_features(positions: Any) -> dict[str, Any]:
+    """The measured numbers the rules use (see docs/CLASSIFY.md for each one)."""
+    pos = _validate_positions(positions)
+    n_frames, n_beads, _ = pos.shape
+    kappa = curvature_profiles(pos)  # (T, N-2)
+    abs_k = np.abs(kappa)
+    max_bend = abs_k.max(axis=1)  # per frame
+    bent = max_bend > BENT_JOINT_ANGLE
+
+    bond_len = np.linalg.norm(np.diff(pos, axis=1), axis=-1).sum(axis=1)
+    chord = pos[:, -1] - pos[:, 0]
+    chord_len = np.linalg.norm(chord, axis=-1)
+    shortening = 1.0 - chord_len / bond_len
+
+    # even (arc, U, leaf spring) and odd (S) parts about the middle of the chain,
+    # weighted over the bent frames by curvature energy
+    sym = 0.5 * (kappa + kappa[:, ::-1])
+    anti = 0.5 * (kappa - kappa[:, ::-1])
+    weight_frames = bent if bent.any() else np.ones(n_frames, bool)
+    e_sym = float((sym[weight_frames] ** 2).sum())
+    e_anti = float((anti[weight_frames] ** 2).sum())
+    e_tot = e_sym + e_anti
+    sym_fraction = e_sym / e_tot if e_tot > 0 else 0.5
+
+    # where along the chain the bend sits: curvature-energy centroid in [0, 1]
+    s = np.linspace(0.0, 1.0, n_beads - 2)
+    k2 = kappa ** 2
+    k2_sum = k2.sum(axis=1)
+    centroid = np.where(k2_sum > 0, (k2 * s).sum(axis=1) / np.where(k2_sum > 0, k2_sum, 1), 0.5)
+    argmax = abs_k.argmax(axis=1) / max(n_beads - 3, 1)
+    travel_span, travel_corr = _travel(centroid, bent)
+
+    # out-of-XY-plane part of the bend: deviation of the beads from the chord
+    frac = np.linspace(0.0, 1.0, n_beads)[None, :, None]
+    deviation = pos - (pos[:, :1] + frac * chord[:, None, :])
+    dev_bent = deviation[weight_frames]
+    rms_all = math.sqrt(float((dev_bent ** 2).sum()))
+    bend_z_fraction = (math.sqrt(float((dev_bent[..., 2] ** 2).sum())) / rms_all
+                       if rms_all > 0 else 0.0)
+    # flatness: smallest / middle principal extent of the bent frames' shapes
+    centred = pos - pos.mean(axis=1, keepdims=True)
+    sv = np.linalg.svd(centred, compute_uv=False)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    flatness = float(np.median((sv[:, 2] / np.maximum(sv[:, 1], 1e-300))[weight_frames]))
+    normal_z = float(np.median(np.abs(vt[:, 2, 2])[weight_frames]))
+
+    # orbit: tilt of the end-to-end vector from Z (sign-free), its XY projection's angle
+    p = chord / chord_len[:, None]
+    tilt = np.arctan2(np.hypot(p[:, 0], p[:, 1]), np.abs(p[:, 2]))
+    phi_xy = np.unwrap(2.0 * np.arctan2(p[:, 0], p[:, 1])) / 2.0  # axis, sign-free
+    # rock angle at the frame closest to the XZ plane (|p_y| smallest)
+    crossing_frame = int(np.argmin(np.abs(p[:, 1])))
+
+    return {
+        "frames": int(n_frames),
+        "beads": int(n_beads),
+        "max_bend_deg": float(np.degrees(max_bend.max())),
+        "mean_max_bend_deg": float(np.degrees(max_bend.mean())),
+        "bent_fraction": float(bent.mean()),
+        "max_shortening": float(shortening.max()),
+        "mean_shortening": float(shortening.mean()),
+        "symmetric_fraction": float(sym_fraction),
+        "antisymmetric_fraction": float(1.0 - sym_fraction),
+        "travel_span": float(travel_span),
+        "travel_monotone": float(travel_corr),
+        "centroid_range": float(np.ptp(centroid[bent])) if bent.any() else 0.0,
+        "argmax_range": float(np.ptp(argmax[bent])) if bent.any() else 0.0,
+        "bend_z_fraction": float(bend_z_fraction),
+        "flatness": flatness,
+        "plane_normal_z": normal_z,
+        "max_tilt_deg": float(np.degrees(tilt.max())),
+        "mean_tilt_deg": float(np.degrees(tilt.mean())),
+        "rock_angle_at_xz_deg": float(np.degrees(tilt[crossing_frame])),
+        "xy_rotation_deg": float(np.degrees(np.ptp(phi_xy))),
+    }
+
+
+def _margin(value: float, threshold: float, scale: float, above: bool) -> float:
+    """Distance past a threshold in units of ``scale``, clipped to [0, 1]."""
+    d = (value - threshold) if above else (threshold - value)
+    return float(min(max(d / scale, 0.0), 1.0))
+
+
+def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
+    """Apply the rules (docs/CLASSIFY.md) in order; return label, confidence, reason."""
+    max_bend = math.radians(f["max_bend_deg"])
+    if max_bend <= BENT_JOINT_ANGLE:
+        m = _margin(max_bend, BENT_JOINT_ANGLE, RIGID_MARGIN, above=False)
+        return "rigid", 0.5 + 0.5 * m, "no frame bends more than the rigid threshold"
+    m_bent = _margin(max_bend, BENT_JOINT_ANGLE, RIGID_MARGIN, above=True)
+    tilt = math.radians(f["max_tilt_deg"])
+    tilt_scale = math.radians(10.0)
+    if tilt < GROUP3_TILT:
+        # nominally along the vorticity axis: the spin groups need a persistent bend
+        m_tilt = _margin(tilt, GROUP3_TILT, tilt_scale, above=False)
+        if f["bent_fraction"] < PERSISTENT_FRACTION:
+            return None, 0.0, "near Z but the bend does not persist"
+        m_pers = _margin(f["bent_fraction"], PERSISTENT_FRACTION, 0.1, above=True)
+        if tilt < GROUP1_TILT:
+            m1 = _margin(tilt, GROUP1_TILT, math.radians(5.0), above=False)
+            return "1", 0.5 + 0.5 * min(m_bent, m_tilt, m_pers, m1), "spins near Z"
+        m2 = _margin(tilt, GROUP1_TILT, math.radians(5.0), above=True)
+        return "2", 0.5 + 0.5 * min(m_bent, m_tilt, m_pers, m2), "spins on an orbit about Z"
+    m_tilt = _margin(tilt, GROUP3_TILT, tilt_scale, above=True)
+    base = min(m_bent, m_tilt)
+    if abs(f["travel_span"]) >= TRAVEL_SPAN and f["travel_monotone"] >= TRAVEL_MONOTONE:
+        m = min(_margin(abs(f["travel_span"]), TRAVEL_SPAN, 0.2, above=True),
+                _margin(f["travel_monotone"], TRAVEL_MONOTONE, 0.1, above=True))
+        return "3B", 0.5 + 0.5 * min(base, m), "the bend travels along the chain"
+    zf = f["bend_z_fraction"]
+    if f["symmetric_fraction"] >= SYMMETRIC_DOMINANT:
+        m_sym = _margin(f["symmetric_fraction"], SYMMETRIC_DOMINANT, 0.15, above=True)
+        if zf < OUT_OF_PLANE_Z:
+            m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=False)
+            return "3A", 0.5 + 0.5 * min(base, m_sym, m_z), "symmetric bend in the XY plane"
+        return None, 0.0, "symmetric bend out of the XY plane: no class fits"
+    if f["antisymmetric_fraction"] >= ANTISYMMETRIC_DOMINANT:
+        m_anti = _margin(f["antisymmetric_fraction"], ANTISYMMETRIC_DOMINANT, 0.15, above=True)
+        if zf < OUT_OF_PLANE_Z:
+            m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=False)
+            return "3C1", 0.5 + 0.5 * min(base, m_anti, m_z), "S in the XY plane"
+        m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=True)
+        return "3C2", 0.5 + 0.5 * min(base, m_anti, m_z), "S with an out-of-plane loop"
+    return None, 0.0, "neither the even nor the odd part of the bend dominates"
+
+
+def classify_window(positions: Any, times: Any = None) -> Classification:
+    """Classify the configurational dynamics over one window of frames.
+
+    Parameters
+    ----------
+    positions : (T, N, 3) array
+        Bead centres over the window (a half period or more is needed for the orbit
+        and travelling-bend features to mean anything; one period is the default of
+        ``classify_run``).
+    times : (T,) array, optional
+        Frame times; only checked and reported (the rules use frame order).
+
+    Returns
+    -------
+    Classification
+    """
+    pos = _validate_positions(positions)
+    features = window_features(pos)
+    if times is not None:
+        t = np.asarray(times, dtype=float)
+        if t.shape != (pos.shape[0],):
+            raise ValueError(f"times must have shape ({pos.shape[0]},), got {t.shape}")
+        features["window_time"] = float(t[-1] - t[0])
+    label, confidence, reason = _decide(features)
+    features["reason"] = reason
+    return Classification(label=label, confidence=float(confidence), features=features)
+
+
+def last_period_window(times: np.ndarray, crossing_times: np.ndarray | None,
+                       period_time: float | None) -> slice:
+    """Frames of the last period: between the last crossing and the one two before it,
+    else the last ``period_time``, else everything."""
+    times = np.asarray(times, dtype=float)
+    if crossing_times is not None and len(crossing_times) >= 3:
+        t0, t1 = float(crossing_times[-3]), float(crossing_times[-1])
+        idx = np.nonzero((times >= t0) & (times <= t1))[0]
+        if idx.size >= 4:
+            return slice(int(idx[0]), int(idx[-1]) + 1)
+    if period_time is not None:
+        if not (period_time > 0 and math.isfinite(period_time)):
+            raise ValueError(f"period must be a positive finite number, got {period_time}")
+        idx = np.nonzero(times >= times[-1] - period_time)[0]
+        return slice(int(idx[0]), len(times))
+    return slice(0, len(times))
+
+
+def classify_run(result_or_positions: Any, times: Any = None,
+                 period: float | None = None) -> Classification:
+    """Classify the last period of a trajectory.
+
+    Parameters
+    ----------
+    result_or_positions : SimulationResult or (T, N, 3) array
+        A ``fibersim.simulate.run`` result (its positions, times and XZ crossings are
+        used), or bead positions.
+    times : (T,) array, optional
+        Frame times (required with a positions array unless the whole array is the
+        window).
+    period : float, optional
+        Window length in time units; overrides the measured crossings.
+    """
+    crossing_times = None
+    if hasattr(result_or_positions, "positions"):
+        res = result_or_positions
+        pos = np.asarray(res.positions, dtype=float)
+        times = np.asarray(res.times, dtype=float) if times is None else times
+        if period is None:
+            crossing_times = np.asarray(res.orbit.crossing_times, dtype=float)
+    else:
+        pos = _validate_positions(result_or_positions)
+    if times is None:
+        if period is not None:
+            raise ValueError("times are required to cut a period out of the positions")
+        return classify_window(pos)
+    t = np.asarray(times, dtype=float)
+    if t.shape != (pos.shape[0],):
+        raise ValueError(f"times must have shape ({pos.shape[0]},), got {t.shape}")
+    window = last_period_window(t, crossing_times, period)
+    out = classify_window(pos[window], t[window])
+    out.features["window_start"] = float(t[window][0])
+    out.features["window_end"] = float(t[window][-1])
+    return out
+
+
+class OnlineClassifier:
+    """Sliding-window classifier for the app's live label (bounded memory).
+
+    Parameters
+    ----------
+    window_frames : int
+        Frames kept (>= 4); choose about one period of frames.
+    every : int
+        Re-classify every ``every`` pushes once the window is full (>= 1).
+    """
+
+    def __init__(self, window_frames: int, every: int = 1) -> None:
+        if not isinstance(window_frames, int) or window_frames < 4:
+            raise ValueError(f"window_frames must be an integer >= 4, got {window_frames!r}")
+        if not isinstance(every, int) or every < 1:
+            raise ValueError(f"every must be an integer >= 1, got {every!r}")
+        self.window_frames = window_frames
+        self.every = every
+        self._frames: deque[np.ndarray] = deque(maxlen=window_frames)
+        self._pushed = 0
+        self.last: Classification | None = None
+
+    def push(self, positions_frame: Any) -> Classification | None:
+        """Add one (N, 3) frame; return a new classification when one is due, else None."""
+        frame = np.array(positions_frame, dtype=float)
+        if frame.ndim != 2 or frame.shape[1] != 3:
+            raise ValueError(f"positions_frame must have shape (N, 3), got {frame.shape}")
+        if self._frames and frame.shape != self._frames[0].shape:
+            self.reset()  # bead count changed (live parameter change): start over
+        self._frames.append(frame)
+        self._pushed += 1
+        if len(self._frames) < self.window_frames or self._pushed % self.every:
+            return None
+        self.last = classify_window(np.stack(self._frames))
+        return self.last
+
+    def reset(self) -> None:
+        """Forget the window."""
+        self._frames.clear()
+        self._pushed = 0
+        self.last = None
+
+
+# --- drift ---------------------------------------------------------------------------------
+
+@dataclass
+class Drift:
+    """Orbit drift decided from the rock angles at the XZ crossings.
+
+    Attributes
+    ----------
+    direction : str
+        ``"larger"`` (towards larger C, rock angle rising to 90 deg), ``"smaller"``,
+        ``"intermediate"`` (drifted, then settled on a non-extreme plateau) or ``"none"``.
+    rate_deg_per_period : float
+        The deciding slope of the rock angle [deg per period] (0 when undetermined).
+    details : dict
+        Slopes, standard errors, plateau, counts.
+    """
+
+    direction: str
+    rate_deg_per_period: float
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+def _theil_sen(x: np.ndarray, y: np.ndarray) -> float:
+    """Median of pairwise slopes: robust to the isolated excursions of Fig. 11a."""
+    i, j = np.triu_indices(x.size, k=1)
+    dx = x[j] - x[i]
+    ok = dx != 0
+    return float(np.median((y[j] - y[i])[ok] / dx[ok]))
+
+
+def _slope_stats(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Theil-Sen slope and the least-squares standard error of a slope."""
+    slope = _theil_sen(x, y)
+    if x.size < 3:
+        return slope, math.inf
+    coef = np.polyfit(x, y, 1)
+    resid = y - np.polyval(coef, x)
+    sxx = float(((x - x.mean()) ** 2).sum())
+    se = math.sqrt(float((resid ** 2).sum()) / (x.size - 2) / sxx) if sxx > 0 else math.inf
+    return slope, se
+
+
+def drift(rock_angles_rad: Any, crossing_strains: Any = None,
+          rigid_period: float | None = None,
+          threshold_deg_per_period: float = DRIFT_THRESHOLD_DEG) -> Drift:
+    """Drift direction and rate from the rock angle at successive XZ crossings.
+
+    Parameters
+    ----------
+    rock_angles_rad : sequence of float
+        ``lambda_xz`` at each crossing [rad, 0..pi/2].
+    crossing_strains : sequence of float, optional
+        Strain of each crossing; with ``rigid_period`` it sets the time axis in
+        rigid periods. Without them crossing ``k`` is at ``k/2`` periods.
+    rigid_period : float, optional
+        Period used as the unit of time [strain units] (e.g. the rigid fiber's).
+    threshold_deg_per_period : float
+        Slopes smaller than this are "no drift".
+
+    Returns
+    -------
+    Drift
+        Rule (docs/CLASSIFY.md): Theil-Sen slope of the later half of the crossings,
+        significant when above the threshold and ``DRIFT_SIGMAS`` standard errors:
+        its sign gives larger/smaller. Otherwise, if the earlier half drifted
+        significantly and the late plateau is not within ``DRIFT_EXTREME_DEG`` of 0 or
+        90 degrees: "intermediate"; a plateau at an extreme reached by an early drift
+        keeps the early direction; else "none".
+    """
+    lam = np.degrees(np.asarray(rock_angles_rad, dtype=float))
+    if lam.ndim != 1:
+        raise ValueError("rock_angles_rad must be one-dimensional")
+    if not np.all(np.isfinite(lam)):
+        raise ValueError("rock_angles_rad must be finite")
+    if not (threshold_deg_per_period > 0):
+        raise ValueError(f"threshold_deg_per_period must be > 0, got {threshold_deg_per_period}")
+    if crossing_strains is not None and rigid_period is not None:
+        if not (rigid_period > 0 and math.isfinite(rigid_period)):
+            raise ValueError(f"rigid_period must be a positive finite number, got {rigid_period}")
+        s = np.asarray(crossing_strains, dtype=float)
+        if s.shape != lam.shape:
+            raise ValueError(f"crossing_strains must match rock_angles_rad in shape, "
+                             f"got {s.shape} and {lam.shape}")
+        x = (s - s[0]) / rigid_period
+    else:
+        x = 0.5 * np.arange(lam.size, dtype=float)
+    details: dict[str, Any] = {"crossings": int(lam.size),
+                               "threshold_deg_per_period": threshold_deg_per_period}
+    if lam.size < 4:
+        details["reason"] = "fewer than 4 crossings (two periods) to fit"
+        return Drift("none", 0.0, details)
+
+    half = lam.size // 2
+    late = slice(half - (1 if lam.size - half < 3 else 0), lam.size)
+    early = slice(0, max(half + 1, 3))
+    slope_late, se_late = _slope_stats(x[late], lam[late])
+    slope_early, se_early = _slope_stats(x[early], lam[early])
+    plateau = float(np.median(lam[late]))
+    details.update(slope_late=slope_late, se_late=se_late, slope_early=slope_early,
+                   se_early=se_early, plateau_deg=plateau,
+                   slope_all_lsq=float(np.polyfit(x, lam, 1)[0]))
+
+    def significant(slope: float, se: float) -> bool:
+        return abs(slope) > threshold_deg_per_period and abs(slope) > DRIFT_SIGMAS * se
+
+    if significant(slope_late, se_late):
+        direction = "larger" if slope_late > 0 else "smaller"
+        details["reason"] = "significant slope over the later half"
+        return Drift(direction, slope_late, details)
+    if significant(slope_early, se_early):
+        if plateau >= 90.0 - DRIFT_EXTREME_DEG and slope_early > 0:
+            details["reason"] = "drifted up, then saturated at the XY plane"
+            return Drift("larger", slope_early, details)
+        if plateau <= DRIFT_EXTREME_DEG and slope_early < 0:
+            details["reason"] = "drifted down, then saturated at the vorticity axis"
+            return Drift("smaller", slope_early, details)
+        details["reason"] = "drifted early, then a flat non-extreme plateau"
+        return Drift("intermediate", slope_early, details)
+    details["reason"] = "no significant slope"
+    return Drift("none", slope_late, details)
