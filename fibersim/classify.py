@@ -34,6 +34,9 @@ SYMMETRIC_DOMINANT = 0.65
 ANTISYMMETRIC_DOMINANT = 0.65
 #: a bend is out of the XY plane when this fraction (rms) of its chord deviation is along Z
 OUT_OF_PLANE_Z = 0.35
+#: an odd (S) bend is a pure S-turn when the end bonds turn past this from the middle bond
+#: (the ends hook over); a shallower odd bend is a leaf-spring flex (3A) [rad]
+S_END_TURN = math.radians(90.0)
 #: Group 3 is "nominally aligned with X at the XZ crossing": largest tilt from Z above this
 GROUP3_TILT = math.radians(60.0)
 #: Group 1 keeps the end-to-end vector within this tilt of Z
@@ -115,6 +118,27 @@ def curvature_profiles(positions: np.ndarray) -> np.ndarray:
     return np.where(sin_signed < 0.0, -unsigned, unsigned)
 
 
+def xy_curvature_profiles(positions: np.ndarray) -> np.ndarray:
+    """Signed turning angle at every interior bead of the chain seen along Z [rad], (T, N-2).
+
+    Bonds are projected onto the XY plane; the sign is that of the Z component of
+    ``b_j x b_{j+1}``. A bond seen end-on contributes an angle near 0.
+    """
+    pos = _validate_positions(positions)
+    b = np.diff(pos, axis=1)[..., :2]
+    cross_z = b[:, :-1, 0] * b[:, 1:, 1] - b[:, :-1, 1] * b[:, 1:, 0]
+    dot = (b[:, :-1] * b[:, 1:]).sum(axis=-1)
+    return np.arctan2(cross_z, dot)
+
+
+def _even_fraction(kappa: np.ndarray) -> float:
+    """Fraction of sum(kappa^2) in the part even about the middle of the chain."""
+    sym = 0.5 * (kappa + kappa[:, ::-1])
+    anti = 0.5 * (kappa - kappa[:, ::-1])
+    e_sym, e_anti = float((sym ** 2).sum()), float((anti ** 2).sum())
+    return e_sym / (e_sym + e_anti) if e_sym + e_anti > 0 else 0.5
+
+
 def _bent_episodes(bent: np.ndarray) -> list[tuple[int, int]]:
     """Contiguous runs [start, stop) of bent frames."""
     episodes = []
@@ -169,15 +193,13 @@ def window_features(positions: Any) -> dict[str, Any]:
     chord_len = np.linalg.norm(chord, axis=-1)
     shortening = 1.0 - chord_len / bond_len
 
-    # even (arc, U, leaf spring) and odd (S) parts about the middle of the chain,
-    # weighted over the bent frames by curvature energy
-    sym = 0.5 * (kappa + kappa[:, ::-1])
-    anti = 0.5 * (kappa - kappa[:, ::-1])
+    # even (arc, U, leaf spring) and odd (S) parts about the middle of the chain, weighted
+    # over the bent frames by curvature energy: as seen along Z ("an S seen along Z", the
+    # Group 3 definitions) and for the 3D profile signed in the best-fit plane
     weight_frames = bent if bent.any() else np.ones(n_frames, bool)
-    e_sym = float((sym[weight_frames] ** 2).sum())
-    e_anti = float((anti[weight_frames] ** 2).sum())
-    e_tot = e_sym + e_anti
-    sym_fraction = e_sym / e_tot if e_tot > 0 else 0.5
+    kappa_xy = xy_curvature_profiles(pos)
+    sym_fraction = _even_fraction(kappa_xy[weight_frames])
+    sym_fraction_3d = _even_fraction(kappa[weight_frames])
 
     # where along the chain the bend sits: curvature-energy centroid in [0, 1]
     s = np.linspace(0.0, 1.0, n_beads - 2)
@@ -186,6 +208,18 @@ def window_features(positions: Any) -> dict[str, Any]:
     centroid = np.where(k2_sum > 0, (k2 * s).sum(axis=1) / np.where(k2_sum > 0, k2_sum, 1), 0.5)
     argmax = abs_k.argmax(axis=1) / max(n_beads - 3, 1)
     travel_span, travel_corr = _travel(centroid, bent)
+
+    # how far the ends turn away from the middle: angle between the middle bond and each
+    # end bond (an S whose ends hook past perpendicular vs a shallow leaf-spring flex)
+    bonds = np.diff(pos, axis=1)
+    bonds /= np.linalg.norm(bonds, axis=-1, keepdims=True)
+    mid = bonds[:, (n_beads - 1) // 2]
+    if (n_beads - 1) % 2 == 0:  # even number of bonds: average the two middle ones
+        mid = mid + bonds[:, (n_beads - 1) // 2 - 1]
+        mid /= np.linalg.norm(mid, axis=-1, keepdims=True)
+    turn_first = np.arccos(np.clip(np.einsum("tk,tk->t", bonds[:, 0], mid), -1, 1))
+    turn_last = np.arccos(np.clip(np.einsum("tk,tk->t", bonds[:, -1], mid), -1, 1))
+    end_turn = np.maximum(turn_first, turn_last)
 
     # out-of-XY-plane part of the bend: deviation of the beads from the chord
     frac = np.linspace(0.0, 1.0, n_beads)[None, :, None]
@@ -218,10 +252,12 @@ def window_features(positions: Any) -> dict[str, Any]:
         "mean_shortening": float(shortening.mean()),
         "symmetric_fraction": float(sym_fraction),
         "antisymmetric_fraction": float(1.0 - sym_fraction),
+        "symmetric_fraction_3d": float(sym_fraction_3d),
         "travel_span": float(travel_span),
         "travel_monotone": float(travel_corr),
         "centroid_range": float(np.ptp(centroid[bent])) if bent.any() else 0.0,
         "argmax_range": float(np.ptp(argmax[bent])) if bent.any() else 0.0,
+        "max_end_turn_deg": float(np.degrees(end_turn.max())),
         "bend_z_fraction": float(bend_z_fraction),
         "flatness": flatness,
         "plane_normal_z": normal_z,
@@ -275,7 +311,14 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
         m_anti = _margin(f["antisymmetric_fraction"], ANTISYMMETRIC_DOMINANT, 0.15, above=True)
         if zf < OUT_OF_PLANE_Z:
             m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=False)
-            return "3C1", 0.5 + 0.5 * min(base, m_anti, m_z), "S in the XY plane"
+            end_turn = math.radians(f["max_end_turn_deg"])
+            m_end = _margin(end_turn, S_END_TURN, math.radians(20.0), above=end_turn >= S_END_TURN)
+            if end_turn >= S_END_TURN:
+                return "3C1", 0.5 + 0.5 * min(base, m_anti, m_z, m_end), "S in the XY plane"
+            # odd but shallow: in a fore-aft symmetric flow and start (C0 = inf) the shape
+            # keeps the chain's 180-degree symmetry, so a leaf-spring flex is odd too
+            return ("3A", 0.5 + 0.5 * min(base, m_anti, m_z, m_end),
+                    "shallow odd flex in the XY plane (ends do not hook over)")
         m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=True)
         return "3C2", 0.5 + 0.5 * min(base, m_anti, m_z), "S with an out-of-plane loop"
     return None, 0.0, "neither the even nor the odd part of the bend dominates"

@@ -1,0 +1,295 @@
+"""Tests of fibersim.classify: synthetic shapes, the drift rule, short real runs.
+
+Synthetic chains are standard-fiber-like: N = 15 beads of radius 1 touching (bond
+length 2), built from a prescribed turning-angle profile, so the expected class is
+known by construction.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fibersim.classify import (
+    BENT_JOINT_ANGLE,
+    OnlineClassifier,
+    classify_run,
+    classify_window,
+    curvature_profiles,
+    drift,
+)
+from fibersim.params import FiberParams, ModelParams
+from fibersim.simulate import RunConfig, run
+
+N = 15
+BOND = 2.0
+S_JOINTS = np.linspace(0.0, 1.0, N - 2)  # position of each interior bead along the chain
+
+
+def planar_chain(turns: np.ndarray) -> np.ndarray:
+    """Chain in the XY plane along X, centred, from turning angles at the interior beads."""
+    heading = np.concatenate([[0.0], np.cumsum(turns)])
+    heading -= heading.mean()  # so the chord lies near X
+    bonds = BOND * np.stack([np.cos(heading), np.sin(heading), np.zeros_like(heading)], axis=1)
+    pos = np.vstack([np.zeros(3), np.cumsum(bonds, axis=0)])
+    return pos - pos.mean(axis=0)
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rotating_window(shape_of_frame, frames: int = 60) -> np.ndarray:
+    """Frames of a shape rotating by half a turn in the XY plane (one half period)."""
+    out = []
+    for k in range(frames):
+        u = k / (frames - 1)
+        out.append(shape_of_frame(u) @ rot_z(math.pi * u).T)
+    return np.array(out)
+
+
+ARC = np.full(N - 2, math.radians(6.0))  # uniform arc, 78 degrees in all (even)
+S_TURN = math.radians(28.0) * np.sin(2 * math.pi * S_JOINTS)  # S whose ends hook over (odd)
+
+
+def test_curvature_profile_of_an_arc_is_the_prescribed_turning():
+    # the signed turning angles must reproduce the input to round-off (sign per frame is free)
+    k = curvature_profiles(planar_chain(ARC)[None])[0]
+    assert np.allclose(np.abs(k), ARC, atol=1e-12)
+    assert np.all(np.sign(k) == np.sign(k[0]))
+    k = curvature_profiles(planar_chain(S_TURN)[None])[0]
+    assert np.allclose(k * np.sign(k[1]), S_TURN * np.sign(S_TURN[1]), atol=1e-12)
+
+
+def test_straight_rotating_rod_is_rigid():
+    straight = planar_chain(np.zeros(N - 2))
+    c = classify_window(rotating_window(lambda u: straight))
+    assert c.label == "rigid"
+    assert c.features["max_bend_deg"] < 1e-6
+    assert c.confidence == pytest.approx(1.0)
+
+
+def test_a_barely_bent_rod_is_rigid_but_a_bent_one_is_not():
+    # just below / above the 2 degree per joint threshold
+    below = planar_chain(np.full(N - 2, 0.9 * BENT_JOINT_ANGLE))
+    above = planar_chain(np.full(N - 2, 3.0 * BENT_JOINT_ANGLE))
+    assert classify_window(rotating_window(lambda u: below)).label == "rigid"
+    assert classify_window(rotating_window(lambda u: above)).label != "rigid"
+
+
+def test_planar_arc_in_xy_is_springy():
+    # leaf-spring bend in the compressional quadrants, straight when aligned
+    c = classify_window(rotating_window(lambda u: planar_chain(ARC * math.sin(math.pi * u) ** 2)))
+    assert c.label == "3A", c.features
+    assert c.features["symmetric_fraction"] > 0.99
+    assert c.features["bend_z_fraction"] < 1e-9
+    assert c.confidence > 0.9
+
+
+def test_s_in_xy_is_pure_s_turn():
+    c = classify_window(rotating_window(lambda u: planar_chain(S_TURN * math.sin(math.pi * u))))
+    assert c.label == "3C1", c.features
+    assert c.features["antisymmetric_fraction"] > 0.99
+    assert c.features["max_end_turn_deg"] > 90.0
+
+
+def test_shallow_odd_flex_is_springy_not_s_turn():
+    # the same S at a quarter of the amplitude: its ends never turn past 90 degrees
+    c = classify_window(rotating_window(lambda u: planar_chain(0.25 * S_TURN
+                                                               * math.sin(math.pi * u))))
+    assert c.features["max_end_turn_deg"] < 90.0
+    assert c.label == "3A", c.features
+
+
+def s_loop(u: float) -> np.ndarray:
+    """S in XY plus a loop seen along Y: the middle lifts out of the plane along Z."""
+    pos = planar_chain(S_TURN * math.sin(math.pi * u))
+    pos[:, 2] += 6.0 * math.sin(math.pi * u) * np.sin(np.pi * np.linspace(0, 1, N)) ** 2
+    return pos
+
+
+def test_s_with_a_z_loop_is_s_loop_turn():
+    c = classify_window(rotating_window(s_loop))
+    assert c.label == "3C2", c.features
+    assert c.features["bend_z_fraction"] > 0.35
+    # and without the lift the very same S is planar (the Z loop is what decides)
+    flat = classify_window(rotating_window(lambda u: planar_chain(S_TURN * math.sin(math.pi * u))))
+    assert flat.features["bend_z_fraction"] < 1e-9
+
+
+def travelling(u: float) -> np.ndarray:
+    """A localised bend whose centre moves from the leading end to the other end."""
+    centre = -0.1 + 1.2 * u
+    turns = math.radians(30.0) * np.exp(-0.5 * ((S_JOINTS - centre) / 0.08) ** 2)
+    return planar_chain(turns)
+
+
+def test_travelling_bend_is_u_turn():
+    c = classify_window(rotating_window(travelling, frames=80))
+    assert c.label == "3B", c.features
+    assert abs(c.features["travel_span"]) > 0.6
+    # the same bends shown in a shuffled order do not travel: no U-turn
+    frames = rotating_window(travelling, frames=80)
+    rng = np.random.default_rng(3)
+    shuffled = classify_window(frames[rng.permutation(len(frames))])
+    assert shuffled.label != "3B"
+
+
+def spinning_arc(tilt_deg: float, frames: int = 60) -> np.ndarray:
+    """An arc along Z spinning about its own axis; the axis tilted and precessing about Z."""
+    arc = planar_chain(ARC)  # along X, bulging in Y
+    along_z = arc @ rot_y(-math.pi / 2).T  # chord now along Z
+    out = []
+    for k in range(frames):
+        u = k / (frames - 1)
+        spun = along_z @ rot_z(2 * math.pi * u).T  # spin about the axis
+        tilted = spun @ rot_y(math.radians(tilt_deg)).T
+        out.append(tilted @ rot_z(math.pi * u).T)  # precession of the axis about Z
+    return np.array(out)
+
+
+def test_persistent_arc_near_vorticity_is_flexible_spin():
+    c = classify_window(spinning_arc(tilt_deg=3.0))
+    assert c.label == "1", c.features
+    assert c.features["max_tilt_deg"] < 15.0
+    assert c.features["bent_fraction"] == 1.0
+
+
+def test_persistent_arc_on_a_tilted_orbit_is_spin_rotation():
+    c = classify_window(spinning_arc(tilt_deg=35.0))
+    assert c.label == "2", c.features
+    assert 15.0 < c.features["max_tilt_deg"] < 60.0
+
+
+def test_label_is_invariant_under_reversal_rotation_and_translation():
+    # the classes are geometric: bead order, a rotation about Z and a shift must not matter
+    for maker in (lambda u: planar_chain(ARC * math.sin(math.pi * u) ** 2), s_loop):
+        w = rotating_window(maker)
+        ref = classify_window(w)
+        moved = w[:, ::-1] @ rot_z(0.7).T + np.array([3.0, -2.0, 1.5])
+        again = classify_window(moved)
+        assert again.label == ref.label
+        assert again.features["symmetric_fraction"] == pytest.approx(
+            ref.features["symmetric_fraction"], abs=1e-9)
+
+
+def test_bad_input_raises_naming_the_parameter():
+    with pytest.raises(ValueError, match="positions"):
+        classify_window(np.zeros((4, 2, 3)))
+    with pytest.raises(ValueError, match="positions"):
+        classify_window(np.full((4, 15, 3), np.nan))
+    with pytest.raises(ValueError, match="times"):
+        classify_window(rotating_window(lambda u: planar_chain(ARC)), times=np.arange(3.0))
+    with pytest.raises(ValueError, match="window_frames"):
+        OnlineClassifier(2)
+    with pytest.raises(ValueError, match="rigid_period"):
+        drift([0.1, 0.2, 0.3, 0.4], [0, 1, 2, 3], rigid_period=-1.0)
+
+
+def test_online_classifier_matches_the_batch_call_and_bounds_memory():
+    frames = rotating_window(lambda u: planar_chain(S_TURN * math.sin(math.pi * u)), frames=90)
+    online = OnlineClassifier(window_frames=40)
+    labels = [online.push(f) for f in frames]
+    assert all(x is None for x in labels[:39])
+    assert labels[39] is not None
+    assert len(online._frames) == 40
+    batch = classify_window(frames[-40:])
+    assert labels[-1].label == batch.label
+    assert labels[-1].features["max_end_turn_deg"] == pytest.approx(
+        batch.features["max_end_turn_deg"])
+
+
+# --- drift on synthetic rock-angle series ---------------------------------------------------
+
+def _series(values_deg: np.ndarray) -> np.ndarray:
+    return np.radians(values_deg)
+
+
+def test_drift_rising_and_falling():
+    k = np.arange(40)  # 20 periods of crossings
+    rng = np.random.default_rng(0)
+    up = drift(_series(30 + 1.0 * 0.5 * k + rng.normal(0, 0.3, k.size)))
+    assert up.direction == "larger"
+    assert up.rate_deg_per_period == pytest.approx(1.0, abs=0.1)  # the slope we built in
+    down = drift(_series(40 - 0.3 * 0.5 * k + rng.normal(0, 0.3, k.size)))
+    assert down.direction == "smaller"
+    assert down.rate_deg_per_period == pytest.approx(-0.3, abs=0.06)
+
+
+def test_drift_uses_the_strain_axis_in_rigid_periods():
+    # crossings every 40 strain units with a rigid period of 80: half a period apart
+    strains = 40.0 * np.arange(20)
+    d = drift(_series(20 + 0.25 * np.arange(20)), strains, rigid_period=80.0)
+    assert d.rate_deg_per_period == pytest.approx(0.5, rel=1e-9)
+
+
+def test_drift_saturating_at_intermediate_orbit():
+    k = np.arange(40)
+    lam = 30 + 25 * (1 - np.exp(-k / 4.0))  # rises, then settles near 55 degrees
+    d = drift(_series(lam))
+    assert d.direction == "intermediate", d.details
+    assert 50 < d.details["plateau_deg"] < 60
+
+
+def test_drift_reaching_the_xy_plane_is_larger_not_intermediate():
+    k = np.arange(40)
+    lam = 90 - 30 * np.exp(-k / 3.0)
+    assert drift(_series(lam)).direction == "larger"
+
+
+def test_drift_flat_with_fig11a_like_fluctuations_is_none():
+    # +-3 degree fluctuations around a plateau near 85 degrees, like the top of Fig. 11a,
+    # plus one big excursion: the robust slope must not call it a drift
+    rng = np.random.default_rng(1)
+    lam = 85 + 3 * np.sin(1.7 * np.arange(40)) + rng.normal(0, 1.0, 40)
+    lam[27] -= 15
+    d = drift(_series(lam))
+    assert d.direction == "none", d.details
+    # the provisional rule (least squares, 0.05 deg/period) is fooled by the excursion
+    assert abs(d.details["slope_all_lsq"]) > 0.05
+
+
+def test_drift_too_few_crossings_is_none():
+    assert drift(_series(np.array([10.0, 20.0, 30.0]))).direction == "none"
+
+
+# --- short real runs ------------------------------------------------------------------------
+
+def _run(kb: float, c0: float, periods: float):
+    cfg = RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=kb)),
+                    orbit_constant=c0, periods=periods, rtol=1e-4, save_every=0.5)
+    return run(cfg).raise_for_status()
+
+
+def test_real_runs_in_the_xy_plane():
+    # k_b* = 20, C0 = inf: the paper's pure S-turn (Fig. 14)
+    soft = classify_run(_run(20, math.inf, 2.2))
+    assert soft.label == "3C1", soft.features
+    # k_b* = 200, C0 = inf: "rotate like rigid rods" (paper Sec. III C 1)
+    stiff = classify_run(_run(200, math.inf, 2.2))
+    assert stiff.label == "rigid", stiff.features
+    # k_b* = 70 (the paper's springy 3A) bends less than k_b* = 20 but, in this model, its
+    # ends still hook past 90 degrees (docs/CLASSIFY.md): check the trend, not the paper's label
+    mid = classify_run(_run(70, math.inf, 2.2))
+    assert stiff.features["max_bend_deg"] < mid.features["max_bend_deg"] \
+        < soft.features["max_bend_deg"]
+    assert mid.features["max_end_turn_deg"] < soft.features["max_end_turn_deg"]
+
+
+def test_real_drift_directions():
+    # paper Table II: C0 = 0.05 drifts to smaller C, C0 = 0.5 (k_b* = 30) to larger C
+    rigid_period = None  # crossing k at k/2 periods; the periods are within 10% of rigid
+    small = _run(20, 0.05, 5.0)
+    d_small = drift(small.orbit.rock_angles, small.orbit.crossing_strains, rigid_period)
+    assert d_small.direction == "smaller", d_small.details
+    large = _run(30, 0.5, 5.0)
+    d_large = drift(large.orbit.rock_angles, large.orbit.crossing_strains, rigid_period)
+    assert d_large.direction == "larger", d_large.details
