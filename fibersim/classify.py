@@ -32,7 +32,8 @@ RIGID_MARGIN = math.radians(1.0)
 SYMMETRIC_DOMINANT = 0.65
 #: antisymmetric (S) dominance: fraction of the curvature energy in the odd part
 ANTISYMMETRIC_DOMINANT = 0.65
-#: a bend is out of the XY plane when this fraction (rms) of its chord deviation is along Z
+#: a bend is out of the orbit plane when this fraction (rms) of its deviation from the chord
+#: lies along e_v = p x (Z x p) (Z itself for a fiber in the XY plane)
 OUT_OF_PLANE_Z = 0.35
 #: an odd (S) bend is a pure S-turn when the end bonds turn past this from the middle bond
 #: (the ends hook over); a shallower odd bend is a leaf-spring flex (3A) [rad]
@@ -41,7 +42,8 @@ S_END_TURN = math.radians(90.0)
 GROUP3_TILT = math.radians(60.0)
 #: Group 1 keeps the end-to-end vector within this tilt of Z
 GROUP1_TILT = math.radians(15.0)
-#: the bend "persists" (Groups 1/2) when at least this fraction of frames is bent
+#: the bend "persists" (Groups 1/2) when at least this fraction of frames keeps a quarter of
+#: the window's peak bend
 PERSISTENT_FRACTION = 0.8
 #: travelling bend: the curvature centroid sweeps at least this fraction of the chain ...
 TRAVEL_SPAN = 0.45
@@ -187,6 +189,9 @@ def window_features(positions: Any) -> dict[str, Any]:
     abs_k = np.abs(kappa)
     max_bend = abs_k.max(axis=1)  # per frame
     bent = max_bend > BENT_JOINT_ANGLE
+    # the bend persists when it stays at a quarter of its window peak or more (flexible spin:
+    # the arc's curvature varies as it spins but never vanishes)
+    persistent = max_bend >= 0.25 * max_bend.max() if max_bend.max() > 0 else bent
 
     bond_len = np.linalg.norm(np.diff(pos, axis=1), axis=-1).sum(axis=1)
     chord = pos[:, -1] - pos[:, 0]
@@ -228,6 +233,19 @@ def window_features(positions: Any) -> dict[str, Any]:
     rms_all = math.sqrt(float((dev_bent ** 2).sum()))
     bend_z_fraction = (math.sqrt(float((dev_bent[..., 2] ** 2).sum())) / rms_all
                        if rms_all > 0 else 0.0)
+    # the same, but measured against the fiber's own orbit: split the deviation into the
+    # horizontal direction normal to the chord (e_h = Z x p, in the XY plane) and the
+    # "vertical" one e_v = p x e_h, so that a fiber tilted out of XY that bends in its
+    # horizontal direction is not counted as a loop
+    p_dir = chord / chord_len[:, None]
+    e_h = np.cross(np.array([0.0, 0.0, 1.0]), p_dir)
+    e_h_norm = np.linalg.norm(e_h, axis=-1, keepdims=True)
+    # a chord along Z has no horizontal direction: fall back to X
+    e_h = np.where(e_h_norm > 1e-9, e_h / np.maximum(e_h_norm, 1e-300), [1.0, 0.0, 0.0])
+    e_v = np.cross(p_dir, e_h)
+    dev_v = np.einsum("tnk,tk->tn", deviation, e_v)[weight_frames]
+    bend_vertical_fraction = (math.sqrt(float((dev_v ** 2).sum())) / rms_all
+                              if rms_all > 0 else 0.0)
     # flatness: smallest / middle principal extent of the bent frames' shapes
     centred = pos - pos.mean(axis=1, keepdims=True)
     sv = np.linalg.svd(centred, compute_uv=False)
@@ -259,6 +277,8 @@ def window_features(positions: Any) -> dict[str, Any]:
         "argmax_range": float(np.ptp(argmax[bent])) if bent.any() else 0.0,
         "max_end_turn_deg": float(np.degrees(end_turn.max())),
         "bend_z_fraction": float(bend_z_fraction),
+        "bend_vertical_fraction": float(bend_vertical_fraction),
+        "persistent_fraction": float(persistent.mean()),
         "flatness": flatness,
         "plane_normal_z": normal_z,
         "max_tilt_deg": float(np.degrees(tilt.max())),
@@ -286,9 +306,9 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
     if tilt < GROUP3_TILT:
         # nominally along the vorticity axis: the spin groups need a persistent bend
         m_tilt = _margin(tilt, GROUP3_TILT, tilt_scale, above=False)
-        if f["bent_fraction"] < PERSISTENT_FRACTION:
+        if f["persistent_fraction"] < PERSISTENT_FRACTION:
             return None, 0.0, "near Z but the bend does not persist"
-        m_pers = _margin(f["bent_fraction"], PERSISTENT_FRACTION, 0.1, above=True)
+        m_pers = _margin(f["persistent_fraction"], PERSISTENT_FRACTION, 0.1, above=True)
         if tilt < GROUP1_TILT:
             m1 = _margin(tilt, GROUP1_TILT, math.radians(5.0), above=False)
             return "1", 0.5 + 0.5 * min(m_bent, m_tilt, m_pers, m1), "spins near Z"
@@ -300,7 +320,7 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
         m = min(_margin(abs(f["travel_span"]), TRAVEL_SPAN, 0.2, above=True),
                 _margin(f["travel_monotone"], TRAVEL_MONOTONE, 0.1, above=True))
         return "3B", 0.5 + 0.5 * min(base, m), "the bend travels along the chain"
-    zf = f["bend_z_fraction"]
+    zf = f["bend_vertical_fraction"]
     if f["symmetric_fraction"] >= SYMMETRIC_DOMINANT:
         m_sym = _margin(f["symmetric_fraction"], SYMMETRIC_DOMINANT, 0.15, above=True)
         if zf < OUT_OF_PLANE_Z:
@@ -320,7 +340,11 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
             return ("3A", 0.5 + 0.5 * min(base, m_anti, m_z, m_end),
                     "shallow odd flex in the XY plane (ends do not hook over)")
         m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=True)
-        return "3C2", 0.5 + 0.5 * min(base, m_anti, m_z), "S with an out-of-plane loop"
+        end_turn = math.radians(f["max_end_turn_deg"])
+        if end_turn < S_END_TURN:
+            return None, 0.0, "shallow odd bend out of the orbit plane: no class fits"
+        m_end = _margin(end_turn, S_END_TURN, math.radians(20.0), above=True)
+        return "3C2", 0.5 + 0.5 * min(base, m_anti, m_z, m_end), "S with an out-of-plane loop"
     return None, 0.0, "neither the even nor the odd part of the bend dominates"
 
 
@@ -571,3 +595,20 @@ def drift(rock_angles_rad: Any, crossing_strains: Any = None,
         return Drift("intermediate", slope_early, details)
     details["reason"] = "no significant slope"
     return Drift("none", slope_late, details)
+
+
+def rigid_period_of(fiber: Any) -> float:
+    """Jeffery period of the rigid version of ``fiber`` [strain units] (closed-form a_re)."""
+    from . import jeffery
+    from .initial import rigid_equivalent_aspect_ratio
+
+    return float(jeffery.period(rigid_equivalent_aspect_ratio(fiber)))
+
+
+def drift_of_run(result: Any, threshold_deg_per_period: float = DRIFT_THRESHOLD_DEG) -> Drift:
+    """``drift`` of a ``SimulationResult``: its crossings, time in rigid periods."""
+    orbit = result.orbit
+    rigid = rigid_period_of(result.config.model.fiber)
+    out = drift(orbit.rock_angles, orbit.crossing_strains, rigid, threshold_deg_per_period)
+    out.details["rigid_period"] = rigid
+    return out

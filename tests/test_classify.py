@@ -119,7 +119,7 @@ def s_loop(u: float) -> np.ndarray:
 def test_s_with_a_z_loop_is_s_loop_turn():
     c = classify_window(rotating_window(s_loop))
     assert c.label == "3C2", c.features
-    assert c.features["bend_z_fraction"] > 0.35
+    assert c.features["bend_vertical_fraction"] > 0.35
     # and without the lift the very same S is planar (the Z loop is what decides)
     flat = classify_window(rotating_window(lambda u: planar_chain(S_TURN * math.sin(math.pi * u))))
     assert flat.features["bend_z_fraction"] < 1e-9
@@ -160,7 +160,7 @@ def test_persistent_arc_near_vorticity_is_flexible_spin():
     c = classify_window(spinning_arc(tilt_deg=3.0))
     assert c.label == "1", c.features
     assert c.features["max_tilt_deg"] < 15.0
-    assert c.features["bent_fraction"] == 1.0
+    assert c.features["persistent_fraction"] == 1.0
 
 
 def test_persistent_arc_on_a_tilted_orbit_is_spin_rotation():
