@@ -213,6 +213,20 @@ def window_features(positions: Any) -> dict[str, Any]:
     centroid = np.where(k2_sum > 0, (k2 * s).sum(axis=1) / np.where(k2_sum > 0, k2_sum, 1), 0.5)
     argmax = abs_k.argmax(axis=1) / max(n_beads - 3, 1)
     travel_span, travel_corr = _travel(centroid, bent)
+    # the same on the first half of the chain only (0 = end, 1 = middle): a run started
+    # straight through the centre of a point-symmetric flow keeps the inversion symmetry
+    # r_i -> -r_(N+1-i), so |curvature| stays even and the whole-chain centroid sits at 0.5;
+    # a bend travelling from an end shows up here (reported, not used by the rules yet)
+    n_half = (n_beads - 2) // 2
+    if n_half >= 2:
+        k2h = k2[:, :n_half]
+        sh = np.linspace(0.0, 1.0, n_half)
+        k2h_sum = k2h.sum(axis=1)
+        centroid_half = np.where(k2h_sum > 0, (k2h * sh).sum(axis=1)
+                                 / np.where(k2h_sum > 0, k2h_sum, 1), 0.5)
+        half_span, half_corr = _travel(centroid_half, bent)
+    else:
+        half_span, half_corr = 0.0, 0.0
 
     # how far the ends turn away from the middle: angle between the middle bond and each
     # end bond (an S whose ends hook past perpendicular vs a shallow leaf-spring flex)
@@ -273,6 +287,8 @@ def window_features(positions: Any) -> dict[str, Any]:
         "symmetric_fraction_3d": float(sym_fraction_3d),
         "travel_span": float(travel_span),
         "travel_monotone": float(travel_corr),
+        "half_travel_span": float(half_span),
+        "half_travel_monotone": float(half_corr),
         "centroid_range": float(np.ptp(centroid[bent])) if bent.any() else 0.0,
         "argmax_range": float(np.ptp(argmax[bent])) if bent.any() else 0.0,
         "max_end_turn_deg": float(np.degrees(end_turn.max())),
@@ -612,3 +628,42 @@ def drift_of_run(result: Any, threshold_deg_per_period: float = DRIFT_THRESHOLD_
     out = drift(orbit.rock_angles, orbit.crossing_strains, rigid, threshold_deg_per_period)
     out.details["rigid_period"] = rigid
     return out
+
+
+def survey(orbit_constants: tuple[float, ...] = (math.inf, 0.5, 0.2, 0.1, 0.05),
+           stiffnesses: tuple[float, ...] = (10, 20, 30, 50, 70, 100, 200),
+           periods: float = 10.0) -> list[dict[str, Any]]:
+    """Classify and decide the drift of standard-fiber runs in simple shear (docs/CLASSIFY.md).
+
+    Each run: ``RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=k)),
+    orbit_constant=C0, periods=periods, rtol=1e-4, save_every=0.5)``; about 1-2 s each.
+    """
+    from .params import FiberParams, ModelParams
+    from .simulate import RunConfig, run
+
+    rows = []
+    for c0 in orbit_constants:
+        for kb in stiffnesses:
+            cfg = RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=kb)),
+                            orbit_constant=c0, periods=periods, rtol=1e-4, save_every=0.5)
+            res = run(cfg)
+            row: dict[str, Any] = {"C0": c0, "k_b": kb, "status": res.status}
+            if res.status == "ok":
+                c, d = classify_run(res), drift_of_run(res)
+                row.update(label=c.label, confidence=c.confidence, drift=d.direction,
+                           drift_rate_deg_per_period=d.rate_deg_per_period,
+                           **{k: v for k, v in c.features.items() if k != "reason"})
+            rows.append(row)
+    return rows
+
+
+if __name__ == "__main__":  # python -m fibersim.classify [periods]
+    import sys
+
+    for r in survey(periods=float(sys.argv[1]) if len(sys.argv) > 1 else 10.0):
+        keys = ("label", "confidence", "drift", "drift_rate_deg_per_period", "max_bend_deg",
+                "max_end_turn_deg", "bend_vertical_fraction", "max_tilt_deg",
+                "persistent_fraction", "half_travel_span")
+        print(f"C0={r['C0']} k_b={r['k_b']} " + " ".join(
+            f"{k}={r[k]:.3g}" if isinstance(r.get(k), float) else f"{k}={r.get(k)}"
+            for k in keys), flush=True)

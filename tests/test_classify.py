@@ -19,6 +19,8 @@ from fibersim.classify import (
     classify_window,
     curvature_profiles,
     drift,
+    drift_of_run,
+    rigid_period_of,
 )
 from fibersim.params import FiberParams, ModelParams
 from fibersim.simulate import RunConfig, run
@@ -141,6 +143,20 @@ def test_travelling_bend_is_u_turn():
     rng = np.random.default_rng(3)
     shuffled = classify_window(frames[rng.permutation(len(frames))])
     assert shuffled.label != "3B"
+
+
+def test_half_chain_travel_sees_mirrored_travelling_bends():
+    # inversion-symmetric pair of bends moving from both ends to the middle: the whole-chain
+    # centroid stays at 0.5 (no 3B), the half-chain centroid sweeps from the end inwards
+    def pair(u: float) -> np.ndarray:
+        centre = 0.05 + 0.4 * u
+        bump = np.exp(-0.5 * ((S_JOINTS - centre) / 0.06) ** 2)
+        return planar_chain(math.radians(25.0) * (bump - bump[::-1]))
+
+    c = classify_window(rotating_window(pair, frames=80))
+    assert abs(c.features["travel_span"]) < 0.05
+    assert c.features["half_travel_span"] > 0.6
+    assert c.features["half_travel_monotone"] > 0.9
 
 
 def spinning_arc(tilt_deg: float, frames: int = 60) -> np.ndarray:
@@ -286,10 +302,27 @@ def test_real_runs_in_the_xy_plane():
 
 def test_real_drift_directions():
     # paper Table II: C0 = 0.05 drifts to smaller C, C0 = 0.5 (k_b* = 30) to larger C
-    rigid_period = None  # crossing k at k/2 periods; the periods are within 10% of rigid
-    small = _run(20, 0.05, 5.0)
-    d_small = drift(small.orbit.rock_angles, small.orbit.crossing_strains, rigid_period)
-    assert d_small.direction == "smaller", d_small.details
-    large = _run(30, 0.5, 5.0)
-    d_large = drift(large.orbit.rock_angles, large.orbit.crossing_strains, rigid_period)
-    assert d_large.direction == "larger", d_large.details
+    small = drift_of_run(_run(20, 0.05, 5.0))
+    assert small.direction == "smaller", small.details
+    large = drift_of_run(_run(30, 0.5, 5.0))
+    assert large.direction == "larger", large.details
+    # the time axis is in rigid periods: Jeffery's period of the closed-form a_re (~80.5 for
+    # the standard fiber, docs/VALIDATION.md); flexible periods are within 10% of it
+    assert 75.0 < large.details["rigid_period"] < 85.0
+    assert large.details["rigid_period"] == pytest.approx(rigid_period_of(FiberParams()))
+
+
+def test_classify_run_takes_the_last_period():
+    res = _run(20, math.inf, 2.2)
+    c = classify_run(res)
+    crossings = res.orbit.crossing_times
+    assert c.features["window_start"] >= crossings[-3] - 1e-9
+    assert c.features["window_end"] <= crossings[-1] + 1e-9
+    # a positions array with times and an explicit period gives the same kind of window
+    period = float(crossings[-1] - crossings[-3])
+    c2 = classify_run(res.positions, res.times, period=period)
+    assert c2.features["window_end"] == pytest.approx(res.times[-1])
+    assert c2.features["window_end"] - c2.features["window_start"] <= period + 1e-9
+    assert c2.label == c.label
+    with pytest.raises(ValueError, match="times"):
+        classify_run(res.positions, None, period=period)
