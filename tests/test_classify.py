@@ -326,3 +326,15 @@ def test_classify_run_takes_the_last_period():
     assert c2.label == c.label
     with pytest.raises(ValueError, match="times"):
         classify_run(res.positions, None, period=period)
+
+
+def test_even_perturbation_decays_so_real_bends_stay_odd():
+    # a start bent into a slight arc (even, 0.01 rad per joint) breaks the inversion
+    # symmetry, yet the even part dies out: the S-like odd flex is what the flow selects
+    # (docs/CLASSIFY.md), so the k_b* = 70 label is not an artefact of a symmetric start
+    cfg = RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=70)),
+                    orbit_constant=math.inf, init_bend=0.01, periods=4.2, rtol=1e-4,
+                    save_every=0.5)
+    c = classify_run(run(cfg).raise_for_status())
+    assert c.features["symmetric_fraction"] < 0.05, c.features
+    assert c.features["max_end_turn_deg"] > 90.0
