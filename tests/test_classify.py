@@ -338,3 +338,13 @@ def test_even_perturbation_decays_so_real_bends_stay_odd():
     c = classify_run(run(cfg).raise_for_status())
     assert c.features["symmetric_fraction"] < 0.05, c.features
     assert c.features["max_end_turn_deg"] > 90.0
+
+
+def test_real_small_orbit_constant_is_flexible_spin_rotation():
+    # paper Sec. III C 3: "flexible fibers with small C exhibit flexible spin-rotation
+    # orbits (Group 2)"; here after 10 periods the axis stays within 60 deg of Z and the
+    # small bend persists (docs/CLASSIFY.md survey: k_b* = 10-30 at C0 = 0.1)
+    c = classify_run(_run(20, 0.1, 10.0))
+    assert c.label == "2", c.features
+    assert c.features["max_tilt_deg"] < 60.0
+    assert c.features["persistent_fraction"] >= 0.8
