@@ -243,7 +243,21 @@ class SimulationResult:
             "wall_time_s": self.wall_time,
             "max_joint_gap": self.max_joint_gap,
             "dt_last": self.dt_last,
+            **self._motion_summary(),
         }
+
+    def _motion_summary(self) -> dict[str, Any]:
+        """Issue 6's keys: drift of the orbit and the class of the last period."""
+        from .classify import classify_run, drift_of_run
+
+        drift = drift_of_run(self)
+        try:
+            label = classify_run(self).label
+        except ValueError:  # too few frames in the last period to classify
+            label = None
+        return {"drift": drift.direction,
+                "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
+                "classification": label}
 
 
 # Cost model of the automatic choice, calibrated by `fibersim bench` on the standard fiber

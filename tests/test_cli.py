@@ -16,7 +16,8 @@ from fibersim.cli import main
 
 JSON_KEYS = {"aspect_ratio", "equivalent_aspect_ratio_rigid", "periods", "period_mean",
              "rock_angles_deg", "apparent_orbit_constants", "time_end", "steps",
-             "rhs_evaluations", "wall_time_s", "max_joint_gap", "status"}
+             "rhs_evaluations", "wall_time_s", "max_joint_gap", "status", "drift",
+             "drift_rate_deg_per_period", "classification"}
 
 
 def _json(capsys, argv):
@@ -40,6 +41,9 @@ def test_simulate_json_has_the_documented_keys(capsys, tmp_path):
                         0.5 * data["equivalent_aspect_ratio_rigid"], rel_tol=1e-9)
     assert data["max_joint_gap"] < 1e-12
     assert out.exists()
+    # a k_b* = 2500 fiber does not bend: the classifier says so, and one period shows no drift
+    assert data["classification"] == "rigid"
+    assert data["drift"] in {"larger", "smaller", "intermediate", "none"}
 
 
 def test_h5md_layout_read_with_plain_h5py(tmp_path):
