@@ -574,7 +574,7 @@ def drift(rock_angles_rad: Any, crossing_strains: Any = None,
         if s.shape != lam.shape:
             raise ValueError(f"crossing_strains must match rock_angles_rad in shape, "
                              f"got {s.shape} and {lam.shape}")
-        x = (s - s[0]) / rigid_period
+        x = (s - s[0]) / rigid_period if s.size else s
     else:
         x = 0.5 * np.arange(lam.size, dtype=float)
     details: dict[str, Any] = {"crossings": int(lam.size),

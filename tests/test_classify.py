@@ -348,3 +348,11 @@ def test_real_small_orbit_constant_is_flexible_spin_rotation():
     assert c.label == "2", c.features
     assert c.features["max_tilt_deg"] < 60.0
     assert c.features["persistent_fraction"] >= 0.8
+
+
+def test_drift_of_no_crossings_is_none():
+    """A run stopped before its first crossing (e.g. refused as unstable) has no drift."""
+    from fibersim.classify import drift
+
+    out = drift(np.zeros(0), np.zeros(0), 80.0)
+    assert out.direction == "none" and out.rate_deg_per_period == 0.0
