@@ -392,7 +392,8 @@ class Simulation:
             window = self.positions_window()
             try:
                 classify = importlib.import_module("fibersim.classify")
-                self._class_label = str(classify.classify_window(window).label)
+                label = classify.classify_window(window).label
+                self._class_label = "undecided" if label is None else str(label)
             except Exception as exc:  # the classifier is another module: show, never crash
                 self._class_label = f"classifier error: {exc}"
         return self._class_label

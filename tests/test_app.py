@@ -312,7 +312,11 @@ def test_cant_keep_up_flag(make_app) -> None:
 
 def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None:
     app = make_app(AppSettings(speed=8.0))
-    assert app.sim.readouts().class_label == "classifier not available yet"
+    assert app.sim.readouts().class_label == "(after the first period)"
+    while app.sim.crossing_count < 2:
+        app.tick(FRAME, None)
+    # the real classifier on the default k_b* = 2500 fiber
+    assert app.sim.readouts().class_label == "rigid"
     fake = types.ModuleType("fibersim.classify")
     fake.__spec__ = ModuleSpec("fibersim.classify", None)
     seen = []
@@ -323,7 +327,7 @@ def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None
 
     fake.classify_window = classify_window
     monkeypatch.setitem(sys.modules, "fibersim.classify", fake)
-    while app.sim.crossing_count < 2:
+    while app.sim.crossing_count < 4:  # the label is recomputed once per period
         app.tick(FRAME, None)
     assert app.sim.readouts().class_label == "springy rotation"
     assert seen and seen[0][1:] == (15, 3) and seen[0][0] > 50  # one period of frames
