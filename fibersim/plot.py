@@ -27,14 +27,17 @@ import numpy as np
 
 from .atomic import atomic_path
 
-DEFAULT_COLUMNS = ("drift_provisional", "rock_angle_drift_deg_per_period", "period_mean",
-                   "rock_angle_last_deg")
+DEFAULT_COLUMNS = ("drift", "classification", "drift_provisional",
+                   "rock_angle_drift_deg_per_period", "period_mean", "rock_angle_last_deg")
 DRIFT_STYLE = {"up": ("#d7301f", "\u2191"), "down": ("#2171b5", "\u2193"),
+               "larger": ("#d7301f", "\u2191"), "smaller": ("#2171b5", "\u2193"),
+               "intermediate": ("#fdae61", "\u2194"),
                "none": ("#bdbdbd", "\u00d7"), "undetermined": ("#ffffff", "?")}
-"""Colour and Table II symbol of each ``drift_provisional`` value."""
+"""Colour and Table II symbol of each ``drift`` / ``drift_provisional`` value."""
 NOT_OK_COLOUR = "#252525"
-TEXT_COLUMNS = frozenset({"run_id", "status", "message", "host", "trajectory",
-                          "fibersim_version", "rock_angles_deg", "orbit_periods"})
+TEXT_COLUMNS = frozenset({"run_id", "status", "message", "host", "trajectory", "drift",
+                          "classification", "fibersim_version", "rock_angles_deg",
+                          "orbit_periods"})
 """Columns read from CSV as text even when they look like numbers (a hex run_id may)."""
 
 
@@ -208,9 +211,14 @@ def plot_grid(rows: list[dict[str, Any]], column: str, out: str | os.PathLike,
     if numeric and finite:
         fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes[0].tolist(),
                      label=column, shrink=0.8)
-    fig.suptitle(column if numeric else
-                 f"{column}: \u2191 larger C, \u2193 smaller C, \u00d7 none "
-                 "(dark: run not ok)", fontsize=10, y=1.04)
+    if numeric:
+        title = column
+    elif column.startswith("drift"):
+        title = (f"{column}: \u2191 larger C, \u2193 smaller C, \u2194 intermediate, "
+                 "\u00d7 none (dark: run not ok)")
+    else:
+        title = f"{column} (dark: run not ok)"
+    fig.suptitle(title, fontsize=10, y=1.04)
     path = _savefig(fig, Path(out))
     plt.close(fig)
     return path

@@ -616,6 +616,9 @@ def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
         orbit_constant_last=cs[-1] if cs else None,
     )
     row.update(drift_columns(lam, cs, threshold_deg, rec["status"]))
+    # issue 6's official rule and class (fibersim.classify, via the run's summary)
+    row.update(drift=s.get("drift"), drift_rate_deg_per_period=_finite(
+        s.get("drift_rate_deg_per_period")), classification=s.get("classification"))
     row.update(
         time_end=_finite(s.get("time_end")),
         strain_end=_finite(s.get("strain_end")),

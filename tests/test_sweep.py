@@ -277,6 +277,10 @@ def test_cli_sweep_with_progress_csv_table_and_plots(tmp_path, capsys):
     # the CSV table carries the same numbers as a direct run (17 significant digits)
     direct = run(build_config(expand(TINY)[2]["params"])).summary()
     assert rows[2]["rock_angle_last_deg"] == direct["rock_angles_deg"][-1]
+    # issue 6's drift rule and class come through the run summary into the table
+    assert rows[2]["drift"] == direct["drift"]
+    assert rows[2]["classification"] == direct["classification"]
+    assert {r["drift"] for r in rows} <= {"larger", "smaller", "intermediate", "none"}
     assert choose_axes(rows) == ("bending_stiffness", "orbit_constant", "flow")
     # the same folder assembled as Parquet holds the same values (CSV writes repr(float),
     # which round-trips a double exactly; empty CSV cells are nulls)
@@ -288,7 +292,8 @@ def test_cli_sweep_with_progress_csv_table_and_plots(tmp_path, capsys):
             else:
                 assert a[key] == (b[key] if b[key] != "" else None), key
     pngs = sorted((out / "plots").glob("*.png"))
-    assert {p.name for p in pngs} >= {"grid_drift_provisional.png", "rock_angles.png"}
+    assert {p.name for p in pngs} >= {"grid_drift.png", "grid_classification.png",
+                                      "grid_drift_provisional.png", "rock_angles.png"}
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     # bad input: exit 2 with a message naming the problem
     assert main(["sweep", str(tmp_path / "missing.toml")]) == 2
