@@ -21,6 +21,7 @@ import math
 import signal
 import threading
 import time
+import traceback
 from collections import deque
 from pathlib import Path
 from typing import Any
@@ -116,6 +117,7 @@ class FiberApp:
         self.keeping_up = True
         self.sim_cpu_seconds = 0.0
         self.loop_errors = 0
+        self.last_loop_error = ""
         self._shown_playing: bool | None = None
         self._shown_version = -1
         self._shown_settings_version = -1
@@ -337,6 +339,7 @@ class FiberApp:
                 self.tick(wall_dt, SIM_SHARE_OF_FRAME * period)
             except Exception as exc:  # keep serving; show it, pause, count it (tests: 0)
                 self.loop_errors += 1
+                self.last_loop_error = traceback.format_exc()
                 self.sim.playing = False
                 self.sim.error = f"internal error: {exc!r}"
             self.sim_cpu_seconds += time.thread_time() - cpu0

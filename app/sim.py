@@ -389,8 +389,8 @@ class Simulation:
             return "(after the first period)"
         if total // 2 != self._class_at_crossing:
             self._class_at_crossing = total // 2
-            window = self.positions_window()
-            try:
+            try:  # the window and the classifier: show any failure in the label, never crash
+                window = self.positions_window()
                 classify = importlib.import_module("fibersim.classify")
                 label = classify.classify_window(window).label
                 self._class_label = "undecided" if label is None else str(label)

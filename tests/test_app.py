@@ -383,7 +383,7 @@ def test_random_changes_from_threads(make_app) -> None:
     elapsed = time.perf_counter() - start
     assert not errors, errors
     assert elapsed < 60.0
-    assert finite and app.nonfinite_blocked == 0 and app.loop_errors == 0
+    assert finite and app.nonfinite_blocked == 0 and app.loop_errors == 0, app.last_loop_error
     # still alive and running
     app.sim.submit(beads=15, bending_stiffness=100.0, wall=False)
     app.sim.submit_action("play")
