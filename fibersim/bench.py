@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import atomic_path, write_text
+from .atomic import atomic_path, save_figure, write_text
 
 CASES = ("stiff", "planar", "flexible3d")
 EXPLICIT = ("euler", "rk4")
@@ -351,11 +351,6 @@ def _write_csv(path: str, rows: list[dict[str, Any]]) -> None:
         w.writerows(rows)
 
 
-def _save_fig(fig, path: str) -> None:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-
-
 def plot_work_precision(rows, path: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -388,7 +383,7 @@ def plot_work_precision(rows, path: str) -> None:
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"fibersim work-precision ({platform.processor() or platform.machine()}, "
                  f"{os.cpu_count()} cores)")
-    _save_fig(fig, path)
+    save_figure(fig, path, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -412,7 +407,7 @@ def plot_stability(rows, path: str) -> None:
     ax.set_title("Explicit stability limits (lines: beta / |lambda_max|)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    _save_fig(fig, path)
+    save_figure(fig, path, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -431,7 +426,7 @@ def plot_scaling(rows, path: str) -> None:
     ax.set_ylabel("seconds")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    _save_fig(fig, path)
+    save_figure(fig, path, bbox_inches="tight")
     plt.close(fig)
 
 

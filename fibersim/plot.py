@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import atomic_path
+from .atomic import save_figure
 
 DEFAULT_COLUMNS = ("drift", "classification", "drift_provisional",
                    "rock_angle_drift_deg_per_period", "period_mean", "rock_angle_last_deg")
@@ -132,8 +132,7 @@ def _levels(rows, name: str | None, descending: bool = False) -> list[Any]:
 
 
 def _savefig(fig, path: Path) -> Path:
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight", format="png")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     return path
 
 

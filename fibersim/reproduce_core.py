@@ -69,10 +69,8 @@ def save_figure(fig, path: str, dpi: int = 90) -> None:
     """Atomically save a matplotlib figure as PNG and close it."""
     import matplotlib.pyplot as plt
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    atomic.save_figure(fig, path, dpi=dpi)
     plt.close(fig)
-    atomic.write_bytes(path, buf.getvalue())
 
 
 # Fibers and unbounded runs ---------------------------------------------------------
