@@ -203,6 +203,7 @@ class SimulationResult:
     max_joint_gap: float = 0.0
     dt_last: float | None = None
     method_reason: str = ""
+    _motion: dict[str, Any] | None = field(default=None, repr=False, compare=False)
 
     def raise_for_status(self) -> SimulationResult:
         if self.status != "ok":
@@ -247,7 +248,9 @@ class SimulationResult:
         }
 
     def _motion_summary(self) -> dict[str, Any]:
-        """Issue 6's keys: drift of the orbit and the class of the last period."""
+        """Issue 6's keys: drift of the orbit and the class of the last period (computed once)."""
+        if self._motion is not None:
+            return self._motion
         from .classify import classify_run, drift_of_run
 
         drift = drift_of_run(self)
@@ -255,9 +258,10 @@ class SimulationResult:
             label = classify_run(self).label
         except ValueError:  # too few frames in the last period to classify
             label = None
-        return {"drift": drift.direction,
-                "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
-                "classification": label}
+        self._motion = {"drift": drift.direction,
+                        "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
+                        "classification": label}
+        return self._motion
 
 
 # Cost model of the automatic choice, calibrated by `fibersim bench` on the standard fiber
