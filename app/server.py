@@ -523,12 +523,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """Console entry point ``fibersim-app``: serve until Ctrl-C, then shut down cleanly."""
     args = parse_args(argv)
-    server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
-    settings = PRESETS[args.preset]
-    app = FiberApp(server, settings)
-    app.start()
-    print(f"fibersim app at http://{args.host}:{server.get_port()}  (Ctrl-C to stop)",
-          flush=True)
+    # handlers first: a Ctrl-C that arrives while the app starts must still stop the
+    # (non-daemon) simulation thread, never leave the process hanging
     stop = threading.Event()
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -536,7 +532,12 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
+    app = FiberApp(server, PRESETS[args.preset])
     try:
+        app.start()
+        print(f"fibersim app at http://{args.host}:{server.get_port()}  (Ctrl-C to stop)",
+              flush=True)
         while not stop.wait(0.5):
             pass
     finally:
