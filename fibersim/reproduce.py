@@ -1,9 +1,11 @@
-"""``fibersim reproduce NAME --out DIR``: the paper's rigid and near-wall results.
+"""``fibersim reproduce NAME --out DIR``: the paper's results, rigid, near-wall and flexible.
 
-NAME is one of fig4, fig5, fig6, table1, fig7, fig8, fig9 or all (Skjetne, Ross &
-Klingenberg 1997, Secs. III A-B). Each writes ``NAME.png`` (matplotlib, Agg),
-``NAME.csv`` (the plotted data) and ``NAME.md`` (the comparison with the paper's
-numbers) into DIR, atomically. The same is available from Python::
+NAME is one of fig4, fig5, fig6, table1, fig7, fig8, fig9 (Skjetne, Ross & Klingenberg
+1997, Secs. III A-B, this module), fig10, fig11, fig12, table2, table3, figs13-17
+(Sec. III C, ``fibersim.reproduce_flex``), sensitivity (the study of the choices the
+paper leaves open), or all (every paper result, not the sensitivity study). Each writes
+``NAME.png`` (matplotlib, Agg), ``NAME.csv`` (the plotted data) and ``NAME.md`` (the
+comparison with the paper's numbers) into DIR, atomically. The same is available from Python::
 
     from fibersim import reproduce
     numbers = reproduce.fig4("out", quick=True)   # dict of the measured numbers
@@ -46,6 +48,7 @@ from .reproduce_core import (
     write_csv,
     write_text,
 )
+from .reproduce_flex import COMMANDS as FLEX_COMMANDS
 
 KAPPA_PAIRS = ((0.1, 0.1), (0.1, 0.0))
 """``(kappa1, kappa2)`` of Figs. 4-5 (squares and circles of the paper)."""
@@ -77,7 +80,7 @@ FIG7_TREATMENTS = {
 FIG8_ORBITS = (0.05, 0.1, 0.5, math.inf)
 FIG8_CASES = (("shear", 30.0), ("shear", 2500.0), ("parabolic", 2500.0))
 
-NAMES = ("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9")
+RIGID_NAMES = ("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9")
 
 _CACHE: dict[tuple[str, bool], Any] = {}
 
@@ -665,7 +668,10 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
 
 COMMANDS: dict[str, Callable[..., dict[str, Any]]] = {
     "fig4": fig4, "fig5": fig5, "fig6": fig6, "table1": table1, "fig7": fig7, "fig8": fig8,
-    "fig9": fig9}
+    "fig9": fig9, **{k: v for k, v in FLEX_COMMANDS.items() if k != "sensitivity"}}
+"""The paper's results in order (``all``)."""
+EXTRA_COMMANDS = {"sensitivity": FLEX_COMMANDS["sensitivity"]}
+NAMES = (*COMMANDS, *EXTRA_COMMANDS)
 
 
 def reproduce_all(out_dir: str, quick: bool = False) -> dict[str, Any]:
@@ -684,7 +690,7 @@ def reproduce_all(out_dir: str, quick: bool = False) -> dict[str, Any]:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     name = args.name
-    if name != "all" and name not in COMMANDS:
+    if name != "all" and name not in NAMES:
         raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
     start = time.perf_counter()
     try:
@@ -702,12 +708,12 @@ def _dispatch(name: str, args: argparse.Namespace) -> None:
         for k, v in results["wall_times_s"].items():
             print(f"{k:8s} {v:7.1f} s")
     else:
-        COMMANDS[name](args.out, quick=args.quick)
+        {**COMMANDS, **EXTRA_COMMANDS}[name](args.out, quick=args.quick)
 
 
 def add_parser(subparsers) -> None:
     """Register ``fibersim reproduce NAME --out DIR [--quick]``."""
-    p = subparsers.add_parser("reproduce", help="reproduce the paper's rigid and wall results",
+    p = subparsers.add_parser("reproduce", help="reproduce the paper's results",
                               description=__doc__.splitlines()[0])
     p.add_argument("name", help=f"one of {', '.join(NAMES)}, all")
     p.add_argument("--out", required=True, help="output directory (created if missing)")

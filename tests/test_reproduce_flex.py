@@ -1,0 +1,116 @@
+"""Reduced, asserting versions of ``fibersim reproduce`` fig10-12, table2, table3, figs13-17.
+
+The full runs (20 periods, strain 1000, every cell) belong to ``fibersim reproduce``; their
+numbers are in docs/VALIDATION.md. Here every command runs on its quick grid (a few cells,
+4-6 periods) into one shared folder, so runs shared between commands are computed once.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import pytest
+
+from fibersim import reproduce_flex as rf
+from fibersim.cli import main
+
+
+@pytest.fixture(scope="module")
+def out_dir(tmp_path_factory):
+    return str(tmp_path_factory.mktemp("flex"))
+
+
+def test_agreement_counts_legible_and_text_cells():
+    cells = [{"agrees": True, "paper_source": "text"}, {"agrees": False, "paper_source": "text"},
+             {"agrees": True, "paper_source": "scan"}, {"agrees": None, "paper_source": "x"}]
+    assert rf.agreement(cells) == {"matching": 2, "compared": 3, "matching_text": 1,
+                                   "compared_text": 2, "cells": 4}
+
+
+def test_paper_tables_follow_the_papers_prose():
+    # Sec. III C 1: k_b* <= 50, simple shear: C0 <= 0.06 smaller, C0 >= 0.1 larger; parabolic:
+    # C0 <= 0.1 smaller, C0 >= 0.2 larger; C0 = inf never drifts
+    t2 = rf.PAPER_TABLE2
+    assert len(t2) == 7 * 6 * 2
+    assert t2["shear", 0.1, 30.0] == ("larger", "text")
+    assert t2["parabolic", 0.1, 30.0] == ("smaller", "text")
+    assert t2["shear", 0.06, 10.0] == ("smaller", "text")
+    assert all(t2[f, math.inf, kb][0] == "none" for f in rf.FLOWS for kb in rf.TABLE2_STIFFNESSES)
+    # Sec. III C 3: C0 = inf is 3C1 for flexible, 3A for stiffer fibers (Figs. 13, 14)
+    t3 = rf.PAPER_TABLE3
+    assert t3[math.inf, 20.0][0] == {"3C1"} and t3[math.inf, 70.0][0] == {"3A"}
+    assert t3[0.5, 10.0][0] == {"3C2"} and t3[0.5, 50.0][0] == {"3B"}
+
+
+def test_table2_quick_matches_the_papers_statements(out_dir):
+    numbers = rf.table2(out_dir, quick=True)
+    counts = numbers["agreement"]
+    # the quick grid's cells the paper's text states (C0 = inf, 0.5, 0.05 at k_b* = 30):
+    # none, larger, smaller; every legible cell of this grid agrees
+    assert counts["compared_text"] == 3 and counts["matching_text"] == 3, numbers["cells"]
+    assert counts["matching"] == counts["compared"] >= 5
+    by = {(c["orbit_constant"], c["bending_stiffness"]): c for c in numbers["cells"]}
+    # drift rates fall with stiffness (paper: "the drift rate increases with decreasing k_b*")
+    assert abs(by[0.5, 30.0]["rate_deg_per_period"]) > abs(by[0.5, 70.0]["rate_deg_per_period"])
+    for ext in ("md", "csv", "png"):
+        assert os.path.getsize(os.path.join(out_dir, f"table2.{ext}")) > 100
+    md = open(os.path.join(out_dir, "table2.md")).read()
+    assert f"Agreement: {counts['matching']} / {counts['compared']}" in md
+
+
+def test_rerun_resumes_and_recomputes_nothing(out_dir):
+    rf.table2(out_dir, quick=True)  # after the test above: every run is stored
+    spec = rf.table2_spec(quick=True)
+    stats = json.load(open(os.path.join(out_dir, "runs", spec["name"], "sweep.json")))["last"]
+    assert stats["ran"] == 0 and stats["skipped"] == stats["total"] == 6
+
+
+def test_table3_quick_classes(out_dir):
+    numbers = rf.table3(out_dir, quick=True)
+    by = {c["bending_stiffness"]: c for c in numbers["cells"]}
+    # C0 = inf: k_b* = 20 pure S-turn (Fig. 14), k_b* = 200 rigid-like (text; table: 3A)
+    assert by[20.0]["last_class"] == "3C1", by[20.0]
+    assert by[200.0]["last_class"] == "rigid", by[200.0]
+    assert numbers["agreement"] == {"matching": 2, "compared": 2, "cells": 2}
+    assert len(by[20.0]["late_labels"]) >= 2
+
+
+def test_figs13_17_quick_draws_the_parabolic_s_turn(out_dir):
+    numbers = rf.figs13_17(out_dir, quick=True)
+    # the quick grid holds only Fig. 14's case (parabolic, C0 = 0.5, k_b* = 20): pure S-turn
+    assert numbers["fig14"]["paper"] == "3C1"
+    assert numbers["fig14"]["ours"] == "3C1", numbers["fig14"]
+    assert numbers["fig14"]["max_end_turn_deg"] > 140.0
+    assert os.path.getsize(os.path.join(out_dir, "fig14.png")) > 1000
+
+
+def test_fig10_quick_small_orbit_drifts_towards_z(out_dir):
+    numbers = rf.fig10(out_dir, quick=True)
+    small = numbers["C0=0.05,kb=20"]
+    assert small["drift"] == "smaller"
+    assert small["rock_angle_last_deg"] < small["rock_angle_first_deg"] - 1.0
+    rows = open(os.path.join(out_dir, "fig10.csv")).read().splitlines()[1:]
+    norms = [math.dist((0, 0, 0), tuple(map(float, r.split(",")[3:6]))) for r in rows[:50]]
+    assert max(abs(n - 1.0) for n in norms) < 1e-9  # unit end-to-end vectors
+
+
+def test_fig11_fig12_quick_periods_fall_below_rigid(out_dir):
+    f11 = rf.fig11(out_dir, quick=True)
+    # the stiff reference does not drift (paper: < 0.28 deg in 10 periods at k_b* = 2500)
+    assert f11["shear C0=0.1"][2500.0]["drift"] == "none"
+    f12 = rf.fig12(out_dir, quick=True)
+    late, rigid = f12["inf_late_periods"]["shear"], f12["rigid_period"]
+    # k_b* = 2500 follows the closed-form rigid period (3e-6 at rtol 1e-5, docs/VALIDATION.md)
+    assert late[2500.0] == pytest.approx(rigid, rel=1e-4)
+    # paper Fig. 12: at C = inf flexible fibers rotate faster than rigid ones (bent in XY)
+    assert late[30.0] < 0.97 * rigid
+
+
+def test_cli_names_and_quick_run(out_dir, capsys):
+    assert main(["reproduce", "fig99", "--out", out_dir]) == 2
+    err = capsys.readouterr().err
+    assert "table2" in err and "figs13-17" in err and "sensitivity" in err
+    assert main(["reproduce", "table3", "--quick", "--out", out_dir]) == 0
+    assert "wrote table3" in capsys.readouterr().err
