@@ -36,8 +36,13 @@ ANTISYMMETRIC_DOMINANT = 0.65
 #: lies along e_v = p x (Z x p) (Z itself for a fiber in the XY plane)
 OUT_OF_PLANE_Z = 0.35
 #: an odd (S) bend is a pure S-turn when the end bonds turn past this from the middle bond
-#: (the ends hook over); a shallower odd bend is a leaf-spring flex (3A) [rad]
-S_END_TURN = math.radians(90.0)
+#: (the ends hook back over the fiber); a shallower odd bend is a leaf-spring flex (3A) [rad].
+#: Calibrated on the paper's own labels of its own (identical, inversion-symmetric) model:
+#: "a gradual transition from [3C1] to [3A] as k_b* increases from about 50 to 70" puts the
+#: boundary at k_b* ~ 60, where this model's C = inf end turn is 141 deg (154 at 50, 130 at
+#: 70; docs/CLASSIFY.md). The first, purely geometric choice (90 deg, end bond perpendicular
+#: to the middle) put the transition near k_b* = 100, outside the paper's range.
+S_END_TURN = math.radians(140.0)
 #: Group 3 is "nominally aligned with X at the XZ crossing": largest tilt from Z above this
 GROUP3_TILT = math.radians(60.0)
 #: Group 1 keeps the end-to-end vector within this tilt of Z

@@ -59,7 +59,7 @@ def rotating_window(shape_of_frame, frames: int = 60) -> np.ndarray:
 
 
 ARC = np.full(N - 2, math.radians(6.0))  # uniform arc, 78 degrees in all (even)
-S_TURN = math.radians(28.0) * np.sin(2 * math.pi * S_JOINTS)  # S whose ends hook over (odd)
+S_TURN = math.radians(40.0) * np.sin(2 * math.pi * S_JOINTS)  # S whose ends hook over (odd)
 
 
 def test_curvature_profile_of_an_arc_is_the_prescribed_turning():
@@ -292,12 +292,15 @@ def test_real_runs_in_the_xy_plane():
     # k_b* = 200, C0 = inf: "rotate like rigid rods" (paper Sec. III C 1)
     stiff = classify_run(_run(200, math.inf, 2.2))
     assert stiff.label == "rigid", stiff.features
-    # k_b* = 70 (the paper's springy 3A) bends less than k_b* = 20 but, in this model, its
-    # ends still hook past 90 degrees (docs/CLASSIFY.md): check the trend, not the paper's label
+    # k_b* = 70, C0 = inf: the paper's springy rotation (Fig. 13); it bends less than
+    # k_b* = 20 and more than 200, and its ends do not hook back past S_END_TURN
     mid = classify_run(_run(70, math.inf, 2.2))
+    assert mid.label == "3A", mid.features
     assert stiff.features["max_bend_deg"] < mid.features["max_bend_deg"] \
         < soft.features["max_bend_deg"]
     assert mid.features["max_end_turn_deg"] < soft.features["max_end_turn_deg"]
+    # and k_b* = 50 is still on the S side of the paper's 50-70 transition
+    assert classify_run(_run(50, math.inf, 2.2)).label == "3C1"
 
 
 def test_real_drift_directions():
