@@ -550,14 +550,23 @@ def _example_spec(reading: Reading, quick: bool) -> dict[str, Any]:
 
 
 def _snapshot_strip(ax, frames: np.ndarray, dims: tuple[int, int], label: str) -> None:
-    """Draw frames (k, N, 2 of dims) side by side, time increasing to the right."""
-    span = max(float(np.ptp(frames[..., dims[0]], axis=1).max()), 1.0) * 1.15
+    """Draw frames (k, N, 3) projected on ``dims`` side by side, time increasing to the right.
+
+    Every strip of a figure uses the same scale (the chain's straight length), so the
+    three projections line up frame by frame, as in the paper's figures.
+    """
+    length = float(np.linalg.norm(frames[0, -1] - frames[0, 0]))
+    length = max(length, float(np.max(np.linalg.norm(np.diff(frames, axis=1), axis=2).sum(1))))
+    span = 1.08 * length
     for k, f in enumerate(frames):
-        x = f[:, dims[0]] - f[:, dims[0]].mean() + k * span
-        y = f[:, dims[1]] - f[:, dims[1]].mean()
+        centre = f.mean(axis=0)
+        x = f[:, dims[0]] - centre[dims[0]] + k * span
+        y = f[:, dims[1]] - centre[dims[1]]
         ax.plot(x, y, "-", color="0.6", lw=0.8)
-        ax.scatter(x, y, s=9, color="#08519c", zorder=3)
-        ax.scatter(x[:1], y[:1], s=12, color="#d7301f", zorder=4)  # bead 1: follow the ends
+        ax.scatter(x, y, s=7, color="#08519c", zorder=3)
+        ax.scatter(x[:1], y[:1], s=10, color="#d7301f", zorder=4)  # bead 1: follow the ends
+    ax.set_xlim(-0.55 * span, (len(frames) - 0.45) * span)
+    ax.set_ylim(-0.55 * length, 0.55 * length)
     ax.set_aspect("equal")
     ax.set_ylabel(label, rotation=0, labelpad=14)
     ax.set_xticks([])
@@ -598,8 +607,8 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
         full = (times >= crossings[-3]) & (times <= crossings[-1])
         call = classify_window(pos[full])
         half = np.nonzero((times >= crossings[-2]) & (times <= crossings[-1]))[0]
-        frames = pos[half[np.linspace(0, half.size - 1, 9).round().astype(int)]]
-        fig, axes = plt.subplots(3, 1, figsize=(10, 4.6))
+        frames = pos[half[np.linspace(0, half.size - 1, 11).round().astype(int)]]
+        fig, axes = plt.subplots(3, 1, figsize=(12, 3.9))
         for ax, dims, label in zip(axes, ((1, 2), (0, 2), (0, 1)), ("YZ", "XZ", "XY")):
             _snapshot_strip(ax, frames, dims, label)
         fig.suptitle(f"{fig_name}: {flow}, C0 = {_fmt_c(c0)}, k_b* = {kb:g}; paper "
