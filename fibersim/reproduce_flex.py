@@ -145,10 +145,10 @@ class Reading:
         Integrator tolerance (``atol = rtol / 100``).
     """
 
-    c0_mapping: str = "equivalent"
+    c0_mapping: str = "nominal"
     twist_definition: str = "projection"
     neighbour_repulsion: bool = False
-    rtol: float = 1e-5
+    rtol: float = 1e-6
 
     @property
     def tag(self) -> str:
@@ -163,15 +163,19 @@ class Reading:
 
 
 DEFAULT_READING = Reading()
+"""The reading that reproduces Tables II and III best (the sensitivity study,
+docs/VALIDATION.md): nominal C0 mapping, the paper's projection twist, no neighbour
+repulsion, rtol 1e-6 (at 1e-5 the integration error alone drifts a stiff fiber by
+0.02-0.03 deg of lambda_xz per period, half the 0.05 deg/period drift threshold)."""
 SENSITIVITY_READINGS = (
     DEFAULT_READING,
-    Reading(c0_mapping="nominal"),
+    Reading(c0_mapping="equivalent"),
     Reading(twist_definition="swing-twist"),
     Reading(neighbour_repulsion=True),
-    Reading(rtol=1e-6),
+    Reading(rtol=1e-5),
     Reading(rtol=1e-4),
 )
-"""Baseline plus one factor changed at a time (issue 6's (a)-(d))."""
+"""The default plus one factor changed at a time (issue 6's (a)-(d))."""
 
 
 def _fiber() -> FiberParams:
@@ -188,7 +192,8 @@ def _spec(name: str, reading: Reading, axes: dict[str, list[Any]], duration: dic
     fixed = dict(STANDARD_FIBER)
     fixed.update(c0_mapping=reading.c0_mapping, twist_definition=reading.twist_definition,
                  neighbour_repulsion=reading.neighbour_repulsion)
-    return {"name": f"{name}-{reading.tag}", "record": record, **duration, "fixed": fixed,
+    return {"name": f"{name}-{reading.tag}", "folder": name, "record": record, **duration,
+            "fixed": fixed,
             "integrator": {"method": "auto", "rtol": reading.rtol, "atol": reading.rtol * 1e-2,
                            "save_every": rigid_period_time() / FRAMES_PER_PERIOD},
             "axes": axes}
@@ -196,8 +201,15 @@ def _spec(name: str, reading: Reading, axes: dict[str, list[Any]], duration: dic
 
 def _run_grid(out_dir: str, spec: dict[str, Any], progress: bool = False
               ) -> dict[tuple, dict[str, Any]]:
-    """Run (or resume) a spec under ``out_dir/runs/<name>``; return records by axis values."""
-    folder = Path(out_dir) / "runs" / spec["name"]
+    """Run (or resume) a spec under ``out_dir/runs/<folder>``; return records by axis values.
+
+    The folder is the spec's name without the reading (``table2-nominal`` -> ``table2``):
+    runs are keyed by a hash of their parameters, so readings share one folder and a run
+    two readings have in common is computed once. The folder's sweep table lists the
+    last reading run there.
+    """
+    folder = Path(out_dir) / "runs" / spec["folder"]
+    spec = {k: v for k, v in spec.items() if k != "folder"}  # not a sweep spec key
     sweep.run_sweep(spec, folder, progress=progress)
     names = list(spec["axes"])
     records = {}

@@ -63,7 +63,7 @@ def test_table2_quick_matches_the_papers_statements(out_dir):
 def test_rerun_resumes_and_recomputes_nothing(out_dir):
     rf.table2(out_dir, quick=True)  # after the test above: every run is stored
     spec = rf.table2_spec(quick=True)
-    stats = json.load(open(os.path.join(out_dir, "runs", spec["name"], "sweep.json")))["last"]
+    stats = json.load(open(os.path.join(out_dir, "runs", spec["folder"], "sweep.json")))["last"]
     assert stats["ran"] == 0 and stats["skipped"] == stats["total"] == 6
 
 
