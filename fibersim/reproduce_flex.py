@@ -612,14 +612,7 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
             path = table[c0, kb]["trajectory"]
         else:  # the quick grid lacks this case
             continue
-        times, pos, crossings = _trajectory({"trajectory_path": path,
-                                             "summary": _summary_of(path)})
-        if len(crossings) < 3:
-            raise RuntimeError(f"{fig_name}: fewer than three XZ crossings; run longer")
-        full = (times >= crossings[-3]) & (times <= crossings[-1])
-        call = classify_window(pos[full])
-        half = np.nonzero((times >= crossings[-2]) & (times <= crossings[-1]))[0]
-        frames = pos[half[np.linspace(0, half.size - 1, 11).round().astype(int)]]
+        frames, call = _last_half_period(path, fig_name)
         fig, axes = plt.subplots(3, 1, figsize=(12, 3.9))
         for ax, dims, label in zip(axes, ((1, 2), (0, 2), (0, 1)), ("YZ", "XZ", "XY")):
             _snapshot_strip(ax, frames, dims, label)
@@ -639,6 +632,11 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
                   f"{call.features['reason']} |")
     agree = sum(v["paper"] == v["ours"] for v in numbers.values())
     md.append(f"\n**Agreement: {agree} / {len(numbers)}** examples.\n")
+    shown = _class_gallery(os.path.join(out_dir, "classes.png"), table)
+    md.append("`classes.png`: one Table III run per class this model produced (last half "
+              "period, XY and XZ): " + ", ".join(f"{k} ({v})" for k, v in shown.items())
+              + ". 3B never appears (docs/CLASSIFY.md: the symmetry of a straight start forbids "
+              "a single travelling bend).\n")
     write_text(os.path.join(out_dir, "figs13-17.md"), "\n".join(md) + "\n")
     write_csv(os.path.join(out_dir, "figs13-17.csv"),
               ["figure", "flow", "orbit_constant", "bending_stiffness", "paper", "ours",
@@ -647,6 +645,45 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
                 v["ours"] or "", v["confidence"], v["max_bend_deg"], v["max_end_turn_deg"]]
                for k, v in numbers.items()])
     return numbers
+
+
+def _last_half_period(path: str, what: str, count: int = 11
+                      ) -> tuple[np.ndarray, Any]:
+    """``count`` frames of a stored run's last half period and the last full period's class."""
+    times, pos, crossings = _trajectory({"trajectory_path": path, "summary": _summary_of(path)})
+    if len(crossings) < 3:
+        raise RuntimeError(f"{what}: fewer than three XZ crossings; run longer")
+    call = classify_window(pos[(times >= crossings[-3]) & (times <= crossings[-1])])
+    half = np.nonzero((times >= crossings[-2]) & (times <= crossings[-1]))[0]
+    return pos[half[np.linspace(0, half.size - 1, count).round().astype(int)]], call
+
+
+def _class_gallery(path: str, table: dict[tuple[float, float], dict[str, Any]]
+                   ) -> dict[str, str]:
+    """One strip pair (XY, XZ) per class found in the Table III grid; returns class -> case."""
+    plt = _plt()
+    picks: dict[str, tuple[float, float]] = {}
+    for (c0, kb), cell in sorted(table.items(), key=lambda kv: (kv[0][1], -kv[0][0])):
+        if cell["last_class"] is not None and cell["last_class"] not in picks:
+            picks[cell["last_class"]] = (c0, kb)
+    order = [c for c in CLASS_COLOURS if c in picks]
+    if not order:
+        return {}
+    fig, axes = plt.subplots(2 * len(order), 1, figsize=(12, 1.35 * 2 * len(order)),
+                             squeeze=False)
+    shown = {}
+    for i, label in enumerate(order):
+        c0, kb = picks[label]
+        frames, _ = _last_half_period(table[c0, kb]["trajectory"], f"class {label}")
+        for j, (dims, name) in enumerate((((0, 1), "XY"), ((0, 2), "XZ"))):
+            ax = axes[2 * i + j, 0]
+            _snapshot_strip(ax, frames, dims, name)
+            if j == 0:
+                ax.set_title(f"{label}: C0 = {_fmt_c(c0)}, k_b* = {kb:g}", fontsize=9, loc="left")
+        shown[label] = f"C0 = {_fmt_c(c0)}, k_b* = {kb:g}"
+    fig.tight_layout()
+    save_figure(fig, path)
+    return shown
 
 
 def _summary_of(path: str) -> dict[str, Any]:

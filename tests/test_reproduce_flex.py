@@ -84,6 +84,7 @@ def test_figs13_17_quick_draws_the_parabolic_s_turn(out_dir):
     assert numbers["fig14"]["ours"] == "3C1", numbers["fig14"]
     assert numbers["fig14"]["max_end_turn_deg"] > 140.0
     assert os.path.getsize(os.path.join(out_dir, "fig14.png")) > 1000
+    assert os.path.getsize(os.path.join(out_dir, "classes.png")) > 1000  # rigid and 3C1 here
 
 
 def test_fig10_quick_small_orbit_drifts_towards_z(out_dir):
