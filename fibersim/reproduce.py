@@ -48,6 +48,10 @@ from .reproduce_core import (
     write_csv,
     write_text,
 )
+from .reproduce_core import check_out_dir as _check_out
+from .reproduce_core import format_orbit as _fmt_c
+from .reproduce_core import markdown_table as _md_table
+from .reproduce_core import pyplot as _plt
 from .reproduce_flex import COMMANDS as FLEX_COMMANDS
 
 KAPPA_PAIRS = ((0.1, 0.1), (0.1, 0.0))
@@ -85,26 +89,10 @@ RIGID_NAMES = ("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9")
 _CACHE: dict[tuple[str, bool], Any] = {}
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
-def _check_out(out_dir: str) -> str:
-    if not isinstance(out_dir, str) or not out_dir:
-        raise ValueError(f"out must be a directory path, got {out_dir!r}")
-    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
-        raise ValueError(f"out must be a directory, but {out_dir!r} is a file")
-    os.makedirs(out_dir, exist_ok=True)
-    return out_dir
 
 
-def _fmt_c(c: float) -> str:
-    return "inf" if math.isinf(c) else f"{c:g}"
 
 
 def _num(x: float, fmt: str) -> str:
@@ -112,10 +100,6 @@ def _num(x: float, fmt: str) -> str:
     return "-" if isinstance(x, float) and math.isnan(x) else format(x, fmt)
 
 
-def _md_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines) + "\n"
 
 
 # Fig. 4 and 5: period scan ------------------------------------------------------------

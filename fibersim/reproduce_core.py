@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -63,6 +64,38 @@ def write_csv(path: str, header: list[str], rows: list[list[Any]]) -> None:
     for row in rows:
         writer.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in row])
     write_text(path, buf.getvalue())
+
+
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (no display needed), imported on first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def check_out_dir(out_dir: str) -> str:
+    """Create the output folder; ValueError naming ``out`` for a bad path or a file."""
+    if not isinstance(out_dir, str) or not out_dir:
+        raise ValueError(f"out must be a directory path, got {out_dir!r}")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise ValueError(f"out must be a directory, but {out_dir!r} is a file")
+    os.makedirs(out_dir, exist_ok=True)
+    return out_dir
+
+
+def format_orbit(c: float) -> str:
+    """An orbit constant for a table or title: ``inf`` or the shortest float form."""
+    return "inf" if math.isinf(c) else f"{c:g}"
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A GitHub markdown table (ends with a newline)."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
 
 
 def save_figure(fig, path: str, dpi: int = 90) -> None:

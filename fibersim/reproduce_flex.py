@@ -28,6 +28,10 @@ import numpy as np
 from . import initial, jeffery, sweep
 from .classify import classify_window
 from .params import FiberParams
+from .reproduce_core import check_out_dir as _check_out
+from .reproduce_core import format_orbit as _fmt_c
+from .reproduce_core import markdown_table as _md_table
+from .reproduce_core import pyplot as _plt
 from .reproduce_core import save_figure, write_csv, write_text
 
 # ---------------------------------------------------------------------------------------
@@ -259,32 +263,12 @@ def _matches_drift(paper: str | None, ours: str) -> bool | None:
     return None if paper is None else ours in PAPER_DRIFT_MATCHES[paper]
 
 
-def _fmt_c(c: float) -> str:
-    return "inf" if c == math.inf else f"{c:g}"
 
 
-def _md_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
-def _check_out(out_dir: str) -> str:
-    if not isinstance(out_dir, str) or not out_dir:
-        raise ValueError(f"out must be a directory path, got {out_dir!r}")
-    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
-        raise ValueError(f"out must be a directory, but {out_dir!r} is a file")
-    os.makedirs(out_dir, exist_ok=True)
-    return out_dir
 
 
 # ---------------------------------------------------------------------------------------
