@@ -760,6 +760,24 @@ def _panels(quick: bool) -> list[tuple[str, float]]:
     return [(flow, c0) for flow, orbits in FIG11_CASES.items() for c0 in orbits]
 
 
+def _plot_series(ax, runs: dict[tuple[str, float, float], dict[str, Any]], flow: str,
+                 c0: float, key: str, step: float) -> list[tuple[float, dict, np.ndarray,
+                                                                 np.ndarray]]:
+    """Plot summary series ``key`` of every stiffness of one (flow, C0) panel against
+    periods (``step`` periods per entry: 0.5 for crossings, 1 for periods); the stiff
+    reference is the solid black line, as in the paper. Returns (k_b, record, x, y)."""
+    out = []
+    for (f, c, kb), rec in sorted(runs.items(), key=lambda kv: kv[0][2]):
+        if f != flow or c != c0:
+            continue
+        y = np.asarray(rec["summary"][key], float)
+        x = step * (np.arange(y.size) + 1)
+        style = {"color": "k", "lw": 2} if kb == RIGID_STIFFNESS else {"lw": 1, "marker": "."}
+        ax.plot(x, y, label=f"k_b* = {kb:g}", ms=3, **style)
+        out.append((kb, rec, x, y))
+    return out
+
+
 def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
           ) -> dict[str, Any]:
     """Rock angle lambda_xz at every XZ crossing against periods, per stiffness and flow.
@@ -778,13 +796,7 @@ def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
         ax = axes[idx % 2, idx // 2]
         key = f"{flow} C0={_fmt_c(c0)}"
         numbers[key] = {}
-        for (f, c, kb), rec in sorted(runs.items(), key=lambda kv: kv[0][2]):
-            if f != flow or c != c0:
-                continue
-            lam = rec["summary"]["rock_angles_deg"]
-            x = 0.5 * (np.arange(len(lam)) + 1)
-            style = {"color": "k", "lw": 2} if kb == RIGID_STIFFNESS else {"lw": 1, "marker": "."}
-            ax.plot(x, lam, label=f"k_b* = {kb:g}", ms=3, **style)
+        for kb, rec, x, lam in _plot_series(ax, runs, flow, c0, "rock_angles_deg", 0.5):
             numbers[key][kb] = {"drift": rec["summary"]["drift"],
                                 "rate_deg_per_period": rec["summary"]["drift_rate_deg_per_period"],
                                 "first_deg": lam[0], "last_deg": lam[-1]}
@@ -826,13 +838,7 @@ def fig12(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     rows = []
     for idx, (flow, c0) in enumerate(panels):
         ax = axes[idx % 2, idx // 2]
-        for (f, c, kb), rec in sorted(runs.items(), key=lambda kv: kv[0][2]):
-            if f != flow or c != c0:
-                continue
-            periods = np.asarray(rec["summary"]["periods"], float)
-            x = np.arange(1, periods.size + 1)
-            style = {"color": "k", "lw": 2} if kb == RIGID_STIFFNESS else {"lw": 1, "marker": "."}
-            ax.plot(x, periods, label=f"k_b* = {kb:g}", ms=3, **style)
+        for kb, _rec, x, periods in _plot_series(ax, runs, flow, c0, "periods", 1.0):
             if c0 == math.inf and periods.size:
                 late[flow][kb] = float(periods[-LATE_PERIODS:].mean())
             rows += [[flow, c0, kb, int(xi), float(pi)] for xi, pi in zip(x, periods)]
