@@ -915,7 +915,7 @@ def sensitivity(out_dir: str, quick: bool = False,
     md.append(_md_table(["C0, k_b*", "paper"] + tags,
                         [[f"{_fmt_c(c)}, {kb:g}",
                           "/".join(sorted(PAPER_TABLE3.get((c, kb), (None,))[0] or ["-"]))]
-                         + [str(t3[t][(c, kb)]) for t in tags] for c, kb in changed3])
+                         + [t3[t][(c, kb)] or "undecided" for t in tags] for c, kb in changed3])
               if changed3 else "None.")
     write_text(os.path.join(out_dir, "sensitivity.md"), "\n".join(md) + "\n")
     write_csv(os.path.join(out_dir, "sensitivity.csv"),
