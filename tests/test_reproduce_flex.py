@@ -115,3 +115,17 @@ def test_cli_names_and_quick_run(out_dir, capsys):
     assert "table2" in err and "figs13-17" in err and "sensitivity" in err
     assert main(["reproduce", "table3", "--quick", "--out", out_dir]) == 0
     assert "wrote table3" in capsys.readouterr().err
+
+
+def test_sensitivity_quick_compares_readings(out_dir):
+    readings = (rf.DEFAULT_READING, rf.Reading(c0_mapping="equivalent"))
+    results = rf.sensitivity(out_dir, quick=True, readings=readings)
+    assert set(results) == {"default", "equivalent"}
+    # the default reading's Table II count is the one table2 reports for the same runs
+    assert results["default"]["table2"] == rf.table2(out_dir, quick=True)["agreement"]
+    # the mapping only moves finite-C0 start angles: both readings agree on C0 = inf and
+    # on the paper's text cells of the quick grid
+    for r in results.values():
+        assert r["table2"]["matching_text"] == r["table2"]["compared_text"] == 3
+    md = open(os.path.join(out_dir, "sensitivity.md")).read()
+    assert "| default |" in md and "| equivalent |" in md
