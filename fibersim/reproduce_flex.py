@@ -81,10 +81,12 @@ def _paper_table2() -> dict[tuple[str, float, float], tuple[str | None, str]]:
                     cells[flow, c0, kb] = (UP if c0 >= split else DOWN, "text")
                 else:
                     cells[flow, c0, kb] = (None, "illegible")
-    # the legible k_b = 70, 100 cells of the scan: "xX(1)" and "1" (C0 = 0.5), "m" (0.2),
-    # "LX)" and "T" (0.1); the small-C0 rows keep only down-arrow fragments
+    # the legible k_b = 70, 100 cells of the scan: "xX(1)" and "1" (C0 = 0.5), "LX)" and
+    # "T" (0.1). C0 = 0.2's lone "m" is left out: elsewhere "m" is the parenthesised
+    # (parabolic) up-arrow, so the simple-shear symbol is lost. The small-C0 rows keep only
+    # down-arrow fragments.
     legible = {("shear", 0.5, 70.0): FLAT, ("parabolic", 0.5, 70.0): DOWN,
-               ("shear", 0.5, 100.0): DOWN, ("shear", 0.2, 70.0): UP,
+               ("shear", 0.5, 100.0): DOWN,
                ("shear", 0.1, 70.0): DOWN, ("parabolic", 0.1, 70.0): FLAT,
                ("shear", 0.1, 100.0): UP}
     for key, symbol in legible.items():
@@ -156,7 +158,7 @@ class Reading:
 
     @property
     def tag(self) -> str:
-        """Short folder name, e.g. ``default`` or ``nominal``."""
+        """Short name of the reading, e.g. ``default`` or ``equivalent``."""
         diffs = [f"{k}={v}" for k, v in asdict(self).items()
                  if v != getattr(DEFAULT_READING, k)]
         if not diffs:
@@ -207,14 +209,15 @@ def _run_grid(out_dir: str, spec: dict[str, Any], progress: bool = False
               ) -> dict[tuple, dict[str, Any]]:
     """Run (or resume) a spec under ``out_dir/runs/<folder>``; return records by axis values.
 
-    The folder is the spec's name without the reading (``table2-nominal`` -> ``table2``):
+    The folder is the spec's name without the reading (``table2-equivalent`` -> ``table2``):
     runs are keyed by a hash of their parameters, so readings share one folder and a run
     two readings have in common is computed once. The folder's sweep table lists the
-    last reading run there.
+    last reading run there. Runs that did not finish ok are never reused (a rerun retries
+    them), and any of them stops the result with the run's own message.
     """
     folder = Path(out_dir) / "runs" / spec["folder"]
     spec = {k: v for k, v in spec.items() if k != "folder"}  # not a sweep spec key
-    sweep.run_sweep(spec, folder, progress=progress)
+    sweep.run_sweep(spec, folder, progress=progress, retry_failed=True)
     names = list(spec["axes"])
     records = {}
     for run in sweep.expand(spec):
@@ -222,7 +225,8 @@ def _run_grid(out_dir: str, spec: dict[str, Any], progress: bool = False
         if rec is None or rec["status"] != "ok":
             status = None if rec is None else f"{rec['status']}: {rec['message']}"
             raise RuntimeError(f"run {run['params']} did not finish ok ({status}); "
-                               f"see {folder}/runs/{run['run_id']}.json")
+                               f"record: {folder}/runs/{run['run_id']}.json (rerunning the "
+                               "command retries it; a tighter rtol helps an unstable run)")
         rec["summary"] = sweep._from_json_safe(rec["summary"])
         if rec.get("trajectory"):
             rec["trajectory_path"] = str(folder / rec["trajectory"])
@@ -255,8 +259,19 @@ def table3_spec(reading: Reading = DEFAULT_READING, quick: bool = False) -> dict
     return _spec("table3", reading, axes, {"time": TABLE3_STRAIN}, "trajectory")
 
 
-def _drift_of(rec: dict[str, Any]) -> str:
-    return rec["summary"]["drift"]
+def _first(values: Any) -> float | None:
+    """First entry; None for a run without XZ crossings (too short, or parked on Z)."""
+    return float(values[0]) if len(values) else None
+
+
+def _last(values: Any) -> float | None:
+    """Last entry; None for a run without XZ crossings."""
+    return float(values[-1]) if len(values) else None
+
+
+def _deg(x: float | None, fmt: str = ".2f") -> str:
+    """An angle for a table or title; "-" when there is none (never "nan")."""
+    return "-" if x is None else format(x, fmt)
 
 
 def _matches_drift(paper: str | None, ours: str) -> bool | None:
@@ -285,8 +300,8 @@ def table2_cells(out_dir: str, reading: Reading = DEFAULT_READING, quick: bool =
         s = rec["summary"]
         cells.append({"flow": flow, "orbit_constant": c0, "bending_stiffness": kb,
                       "drift": s["drift"], "rate_deg_per_period": s["drift_rate_deg_per_period"],
-                      "rock_angle_first_deg": s["rock_angles_deg"][0],
-                      "rock_angle_last_deg": s["rock_angles_deg"][-1],
+                      "rock_angle_first_deg": _first(s["rock_angles_deg"]),
+                      "rock_angle_last_deg": _last(s["rock_angles_deg"]),
                       "classification": s["classification"], "paper": paper,
                       "paper_source": source, "agrees": _matches_drift(paper, s["drift"]),
                       "rock_angles_deg": s["rock_angles_deg"], "periods": s["periods"],
@@ -402,9 +417,13 @@ def _trajectory(rec: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 def period_labels(times: np.ndarray, positions: np.ndarray, crossings: np.ndarray,
                   last: int = LATE_PERIODS) -> list[str | None]:
-    """Class of each of the ``last`` full periods (crossing k-2 to k), oldest first."""
+    """Class of each of the ``last`` full periods (crossing k-2 to k), oldest first.
+
+    The newest window always ends at the last crossing; fewer windows come back when the run
+    has fewer than ``2 last + 1`` crossings.
+    """
     labels: list[str | None] = []
-    ends = range(max(2, len(crossings) - 1 - 2 * (last - 1)), len(crossings), 2)
+    ends = list(range(len(crossings) - 1, 1, -2))[:last][::-1]
     for k in ends:
         idx = np.nonzero((times >= crossings[k - 2]) & (times <= crossings[k]))[0]
         if idx.size >= 4:
@@ -437,8 +456,8 @@ def table3_cells(out_dir: str, reading: Reading = DEFAULT_READING, quick: bool =
         s = rec["summary"]
         cells.append({"orbit_constant": c0, "bending_stiffness": kb, "last_class": last,
                       "late_class": late, "late_labels": labels, "drift": s["drift"],
-                      "rock_angle_last_deg": s["rock_angles_deg"][-1] if s["rock_angles_deg"]
-                      else None, "paper": sorted(paper) if paper else None,
+                      "rock_angle_last_deg": _last(s["rock_angles_deg"]),
+                      "paper": sorted(paper) if paper else None,
                       "paper_source": source,
                       "agrees": None if paper is None else last in paper,
                       "agrees_late": None if paper is None else late in paper,
@@ -450,7 +469,8 @@ def table3(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
            ) -> dict[str, Any]:
     """Table III: class of the dynamics, simple shear, to a strain of 1000.
 
-    Returns ``agreement`` (last-period class, the ``--json`` key), ``agreement_late``
+    Returns ``agreement`` (last-period class, as ``classification`` in ``simulate --json``),
+    ``agreement_late``
     (most frequent class of the last five periods) and the ``cells``.
     """
     out_dir = _check_out(out_dir)
@@ -617,10 +637,11 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
     agree = sum(v["paper"] == v["ours"] for v in numbers.values())
     md.append(f"\n**Agreement: {agree} / {len(numbers)}** examples.\n")
     shown = _class_gallery(os.path.join(out_dir, "classes.png"), table)
+    missing = [c for c in CLASS_COLOURS if c is not None and c not in shown]
     md.append("`classes.png`: one Table III run per class this model produced (last half "
               "period, XY and XZ): " + ", ".join(f"{k} ({v})" for k, v in shown.items())
-              + ". 3B never appears (docs/CLASSIFY.md: the symmetry of a straight start forbids "
-              "a single travelling bend).\n")
+              + (f". Not produced by any run of this grid: {', '.join(missing)}" if missing
+                 else "") + ".\n")
     write_text(os.path.join(out_dir, "figs13-17.md"), "\n".join(md) + "\n")
     write_csv(os.path.join(out_dir, "figs13-17.csv"),
               ["figure", "flow", "orbit_constant", "bending_stiffness", "paper", "ours",
@@ -694,13 +715,13 @@ def fig10(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     plt = _plt()
     periods = 6.0 if quick else TABLE2_PERIODS
     numbers: dict[str, Any] = {}
-    fig = plt.figure(figsize=(9, 4.5))
+    records = [_run_grid(out_dir, _spec(
+        "fig10" + ("-quick" if quick else ""), reading,
+        {"orbit_constant": [c0], "bending_stiffness": [kb], "flow": ["shear"]},
+        {"periods": periods}, "trajectory"))[c0, kb, "shear"] for c0, kb in FIG10_CASES]
+    fig = plt.figure(figsize=(9, 4.5))  # after the runs: a failed run leaves no open figure
     rows = []
-    for i, (c0, kb) in enumerate(FIG10_CASES):
-        spec = _spec("fig10" + ("-quick" if quick else ""), reading,
-                     {"orbit_constant": [c0], "bending_stiffness": [kb], "flow": ["shear"]},
-                     {"periods": periods}, "trajectory")
-        rec = _run_grid(out_dir, spec)[c0, kb, "shear"]
+    for i, ((c0, kb), rec) in enumerate(zip(FIG10_CASES, records)):
         times, pos, _ = _trajectory(rec)
         p = pos[:, -1] - pos[:, 0]
         p /= np.linalg.norm(p, axis=1, keepdims=True)
@@ -716,9 +737,10 @@ def fig10(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
         ax.set_box_aspect((1, 1, 0.5))
         lam = rec["summary"]["rock_angles_deg"]
         ax.set_title(f"C0 = {c0:g}, k_b* = {kb:g}: drift {rec['summary']['drift']}\n"
-                     f"lambda_xz {lam[0]:.1f} -> {lam[-1]:.1f} deg", fontsize=9)
+                     f"lambda_xz {_deg(_first(lam), '.1f')} -> {_deg(_last(lam), '.1f')} deg",
+                     fontsize=9)
         numbers[f"C0={c0:g},kb={kb:g}"] = {
-            "rock_angle_first_deg": lam[0], "rock_angle_last_deg": lam[-1],
+            "rock_angle_first_deg": _first(lam), "rock_angle_last_deg": _last(lam),
             "drift": rec["summary"]["drift"],
             "rate_deg_per_period": rec["summary"]["drift_rate_deg_per_period"]}
         rows += [[c0, kb, float(t), *map(float, q)] for t, q in zip(times, p)]
@@ -728,7 +750,8 @@ def fig10(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     md = [f"# Fig. 10: orbit trajectories of flexible fibers ({periods:g} periods)\n",
           "Paper: C0 = 0.2 (k_b* = 30) drifts towards the XY plane (lambda_xz -> 90 deg), "
           "C0 = 0.05 (k_b* = 20) slowly towards the Z axis (lambda_xz -> 0).\n"]
-    md += [f"- {k}: lambda_xz {v['rock_angle_first_deg']:.2f} -> {v['rock_angle_last_deg']:.2f} "
+    md += [f"- {k}: lambda_xz {_deg(v['rock_angle_first_deg'])} -> "
+           f"{_deg(v['rock_angle_last_deg'])} "
            f"deg, drift {v['drift']} ({v['rate_deg_per_period']:+.3f} deg/period)"
            for k, v in numbers.items()]
     write_text(os.path.join(out_dir, "fig10.md"), "\n".join(md) + "\n")
@@ -799,7 +822,7 @@ def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
         for kb, rec, x, lam in _plot_series(ax, runs, flow, c0, "rock_angles_deg", 0.5):
             numbers[key][kb] = {"drift": rec["summary"]["drift"],
                                 "rate_deg_per_period": rec["summary"]["drift_rate_deg_per_period"],
-                                "first_deg": lam[0], "last_deg": lam[-1]}
+                                "first_deg": _first(lam), "last_deg": _last(lam)}
             rows += [[flow, c0, kb, float(xi), float(li)] for xi, li in zip(x, lam)]
         ax.set_title(f"({'a' if flow == 'shear' else 'b'}) {flow}, C0 = {_fmt_c(c0)}", fontsize=9)
         ax.set_xlabel("periods")
@@ -812,7 +835,7 @@ def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     md = ["# Fig. 11: rock angle against periods\n",
           "| panel | k_b* | first lambda_xz [deg] | last | drift | rate [deg/period] |",
           "|---|---|---|---|---|---|"]
-    md += [f"| {p} | {kb:g} | {v['first_deg']:.2f} | {v['last_deg']:.2f} | {v['drift']} | "
+    md += [f"| {p} | {kb:g} | {_deg(v['first_deg'])} | {_deg(v['last_deg'])} | {v['drift']} | "
            f"{v['rate_deg_per_period']:+.3f} |" for p, d in numbers.items() for kb, v in d.items()]
     write_text(os.path.join(out_dir, "fig11.md"), "\n".join(md) + "\n")
     return numbers

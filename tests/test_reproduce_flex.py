@@ -11,6 +11,7 @@ import json
 import math
 import os
 
+import numpy as np
 import pytest
 
 from fibersim import reproduce_flex as rf
@@ -37,11 +38,44 @@ def test_paper_tables_follow_the_papers_prose():
     assert t2["shear", 0.1, 30.0] == ("larger", "text")
     assert t2["parabolic", 0.1, 30.0] == ("smaller", "text")
     assert t2["shear", 0.06, 10.0] == ("smaller", "text")
+    # legible scan fragments at k_b* = 70, 100; the C0 = 0.2 row's are not
+    assert t2["shear", 0.5, 70.0] == ("none", "scan")
+    assert t2["shear", 0.2, 70.0] == (None, "illegible")
+    assert sum(v[0] is not None for v in t2.values()) == 66
     assert all(t2[f, math.inf, kb][0] == "none" for f in rf.FLOWS for kb in rf.TABLE2_STIFFNESSES)
     # Sec. III C 3: C0 = inf is 3C1 for flexible, 3A for stiffer fibers (Figs. 13, 14)
     t3 = rf.PAPER_TABLE3
     assert t3[math.inf, 20.0][0] == {"3C1"} and t3[math.inf, 70.0][0] == {"3A"}
     assert t3[0.5, 10.0][0] == {"3C2"} and t3[0.5, 50.0][0] == {"3B"}
+
+
+def test_period_labels_take_the_last_full_periods(monkeypatch):
+    # crossings at t = 0, 1, ..., n-1 (two per period); frames every 0.05, each frame's time
+    # written into bead 0's y so the classifier stub can see which window it got
+    seen = []
+
+    def window_times(window):
+        seen.append((round(window[0, 0, 1], 9), round(window[-1, 0, 1], 9)))
+        return type("C", (), {"label": "rigid"})()
+
+    monkeypatch.setattr(rf, "classify_window", window_times)
+    for n in (9, 10):  # odd and even counts: the newest window must end at the last crossing
+        seen.clear()
+        times = np.linspace(0.0, n - 1.0, 20 * (n - 1) + 1)
+        frames = np.zeros((times.size, 15, 3))
+        frames[:, :, 0] = np.arange(15.0)
+        frames[:, 0, 1] = times
+        # asking for 5 periods when the run holds only 4: the 4 newest, ending at crossing n-1
+        labels = rf.period_labels(times, frames, np.arange(float(n)), last=5)
+        assert labels == ["rigid"] * 4
+        ends = (2.0, 4.0, 6.0, 8.0) if n == 9 else (3.0, 5.0, 7.0, 9.0)
+        assert seen == [(e - 2.0, e) for e in ends], (n, seen)
+
+
+def test_late_class_is_the_most_frequent_decided_label():
+    assert rf.late_class(["3C2", "3C1", "3C2", None, "3C1"]) == "3C1"  # tie: the later one
+    assert rf.late_class(["2", "2", "3A"]) == "2"
+    assert rf.late_class([None, None]) is None
 
 
 def test_table2_quick_matches_the_papers_statements(out_dir):
@@ -87,10 +121,12 @@ def test_figs13_17_quick_draws_the_parabolic_s_turn(out_dir):
     assert os.path.getsize(os.path.join(out_dir, "classes.png")) > 1000  # rigid and 3C1 here
 
 
-def test_fig10_quick_small_orbit_drifts_towards_z(out_dir):
+def test_fig10_quick_drifts_to_the_xy_plane_and_to_z(out_dir):
     numbers = rf.fig10(out_dir, quick=True)
-    small = numbers["C0=0.05,kb=20"]
-    assert small["drift"] == "smaller"
+    # paper Fig. 10: C0 = 0.2 (k_b* = 30) towards the XY plane, C0 = 0.05 (20) towards Z
+    large, small = numbers["C0=0.2,kb=30"], numbers["C0=0.05,kb=20"]
+    assert large["drift"] == "larger" and small["drift"] == "smaller"
+    assert large["rock_angle_last_deg"] > large["rock_angle_first_deg"] + 1.0
     assert small["rock_angle_last_deg"] < small["rock_angle_first_deg"] - 1.0
     rows = open(os.path.join(out_dir, "fig10.csv")).read().splitlines()[1:]
     norms = [math.dist((0, 0, 0), tuple(map(float, r.split(",")[3:6]))) for r in rows[:50]]
@@ -103,7 +139,8 @@ def test_fig11_fig12_quick_periods_fall_below_rigid(out_dir):
     assert f11["shear C0=0.1"][2500.0]["drift"] == "none"
     f12 = rf.fig12(out_dir, quick=True)
     late, rigid = f12["inf_late_periods"]["shear"], f12["rigid_period"]
-    # k_b* = 2500 follows the closed-form rigid period (3e-6 at rtol 1e-5, docs/VALIDATION.md)
+    # k_b* = 2500 follows the closed-form rigid period (3e-6 already at rtol 1e-5,
+    # docs/VALIDATION.md; these runs use 1e-6)
     assert late[2500.0] == pytest.approx(rigid, rel=1e-4)
     # paper Fig. 12: at C = inf flexible fibers rotate faster than rigid ones (bent in XY)
     assert late[30.0] < 0.97 * rigid
