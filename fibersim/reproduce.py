@@ -24,6 +24,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,7 @@ from .reproduce_core import format_orbit as _fmt_c
 from .reproduce_core import markdown_table as _md_table
 from .reproduce_core import pyplot as _plt
 from .reproduce_flex import COMMANDS as FLEX_COMMANDS
+from .reproduce_flex import DEFAULT_READING, Reading
 
 KAPPA_PAIRS = ((0.1, 0.1), (0.1, 0.0))
 """``(kappa1, kappa2)`` of Figs. 4-5 (squares and circles of the paper)."""
@@ -658,12 +660,21 @@ EXTRA_COMMANDS = {"sensitivity": FLEX_COMMANDS["sensitivity"]}
 NAMES = (*COMMANDS, *EXTRA_COMMANDS)
 
 
-def reproduce_all(out_dir: str, quick: bool = False) -> dict[str, Any]:
-    """Every result in order; returns {name: numbers} plus ``wall_times_s``."""
+FLEX_NAMES = frozenset(k for k in FLEX_COMMANDS if k != "sensitivity")
+"""The results that take a ``reading`` (the flexible-fiber ones)."""
+
+
+def reproduce_all(out_dir: str, quick: bool = False,
+                  reading: Reading = DEFAULT_READING) -> dict[str, Any]:
+    """Every result in order; returns {name: numbers} plus ``wall_times_s``.
+
+    ``reading`` applies to the flexible results (docs/VALIDATION.md, "Sensitivity").
+    """
     results, walls = {}, {}
     for name, func in COMMANDS.items():
         start = time.perf_counter()
-        results[name] = func(out_dir, quick=quick)
+        kw = {"reading": reading} if name in FLEX_NAMES else {}
+        results[name] = func(out_dir, quick=quick, **kw)
         walls[name] = time.perf_counter() - start
     results["wall_times_s"] = walls
     lines = ["# Reproduction wall times (s)\n"] + [f"- {k}: {v:.1f}" for k, v in walls.items()]
@@ -672,13 +683,29 @@ def reproduce_all(out_dir: str, quick: bool = False) -> dict[str, Any]:
     return results
 
 
+READING_OPTIONS = ("c0_mapping", "twist_definition", "neighbour_repulsion", "rtol")
+
+
+def reading_from_args(name: str, args: argparse.Namespace) -> Reading:
+    """The ``Reading`` the command line asks for (ValueError for a misplaced or bad option)."""
+    given = {k: getattr(args, k) for k in READING_OPTIONS if getattr(args, k, None) is not None}
+    if given and name not in FLEX_NAMES and name != "all":
+        options = ", ".join("--" + k.replace("_", "-") for k in given)
+        raise ValueError(f"{name} takes no reading options (got {options}); they apply to "
+                         f"the flexible results ({', '.join(sorted(FLEX_NAMES))}) and all")
+    if "rtol" in given and not (1e-12 <= given["rtol"] <= 1e-2):
+        raise ValueError(f"rtol must be in [1e-12, 1e-2], got {given['rtol']!r}")
+    return Reading(**{**asdict(DEFAULT_READING), **given})
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     name = args.name
     if name != "all" and name not in NAMES:
         raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
+    reading = reading_from_args(name, args)
     start = time.perf_counter()
     try:
-        _dispatch(name, args)
+        _dispatch(name, args, reading)
     except RuntimeError as exc:  # a run went unstable: the core's message says what to change
         print(f"fibersim reproduce: {exc}", file=sys.stderr)
         return 3
@@ -686,20 +713,32 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def _dispatch(name: str, args: argparse.Namespace) -> None:
+def _dispatch(name: str, args: argparse.Namespace, reading: Reading) -> None:
     if name == "all":
-        results = reproduce_all(args.out, quick=args.quick)
+        results = reproduce_all(args.out, quick=args.quick, reading=reading)
         for k, v in results["wall_times_s"].items():
             print(f"{k:8s} {v:7.1f} s")
+    elif name in FLEX_NAMES:
+        COMMANDS[name](args.out, quick=args.quick, reading=reading)
     else:
         {**COMMANDS, **EXTRA_COMMANDS}[name](args.out, quick=args.quick)
 
 
 def add_parser(subparsers) -> None:
-    """Register ``fibersim reproduce NAME --out DIR [--quick]``."""
+    """Register ``fibersim reproduce NAME --out DIR [--quick] [reading options]``."""
     p = subparsers.add_parser("reproduce", help="reproduce the paper's results",
                               description=__doc__.splitlines()[0])
     p.add_argument("name", help=f"one of {', '.join(NAMES)}, all")
     p.add_argument("--out", required=True, help="output directory (created if missing)")
     p.add_argument("--quick", action="store_true", help="fewer points, shorter runs")
+    g = p.add_argument_group("reading of the paper's open choices (flexible results only; "
+                             "defaults: the best-reproducing reading, docs/VALIDATION.md)")
+    g.add_argument("--c0-mapping", choices=("nominal", "equivalent"), default=None,
+                   help=f"C0 to start angle (default {DEFAULT_READING.c0_mapping})")
+    g.add_argument("--twist-definition", choices=("projection", "swing-twist"), default=None,
+                   help=f"twist angle (default {DEFAULT_READING.twist_definition})")
+    g.add_argument("--neighbour-repulsion", action=argparse.BooleanOptionalAction,
+                   default=None, help="repulsion between neighbouring beads (default off)")
+    g.add_argument("--rtol", type=float, default=None,
+                   help=f"integrator tolerance, atol = rtol/100 (default {DEFAULT_READING.rtol:g})")
     p.set_defaults(func=cmd_reproduce)

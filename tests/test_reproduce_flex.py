@@ -166,3 +166,15 @@ def test_sensitivity_quick_compares_readings(out_dir):
         assert r["table2"]["matching_text"] == r["table2"]["compared_text"] == 3
     md = open(os.path.join(out_dir, "sensitivity.md")).read()
     assert "| default |" in md and "| equivalent |" in md
+
+
+def test_cli_reading_options(out_dir, capsys):
+    # the equivalent reading's quick Table II (its runs are shared with the sensitivity test)
+    assert main(["reproduce", "table2", "--quick", "--c0-mapping", "equivalent",
+                 "--out", out_dir]) == 0
+    assert "reading: equivalent" in open(os.path.join(out_dir, "table2.md")).read()
+    capsys.readouterr()
+    assert main(["reproduce", "fig4", "--rtol", "1e-5", "--out", out_dir]) == 2
+    assert "fig4 takes no reading options" in capsys.readouterr().err
+    assert main(["reproduce", "table2", "--rtol", "5", "--out", out_dir]) == 2
+    assert "rtol must be in" in capsys.readouterr().err
