@@ -1,11 +1,13 @@
 """The paper's flexible-fiber results (Sec. III C): ``fibersim reproduce NAME --out DIR``.
 
 NAME is one of ``fig10``, ``fig11``, ``fig12``, ``table2``, ``table3``, ``figs13-17`` or
-``sensitivity``. Each writes ``NAME.png``, ``NAME.csv`` and ``NAME.md`` (the comparison
-with the paper) into DIR atomically, and returns a dict of the measured numbers. The runs
-go through the sweep runner (``fibersim.sweep``) into ``DIR/runs/<spec>/``: they use all
-cores, every finished run is stored at once, and an interrupted reproduction resumes where
-it stopped (runs are keyed by a hash of their parameters, so a rerun recomputes nothing).
+``sensitivity``. Each writes its chart(s), ``NAME.csv`` and ``NAME.md`` (the comparison
+with the paper) into DIR atomically (outputs listed in docs/CLI.md), and returns a dict of
+the measured numbers; each takes ``reading=`` (a ``Reading``, default ``DEFAULT_READING``).
+The runs go through the sweep runner (``fibersim.sweep``) into ``DIR/runs/<result>/``: they
+use all cores, every finished run is stored at once, and an interrupted reproduction resumes
+where it stopped (runs are keyed by a hash of their parameters, so a rerun recomputes
+nothing that finished ok).
 
 Standard fiber (paper Sec. III C): N = 15, kappa1 = kappa2 = 0.1, k_t/k_b = 2/3, F0 = 1,
 H = 25, unbounded, started straight in the XZ plane on orbit C0. Everything is
