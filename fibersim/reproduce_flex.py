@@ -803,6 +803,14 @@ def _plot_series(ax, runs: dict[tuple[str, float, float], dict[str, Any]], flow:
     return out
 
 
+def _finish_panel(ax, title: str, ylabel: str) -> None:
+    """Title, axis labels (time in periods) and legend of a Fig. 11/12 panel."""
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("periods")
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7, ncol=2)
+
+
 def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
           ) -> dict[str, Any]:
     """Rock angle lambda_xz at every XZ crossing against periods, per stiffness and flow.
@@ -826,10 +834,8 @@ def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
                                 "rate_deg_per_period": rec["summary"]["drift_rate_deg_per_period"],
                                 "first_deg": _first(lam), "last_deg": _last(lam)}
             rows += [[flow, c0, kb, float(xi), float(li)] for xi, li in zip(x, lam)]
-        ax.set_title(f"({'a' if flow == 'shear' else 'b'}) {flow}, C0 = {_fmt_c(c0)}", fontsize=9)
-        ax.set_xlabel("periods")
-        ax.set_ylabel("lambda_xz [deg]")
-        ax.legend(fontsize=7, ncol=2)
+        _finish_panel(ax, f"({'a' if flow == 'shear' else 'b'}) {flow}, C0 = {_fmt_c(c0)}",
+                      "lambda_xz [deg]")
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig11.png"))
     write_csv(os.path.join(out_dir, "fig11.csv"),
@@ -868,10 +874,7 @@ def fig12(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
                 late[flow][kb] = float(periods[-LATE_PERIODS:].mean())
             rows += [[flow, c0, kb, int(xi), float(pi)] for xi, pi in zip(x, periods)]
         ax.axhline(rigid, color="k", ls="--", lw=1, label="rigid (Jeffery)")
-        ax.set_title(f"{flow}, C0 = {_fmt_c(c0)}", fontsize=9)
-        ax.set_xlabel("periods")
-        ax.set_ylabel("period [strain]")
-        ax.legend(fontsize=7, ncol=2)
+        _finish_panel(ax, f"{flow}, C0 = {_fmt_c(c0)}", "period [strain]")
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig12.png"))
     write_csv(os.path.join(out_dir, "fig12.csv"), ["flow", "C0", "k_b", "period_index",
