@@ -229,7 +229,7 @@ def _run_grid(out_dir: str, spec: dict[str, Any], progress: bool = False
             raise RuntimeError(f"run {run['params']} did not finish ok ({status}); "
                                f"record: {folder}/runs/{run['run_id']}.json (rerunning the "
                                "command retries it; a tighter rtol helps an unstable run)")
-        rec["summary"] = sweep._from_json_safe(rec["summary"])
+        rec["summary"] = sweep.from_json_safe(rec["summary"])
         if rec.get("trajectory"):
             rec["trajectory_path"] = str(folder / rec["trajectory"])
         key = tuple(sweep.normalize_value(n, run["params"][n]) for n in names)

@@ -436,13 +436,14 @@ def _json_safe(obj: Any) -> Any:
     return obj
 
 
-def _from_json_safe(obj: Any) -> Any:
+def from_json_safe(obj: Any) -> Any:
+    """Undo ``_json_safe``: the strings "inf", "-inf", "nan" in a stored record become floats."""
     if obj in ("inf", "-inf", "nan"):
         return float(obj)
     if isinstance(obj, dict):
-        return {k: _from_json_safe(v) for k, v in obj.items()}
+        return {k: from_json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list):
-        return [_from_json_safe(v) for v in obj]
+        return [from_json_safe(v) for v in obj]
     return obj
 
 
@@ -471,7 +472,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
     start = time.perf_counter()
     cpu_start = time.process_time()  # CPU seconds: the run's cost however loaded the host is
     try:
-        config = build_config(_from_json_safe(run["params"]))
+        config = build_config(from_json_safe(run["params"]))
         rec["resolved"] = _json_safe(resolved_parameters(config))
         result = simulate_run(config)
     except ValueError as exc:  # a bad parameter value (or a duration that cannot be set)
@@ -586,9 +587,9 @@ def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
     """One table row: every parameter, the summary observables, status and timing."""
     row: dict[str, Any] = {"run_id": run["run_id"], "index": run["index"]}
     params = {name: None for name in PARAMETERS}
-    params.update(_from_json_safe(run["params"]))
+    params.update(from_json_safe(run["params"]))
     if rec is not None and rec.get("resolved"):
-        params.update(_from_json_safe(rec["resolved"]))
+        params.update(from_json_safe(rec["resolved"]))
     for name, value in params.items():
         row[name] = json.dumps(value) if isinstance(value, list) else value
     if rec is None:
@@ -596,7 +597,7 @@ def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
         return row
     row.update(status=rec["status"], message=rec["message"], wall_time_s=rec["wall_time_s"],
                cpu_time_s=rec.get("cpu_time_s"))
-    s = _from_json_safe(rec.get("summary") or {})
+    s = from_json_safe(rec.get("summary") or {})
     lam = [float(v) for v in s.get("rock_angles_deg", [])]
     cs = [(math.inf if v is None else float(v)) for v in s.get("apparent_orbit_constants", [])]
     periods = [float(v) for v in s.get("periods", [])]
