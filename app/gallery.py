@@ -16,10 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from fibersim.classify import CLASS_NAMES, classify_window
 from fibersim.integrators import SimulationError
 
 from .export import atomic_write_bytes
-from .presets import GALLERY_PRESETS, PRESETS
+from .presets import GALLERY_PERIODS, GALLERY_PRESETS, PRESETS
 from .recording import record_html
 from .sim import FRAMES_PER_PERIOD as FRAMES_PER_PAGE_PERIOD_SOURCE
 from .sim import Simulation
@@ -50,18 +51,30 @@ def record_preset(name: str, periods: float = 3.0) -> tuple[str, dict[str, float
     keep = keep[::max(1, round(FRAMES_PER_PAGE_PERIOD_SOURCE / FRAMES_PER_PERIOD))]
     page = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
                        SECONDS_PER_PERIOD / period)
-    return page, {"frames": float(len(keep)), "wall_time_s": time.perf_counter() - start}
+    # what this model does in the recording: the classifier on its last rigid period
+    call = classify_window(sim.positions_window(1.0))
+    return page, {"frames": float(len(keep)), "wall_time_s": time.perf_counter() - start,
+                  "label": call.label, "confidence": call.confidence}
 
 
-def index_page(entries: list[tuple[str, str]]) -> str:
-    items = "".join(f'<li><a href="{html.escape(f)}">{html.escape(n)}</a></li>'
-                    for f, n in entries)
+def index_page(entries: list[tuple[str, str, str | None]]) -> str:
+    """The gallery's index: (file, preset name, classifier label of the last period)."""
+    items = "".join(f'<li><a href="{html.escape(f)}">{html.escape(n)}</a>: the classifier '
+                    f"calls the last period <b>{html.escape(_class_text(label))}</b></li>"
+                    for f, n, label in entries)
     return ("<!doctype html><meta charset='utf-8'><title>fibersim gallery</title>"
             "<h1>Classes of motion of a flexible fiber in shear flow</h1>"
             "<p>Standalone recordings (Skjetne, Ross &amp; Klingenberg 1997, N = 15, "
             "kappas 0.1, k_t*/k_b* = 2/3): the last two rigid periods of each run. "
-            "Open a page and press play; no Python needed.</p>"
+            "Open a page and press play; no Python needed. Each name is the paper's case; "
+            "what this model does there is what the classifier says (fibersim.classify; "
+            "where they differ, docs/VALIDATION.md explains why, e.g. no U-turn can occur "
+            "from a straight start).</p>"
             f"<ul>{items}</ul>")
+
+
+def _class_text(label: str | None) -> str:
+    return "undecided" if label is None else f"{label} ({CLASS_NAMES[label]})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,18 +82,21 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("static/gallery"),
                         help="output folder (default static/gallery)")
-    parser.add_argument("--periods", type=float, default=3.0,
-                        help="rigid periods simulated per class (default 3)")
+    parser.add_argument("--periods", type=float, default=None,
+                        help="rigid periods simulated per class (default 3, more where the "
+                             "class needs time to show: presets.GALLERY_PERIODS)")
     args = parser.parse_args(argv)
     entries = []
     for stem, name in GALLERY_PRESETS.items():
         start = time.perf_counter()
-        page, info = record_preset(name, args.periods)
+        periods = args.periods if args.periods is not None else GALLERY_PERIODS.get(stem, 3.0)
+        page, info = record_preset(name, periods)
         path = args.out / f"{stem}.html"
         atomic_write_bytes(path, page.encode("utf-8"))
-        entries.append((path.name, name))
+        entries.append((path.name, name, info["label"]))
         print(f"{path}: {int(info['frames'])} frames, {len(page) / 1e6:.2f} MB, "
-              f"{time.perf_counter() - start:.1f} s", flush=True)
+              f"class {_class_text(info['label'])}, {time.perf_counter() - start:.1f} s",
+              flush=True)
     atomic_write_bytes(args.out / "index.html", index_page(entries).encode("utf-8"))
     return 0
 

@@ -132,19 +132,35 @@ PRESETS: dict[str, AppSettings] = {
     "S-loop turn (k_b*=10, C0=0.5)": AppSettings(bending_stiffness=10.0, orbit_constant=0.5),
     "flexible spin-rotation (k_b*=70, C0=0.1)": AppSettings(bending_stiffness=70.0,
                                                             orbit_constant=0.1),
+    "S-loop turn, as this model shows it (k_b*=10, C0=0.2)": AppSettings(
+        bending_stiffness=10.0, orbit_constant=0.2),
+    "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)": AppSettings(
+        bending_stiffness=20.0, orbit_constant=0.1),
     "pole-vault near a wall (k_b*=2500, C0=inf, d_cm=4.5)": AppSettings(
         bending_stiffness=2500.0, orbit_constant=math.inf, wall=True, wall_distance=4.5,
         wall_shift=0.05),
 }
-"""The paper's cases (Skjetne et al. 1997: Figs. 7, 11-16); N = 15, kappas 0.1,
-``k_t*/k_b* = 2/3``. The pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the
-wall with ``H = 50`` and ``delta_shift = 0.05`` (the paper's third wall treatment)."""
+"""The paper's cases (Skjetne et al. 1997: Figs. 7, 11-16), N = 15, kappas 0.1,
+``k_t*/k_b* = 2/3``, and two cases where this model shows a class the paper's case does not
+show here (the classifier's label in the live app, display integrator): the paper's S-loop
+case (k_b* = 10, C0 = 0.5) reaches the XY plane within 3 periods and S-turns there, while
+k_b* = 10, C0 = 0.2 S-loops in periods 2-5; the paper's spin-rotation case (k_b* = 70,
+C0 = 0.1) bends less than the 2-degree "rigid" limit here, while k_b* = 20, C0 = 0.1 is
+Group 2 from period 8. No start makes a U-turn in this model (docs/VALIDATION.md): at the
+paper's U-turn case it shows an out-of-plane S that the classifier leaves undecided. The
+pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall with ``H = 50`` and
+``delta_shift = 0.05`` (the paper's third wall treatment)."""
 
 GALLERY_PRESETS: dict[str, str] = {
     "springy_rotation": "springy rotation (k_b*=70, C0=inf)",
     "s_turn": "S-turn (k_b*=20, C0=inf)",
     "u_turn": "U-turn (k_b*=50, C0=0.5)",
-    "s_loop_turn": "S-loop turn (k_b*=10, C0=0.5)",
-    "flexible_spin_rotation": "flexible spin-rotation (k_b*=70, C0=0.1)",
+    "s_loop_turn": "S-loop turn, as this model shows it (k_b*=10, C0=0.2)",
+    "flexible_spin_rotation": "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)",
 }
-"""File stem -> preset name of the five flexible classes in the gallery."""
+"""File stem -> preset name of the five flexible classes in the gallery (for the S-loop and
+the spin-rotation, the cases where this model shows them)."""
+
+GALLERY_PERIODS: dict[str, float] = {"s_loop_turn": 4.0, "flexible_spin_rotation": 10.0}
+"""Rigid periods simulated before the recorded last two, where the class needs time to show
+(the S-loop while it drifts, periods 2-5; the spin-rotation from period 8); others 3."""

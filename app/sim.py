@@ -393,7 +393,9 @@ class Simulation:
                 window = self.positions_window()
                 classify = importlib.import_module("fibersim.classify")
                 label = classify.classify_window(window).label
-                self._class_label = "undecided" if label is None else str(label)
+                name = getattr(classify, "CLASS_NAMES", {}).get(label)
+                self._class_label = ("undecided" if label is None else
+                                     f"{label} ({name})" if name else str(label))
             except Exception as exc:  # the classifier is another module: show, never crash
                 self._class_label = f"classifier error: {exc}"
         return self._class_label

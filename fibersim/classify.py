@@ -22,6 +22,10 @@ from typing import Any
 import numpy as np
 
 LABELS = ("rigid", "1", "2", "3A", "3B", "3C1", "3C2")
+CLASS_NAMES = {"rigid": "rigid rotation", "1": "flexible spin", "2": "flexible spin-rotation",
+               "3A": "springy rotation", "3B": "U-turn (snake turn)", "3C1": "pure S-turn",
+               "3C2": "S-loop turn"}
+"""Each label's name in the paper (Arlov, Forgacs & Mason's classes, Sec. III C 3)."""
 
 # --- thresholds (justified in docs/CLASSIFY.md) -------------------------------------------
 #: a frame is "bent" when its largest joint turning angle exceeds this [rad] (2 degrees)

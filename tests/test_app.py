@@ -258,6 +258,21 @@ def test_paper_presets_are_the_issue_cases() -> None:
         assert case in table
 
 
+@pytest.mark.parametrize("stem, label, periods", [
+    ("springy_rotation", "3A", 3.0), ("s_turn", "3C1", 3.0),
+    ("s_loop_turn", "3C2", 4.0), ("flexible_spin_rotation", "2", 10.0)])
+def test_gallery_presets_show_their_class(stem: str, label: str, periods: float) -> None:
+    # the classroom presets must show the class they are named for, as the app's own
+    # classifier sees it (display integrator, the last period of frames)
+    from app.presets import GALLERY_PRESETS
+    from app.sim import Simulation
+    from fibersim.classify import classify_window
+
+    sim = Simulation(PRESETS[GALLERY_PRESETS[stem]])
+    assert sim.advance_time(periods * sim.config.rigid_period_time()), sim.error
+    assert classify_window(sim.positions_window(1.0)).label == label
+
+
 # Physics through the app -------------------------------------------------------
 
 def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
@@ -316,7 +331,7 @@ def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None
     while app.sim.crossing_count < 2:
         app.tick(FRAME, None)
     # the real classifier on the default k_b* = 2500 fiber
-    assert app.sim.readouts().class_label == "rigid"
+    assert app.sim.readouts().class_label == "rigid (rigid rotation)"  # label and its name
     fake = types.ModuleType("fibersim.classify")
     fake.__spec__ = ModuleSpec("fibersim.classify", None)
     seen = []
