@@ -1,0 +1,134 @@
+"""The side checks behind docs/VALIDATION.md's flexible-fiber discussion and docs/CLASSIFY.md.
+
+    .venv/bin/python benchmarks/flex_checks.py end-turn    # 3A/3C1 threshold calibration (~1 min)
+    .venv/bin/python benchmarks/flex_checks.py euler       # does explicit Euler change the drift?
+    .venv/bin/python benchmarks/flex_checks.py symmetry    # does a broken symmetry grow? (~3 min)
+    .venv/bin/python benchmarks/flex_checks.py wall        # does a wall change the drift?
+    .venv/bin/python benchmarks/flex_checks.py all
+
+Standard fiber (N = 15, kappas 0.1, k_t/k_b = 2/3), simple shear, started straight in the XZ
+plane. Each check prints a table; everything is dimensionless, angles in degrees.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+from fibersim import initial
+from fibersim.classify import classify_run, classify_window, drift, drift_of_run, rigid_period_of
+from fibersim.model import FiberModel
+from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
+from fibersim.simulate import RunConfig, Stepper, run
+
+
+def _fiber(bending_stiffness, **kw) -> FiberParams:
+    return FiberParams(beads=15, kappa1=0.1, kappa2=0.1, bending_stiffness=bending_stiffness,
+                       **kw)
+
+
+def _config(fiber: FiberParams, c0: float, wall: WallParams | None = None, **kw) -> RunConfig:
+    model = ModelParams(fiber=fiber, flow=FlowParams(kind="shear", channel_height=25.0),
+                        wall=wall or WallParams())
+    kw.setdefault("save_every", rigid_period_of(fiber) / 100)
+    return RunConfig(model=model, orbit_constant=c0, **kw)
+
+
+def end_turn() -> None:
+    """End turn of the last period's bend at C0 = inf against k_b* (the 140-deg threshold)."""
+    print("k_b*  label  confidence  max_end_turn_deg  max_bend_deg  max_shortening")
+    for kb in (40, 50, 55, 60, 65, 70, 80, 100):
+        res = run(_config(_fiber(kb), math.inf, periods=6, method="seulex3", rtol=1e-5,
+                          atol=1e-7))
+        c = classify_run(res)
+        f = c.features
+        print(f"{kb:5g} {c.label or '-':>5s} {c.confidence:10.2f} {f['max_end_turn_deg']:17.1f} "
+              f"{f['max_bend_deg']:13.1f} {f['max_shortening']:15.3f}")
+
+
+def euler() -> None:
+    """Drift of k_b* = 30, C0 = 0.1 (equivalent mapping), 6 periods: implicit vs Euler."""
+    print("method   dt      drift    rate_deg_per_period  wall_s")
+    for method, dt in (("seulex3", None), ("euler", 0.01), ("euler", 0.003)):
+        kw = {"rtol": 1e-6, "atol": 1e-8} if dt is None else {"dt": dt}
+        start = time.perf_counter()
+        res = run(_config(_fiber(30.0), 0.1, periods=6, method=method, save_every=0.8, **kw))
+        d = drift_of_run(res)
+        print(f"{method:8s} {dt or '-':6} {d.direction:8s} {d.rate_deg_per_period:20.3f} "
+              f"{time.perf_counter() - start:7.1f}")
+
+
+def symmetry() -> None:
+    """Symmetric part of the bend when the 180-degree symmetry of the start is broken.
+
+    (a) every bead's orientation perturbed by 1e-3 (random), k_b* = 50, C0 = 0.5, strain
+    1000; (b) a 10 % linear stiffness gradient along the chain, same case.
+    """
+    kb, c0 = 50.0, 0.5
+    fiber = _fiber(kb)
+    model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="shear",
+                                                                channel_height=25.0)))
+    y0 = initial.straight_on_orbit(fiber, c0).copy()
+    q = y0[3:].reshape(-1, 4)
+    q[:, 1:] += 1e-3 * np.random.default_rng(1).standard_normal((q.shape[0], 3))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    y0[3:] = q.ravel()
+    stepper = Stepper(model, "seulex3", y0, rtol=1e-6, atol=1e-8)
+    period = rigid_period_of(fiber)
+    times, frames = [], []
+    while not times or times[-1] < 1000.0:
+        stepper.advance_to((len(times) + 1) * period / 100)
+        times.append(stepper.t)
+        frames.append(model.configuration(stepper.y).positions.copy())
+    _symmetry_table("(a) random 1e-3 perturbation", np.array(times), np.array(frames),
+                    np.array([c.time for c in stepper.observer.crossings]),
+                    np.array([c.rock_angle for c in stepper.observer.crossings]), period)
+    s = np.linspace(0.0, 1.0, 14)
+    graded = _fiber(tuple(kb * (1 + 0.1 * (s - 0.5))),
+                    twisting_stiffness=tuple(kb * (1 + 0.1 * (s - 0.5)) * 2 / 3))
+    res = run(_config(graded, c0, c0_mapping="nominal", time=1000.0, rtol=1e-6, atol=1e-8))
+    _symmetry_table("(b) 10 % stiffness gradient", res.times, res.positions,
+                    res.orbit.crossing_times, res.orbit.rock_angles, period)
+
+
+def _symmetry_table(title: str, times, positions, crossings, rock_angles, period) -> None:
+    d = drift(rock_angles)
+    print(f"{title}: drift {d.direction} ({d.rate_deg_per_period:+.3f} deg/period)")
+    print("  periods  label  symmetric_fraction  travel_span")
+    for k in range(2, len(crossings), 3):
+        w = (times >= crossings[k - 2]) & (times <= crossings[k])
+        c = classify_window(positions[w])
+        print(f"  {crossings[k] / period:7.1f} {c.label or '-':>6s} "
+              f"{c.features['symmetric_fraction']:19.3f} {c.features['travel_span']:12.2f}")
+
+
+def wall() -> None:
+    """k_b* = 30, C0 = 0.1 (nominal mapping), 6 periods, with a lower wall 12.5 below."""
+    print("wall hydrodynamics  drift    rate_deg_per_period")
+    for hydro in (False, True):
+        cfg = _config(_fiber(30.0), 0.1, wall=WallParams(enabled=True, hydrodynamics=hydro,
+                                                         shift=0.0),
+                      c0_mapping="nominal", periods=6, wall_distance=12.5, rtol=1e-6,
+                      atol=1e-8)
+        d = drift_of_run(run(cfg).raise_for_status())
+        print(f"{str(hydro):18s}  {d.direction:8s} {d.rate_deg_per_period:20.3f}")
+
+
+CHECKS = {"end-turn": end_turn, "euler": euler, "symmetry": symmetry, "wall": wall}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("check", choices=[*CHECKS, "all"])
+    args = parser.parse_args()
+    for name, func in CHECKS.items():
+        if args.check in (name, "all"):
+            print(f"## {name}")
+            func()
+
+
+if __name__ == "__main__":
+    main()
