@@ -17,20 +17,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import jeffery
-from .geometry import body_axes
 
 
 def end_to_end(positions: np.ndarray) -> np.ndarray:
     """End-to-end unit vector(s) from bead positions (..., N, 3)."""
     d = positions[..., -1, :] - positions[..., 0, :]
     return d / np.linalg.norm(d, axis=-1, keepdims=True)
-
-
-def end_to_end_from_quaternions(q: np.ndarray, ball_arm: float, socket_arm: float) -> np.ndarray:
-    """End-to-end unit vector from the quaternions alone (no position rebuild)."""
-    e, _ = body_axes(q)
-    d = ball_arm * e[:-1].sum(axis=0) + socket_arm * e[1:].sum(axis=0)
-    return d / np.linalg.norm(d)
 
 
 def angles(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -77,8 +69,6 @@ class OrbitObserver:
     late), accurate well beyond the step size.
     """
 
-    ball_arm: float
-    socket_arm: float
     crossings: list[Crossing] = field(default_factory=list)
     _hist: list[tuple[float, float, float, float]] = field(default_factory=list)
     _pending: bool = False

@@ -122,7 +122,6 @@ def measure_scipy(case: str, method: str = "BDF", rtol: float = 1e-6, backend: s
 
     walls = []
     for _ in range(repeats):
-        model.nfev = 0
         start = time.perf_counter()
         sol = solve_ivp(rhs, (0.0, t_end), y0, method=method, rtol=rtol, atol=rtol * 1e-2,
                         events=crossing, dense_output=False)

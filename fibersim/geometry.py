@@ -28,10 +28,6 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
     return out
 
 
-def quat_normalize(q: np.ndarray) -> np.ndarray:
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
-
-
 def quat_from_axis_angle(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     """Quaternion(s) rotating by ``angle`` (radians) about unit ``axis``."""
     axis = np.asarray(axis, dtype=float)

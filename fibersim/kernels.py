@@ -379,17 +379,6 @@ def rhs(y, k):
 
 
 @njit(cache=True)
-def velocities(y, k):
-    """``V_cm`` (3,), angular velocities (N, 3) and bead velocities (N, 3)."""
-    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
-    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k[1], k[2])
-    vcm = np.zeros(3)
-    for i in range(v.shape[0]):
-        vcm += v[i]
-    return vcm / v.shape[0], w, v
-
-
-@njit(cache=True)
 def end_to_end(y, n, ball, socket):
     """End-to-end unit vector straight from the state (no position rebuild)."""
     q = _normalized_quats(y, n)

@@ -53,10 +53,7 @@ class FiberModel:
     params : ModelParams
         Validated fiber, flow and wall parameters.
 
-    Attributes
-    ----------
-    nfev : int
-        Number of right-hand-side evaluations so far.
+    Evaluations are counted by the integrators (``Integrator.stats``), not here.
     """
 
     def __init__(self, params: ModelParams, backend: str = "numba") -> None:
@@ -69,7 +66,6 @@ class FiberModel:
         self.size = 3 + 4 * fib.beads
         self.ball_arm = fib.ball_arm
         self.socket_arm = fib.socket_arm
-        self.nfev = 0
         self.use_wall_hydro = params.wall.hydrodynamics_on
         self.use_wall_repulsion = params.wall.enabled and fib.repulsion_strength > 0
         self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
@@ -167,7 +163,6 @@ class FiberModel:
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` at time ``t`` (the flow is steady, so ``t`` is unused)."""
-        self.nfev += 1
         if self.backend == "numba":
             return kernels.rhs(np.ascontiguousarray(y, dtype=float), self._kargs)
         return self.rhs_numpy(y)
@@ -185,17 +180,9 @@ class FiberModel:
         """Block-tridiagonal ``dT_el/d(rotation)`` (N, 3, 3, 3), see ``kernels``."""
         return kernels.elastic_stiffness(np.ascontiguousarray(y, dtype=float), self._kargs)
 
-    def implicit_euler(self, y: np.ndarray, stiffness: np.ndarray, h: float,
-                       substeps: int) -> np.ndarray:
-        """``substeps`` linearly implicit Euler steps covering ``h``."""
-        self.nfev += substeps
-        return kernels.implicit_euler_substeps(np.ascontiguousarray(y, dtype=float),
-                                               self._kargs, stiffness, h, substeps)
-
     def extrapolation_step(self, y: np.ndarray, stiffness: np.ndarray, h: float, order: int
                            ) -> tuple[np.ndarray, np.ndarray]:
         """Linearly implicit Euler extrapolation over ``h`` (see ``kernels``)."""
-        self.nfev += order * (order + 1) // 2
         return kernels.extrapolation_step(np.ascontiguousarray(y, dtype=float), self._kargs,
                                           stiffness, h, order)
 
@@ -205,16 +192,6 @@ class FiberModel:
                                                 self._kargs, stiffness, h)
         return vcm, w
 
-    def angular_velocity_norm(self, dy: np.ndarray, y: np.ndarray) -> float:
-        """Largest bead angular speed ``max |w|`` implied by ``dy`` (for stability checks)."""
-        _, q = self.unpack(y)
-        dq = dy[3:].reshape(self.n_beads, 4)
-        conj = q.copy()
-        conj[:, 1:] *= -1
-        w = 2.0 * quat_multiply(dq, conj)[:, 1:]
-        return float(np.max(np.linalg.norm(w, axis=1)))
-
-    # Observables of one state ---------------------------------------------
     def end_to_end(self, y: np.ndarray) -> np.ndarray:
         """End-to-end unit vector ``p`` of a state (3,)."""
         return kernels.end_to_end(np.ascontiguousarray(y, dtype=float), self.n_beads,

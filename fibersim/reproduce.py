@@ -86,7 +86,6 @@ FIG7_TREATMENTS = {
 FIG8_ORBITS = (0.05, 0.1, 0.5, math.inf)
 FIG8_CASES = (("shear", 30.0), ("shear", 2500.0), ("parabolic", 2500.0))
 
-RIGID_NAMES = ("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9")
 
 _CACHE: dict[tuple[str, bool], Any] = {}
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import sys
 import time as _time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -336,8 +336,7 @@ class Stepper:
         self.t = 0.0
         self.strain = 0.0
         self._install(model)
-        fib = model.params.fiber
-        self.observer = OrbitObserver(fib.ball_arm, fib.socket_arm)
+        self.observer = OrbitObserver()
         self.observer.update(self.t, self.strain, model.end_to_end(self.y))
 
     def _install(self, model: FiberModel) -> None:
@@ -501,10 +500,4 @@ def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str
     return f"unstable: {method}{step} at t = {t:.6g}: {what}; {advice}"
 
 
-def with_changes(config: RunConfig, **changes: Any) -> RunConfig:
-    """A copy of ``config`` with fields replaced (re-validated)."""
-    return replace(config, **changes)
-
-
-__all__ = ["RunConfig", "SimulationResult", "Stepper", "UnstableError", "run", "choose_method",
-           "with_changes"]
+__all__ = ["RunConfig", "SimulationResult", "Stepper", "UnstableError", "run", "choose_method"]

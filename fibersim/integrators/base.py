@@ -165,14 +165,13 @@ class AdaptiveIntegrator(Integrator):
     """
 
     adaptive = True
-    error_order: ClassVar[int] = 0
     failure_advice: ClassVar[str] = "loosen rtol/atol"
 
     def __init__(self, model: OdeModel, **kwargs) -> None:
         super().__init__(model, **kwargs)
         from .controller import PIController
 
-        self.controller = PIController(order=self.error_order or self.order)
+        self.controller = PIController(order=self.order)
         self._h = self.dt
 
     @property

@@ -4,7 +4,7 @@ The stiff part of the fiber is its elasticity: explicit steps must stay below
 ``~ 2 / (k_b * mobility)``. Each substep here takes the elastic torque at the
 *end* of the substep, linearised, ``T_el + dt K w`` with ``K = dT_el/d(rotation)``
 (block tridiagonal, from ``model.elastic_stiffness``), and solves the balance
-with it: one banded ``O(N)`` system per substep (``model.implicit_euler``). That
+with it: one banded ``O(N)`` system per substep (``model.extrapolation_step``). That
 is a linearly implicit Euler step with the elastic Jacobian, L-stable for the
 elastic modes whatever the step. ``K`` is evaluated once per step and kept for
 every substep (a W-method: an approximate Jacobian costs accuracy only through
