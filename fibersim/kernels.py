@@ -390,6 +390,17 @@ def end_to_end(y, n, ball, socket):
     return d / math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
 
 
+@njit(cache=True)
+def lowest_bead_height(y, n, ball, socket):
+    """Smallest bead-centre ``y`` of a state (the wall guard, once per step)."""
+    e, _ = _axes(_normalized_quats(y, n))
+    pos = _positions(y, e, ball, socket)
+    low = pos[0, 1]
+    for i in range(1, n):
+        low = min(low, pos[i, 1])
+    return low
+
+
 # --- the stiff step ------------------------------------------------------------------
 
 

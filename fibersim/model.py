@@ -24,7 +24,7 @@ from . import flows, kernels, walls
 from .elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from .geometry import bead_positions, body_axes, joint_gaps, quat_multiply
 from .mobility import solve_bead_velocities
-from .params import ModelParams
+from .params import BEAD_RADIUS, ModelParams
 
 PAIR_CUTOFF_GAP = 3.0
 """Bead-bead repulsion is dropped beyond this surface gap (force < F0 * 1e-13)."""
@@ -222,5 +222,7 @@ class FiberModel:
         """Smallest surface-to-wall gap of any bead (``h - a``); inf without a wall."""
         if not self.params.wall.enabled:
             return float("inf")
-        pos = self.configuration(y).positions
-        return float(np.min(pos[:, 1] + 0.5 * self.params.flow.channel_height) - 0.5)
+        # compiled: the Stepper asks once per step, a numpy Configuration costs ~90 us
+        low = kernels.lowest_bead_height(np.ascontiguousarray(y, dtype=float), self.n_beads,
+                                         self.ball_arm, self.socket_arm)
+        return float(low + 0.5 * self.params.flow.channel_height - BEAD_RADIUS)

@@ -377,16 +377,20 @@ class Stepper:
         """
         integ, model = self.integrator, self.model
         t_new, y_new = integ.step(self.t, self.y, t_stop)
-        dt = integ.dt if not integ.adaptive else integ.current_dt
-        turn = largest_turn(self.y, y_new)  # inf when any quaternion is non-finite
-        if not (math.isfinite(turn) and math.isfinite(float(y_new[:3].sum()))):
-            raise UnstableError(_unstable_message(self.method, self.t, dt,
-                                                  "the state became non-finite (NaN/inf)"))
-        if turn > MAX_ROTATION_PER_STEP:
-            raise UnstableError(_unstable_message(
-                self.method, self.t, dt, f"a bead turned {turn:.2f} rad in one step (blow-up)"))
+        if not integ.adaptive:
+            # adaptive methods already reject non-finite trials and turns above
+            # MAX_TURN_PER_STEP (AdaptiveIntegrator.step); fixed steps have no such check
+            turn = largest_turn(self.y, y_new)  # inf when any quaternion is non-finite
+            if not (math.isfinite(turn) and math.isfinite(float(y_new[:3].sum()))):
+                raise UnstableError(_unstable_message(
+                    self.method, self.t, integ.current_dt,
+                    "the state became non-finite (NaN/inf)"))
+            if turn > MAX_ROTATION_PER_STEP:
+                raise UnstableError(_unstable_message(
+                    self.method, self.t, integ.current_dt,
+                    f"a bead turned {turn:.2f} rad in one step (blow-up)"))
         if model.params.wall.enabled and model.wall_clearance(y_new) <= self._wall_floor:
-            raise UnstableError(_unstable_message(self.method, self.t, dt,
+            raise UnstableError(_unstable_message(self.method, self.t, integ.current_dt,
                                                   "a bead entered the wall"))
         self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
         self.t, self.y = t_new, y_new
