@@ -35,7 +35,7 @@ from fibersim.elastic import bend_angles
 from fibersim.initial import rigid_equivalent_aspect_ratio
 from fibersim.integrators import SimulationError
 from fibersim.model import FiberModel
-from fibersim.simulate import SimulationResult, Stepper
+from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
 from .presets import BASE_RATE, PRESETS, AppSettings
 
@@ -438,19 +438,13 @@ def build_result(settings: AppSettings, frames: list[tuple[float, float, int, np
     recorded separately by the exporter); ``time``-based duration = last frame.
     """
     config = settings.run_config()
-    model = FiberModel(config.model)
-    n = config.model.fiber.beads
     times = np.array([f[0] for f in frames])
-    ys = np.array([f[3] for f in frames])
-    quats = ys[:, 3:].reshape(-1, n, 4)
-    quats = quats / np.linalg.norm(quats, axis=2, keepdims=True)
-    confs = [model.configuration(y) for y in ys]
+    positions, quats, directors, gap = frame_arrays(FiberModel(config.model),
+                                                    [f[3] for f in frames])
     orbit: OrbitSummary = summarize_orbit(crossings, rigid_equivalent_aspect_ratio(
         config.model.fiber))
     return SimulationResult(
-        config=config, method=method, times=times,
-        positions=np.array([c.positions for c in confs]), quaternions=quats,
-        directors=np.array([c.axes for c in confs]),
-        steps=np.array([f[2] for f in frames]), orbit=orbit, counters=counters,
-        wall_time=0.0, status="ok", message="", time_end=float(times[-1]),
-        strain_end=float(frames[-1][1]), max_joint_gap=0.0, dt_last=None)
+        config=config, method=method, times=times, positions=positions, quaternions=quats,
+        directors=directors, steps=np.array([f[2] for f in frames]), orbit=orbit,
+        counters=counters, wall_time=0.0, status="ok", message="", time_end=float(times[-1]),
+        strain_end=float(frames[-1][1]), max_joint_gap=gap, dt_last=None)

@@ -16,6 +16,7 @@ quiescent fluid.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,8 +71,6 @@ class FiberModel:
         self.use_wall_repulsion = params.wall.enabled and fib.repulsion_strength > 0
         self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
         min_sep = 1 if fib.neighbour_repulsion else 2
-        i, j = np.triu_indices(fib.beads, k=min_sep)
-        self._pair_i, self._pair_j = i, j
         self.use_flow = params.flow.kind != "none"
         self._kargs = (
             fib.beads, fib.ball_arm, fib.socket_arm,
@@ -107,18 +106,26 @@ class FiberModel:
         return Configuration(r_cm.copy(), q, e, u, pos)
 
     # Forces -----------------------------------------------------------------
+    @functools.cached_property
+    def _pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Index pairs of the repelling beads (numpy path only: built on first use, since an
+        N x N index table is 32 MB at N = 2000 and the compiled path never needs it)."""
+        fib = self.params.fiber
+        return np.triu_indices(fib.beads, k=1 if fib.neighbour_repulsion else 2)
+
     def interparticle_forces(self, pos: np.ndarray) -> np.ndarray:
         """Bead-bead and bead-wall repulsion on each bead (N, 3)."""
         fib, force = self.params.fiber, np.zeros_like(pos)
         if self.use_pairs:
-            d = pos[self._pair_i] - pos[self._pair_j]
+            pair_i, pair_j = self._pairs
+            d = pos[pair_i] - pos[pair_j]
             dist = np.linalg.norm(d, axis=1)
             near = dist < 1.0 + PAIR_CUTOFF_GAP
             if np.any(near):
                 dn, rn = d[near], dist[near]
                 f = (fib.repulsion_strength * np.exp(-10.0 * (rn - 1.0)) / rn)[:, None] * dn
-                np.add.at(force, self._pair_i[near], f)
-                np.add.at(force, self._pair_j[near], -f)
+                np.add.at(force, pair_i[near], f)
+                np.add.at(force, pair_j[near], -f)
         if self.use_wall_repulsion:
             force += walls.repulsion(pos[:, 1], self.params.flow.channel_height,
                                      fib.repulsion_strength, self.params.wall.shift)

@@ -478,15 +478,7 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
             bar.close()
     stepper.observer.flush()
     wall = _time.perf_counter() - start
-    ys = np.array(frames_y)
-    n = fib.beads
-    quats = ys[:, 3:].reshape(-1, n, 4)
-    quats = quats / np.linalg.norm(quats, axis=2, keepdims=True)
-    confs = [model.configuration(yy) for yy in ys]
-    positions = np.array([c.positions for c in confs])
-    directors = np.array([c.axes for c in confs])
-    gap = max(float(np.max(joint_gaps(c.positions, c.axes, fib.ball_arm, fib.socket_arm),
-                           initial=0.0)) for c in confs)
+    positions, quats, directors, gap = frame_arrays(model, frames_y)
     orbit = summarize_orbit(stepper.observer.crossings,
                             initial.rigid_equivalent_aspect_ratio(fib))
     return SimulationResult(
@@ -497,6 +489,19 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
         dt_last=stepper.integrator.current_dt, method_reason=reason)
 
 
+def frame_arrays(model: FiberModel, ys: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                       float]:
+    """Saved states (T, 3 + 4N) -> bead positions (T, N, 3), unit quaternions (T, N, 4),
+    rod directions (T, N, 3) and the largest joint gap (0 for exact joints): the arrays of
+    a ``SimulationResult`` (``run`` and the app's exporter)."""
+    fib = model.params.fiber
+    confs = [model.configuration(y) for y in np.asarray(ys, dtype=float)]
+    gap = max((float(np.max(joint_gaps(c.positions, c.axes, fib.ball_arm, fib.socket_arm),
+                            initial=0.0)) for c in confs), default=0.0)
+    return (np.array([c.positions for c in confs]), np.array([c.quaternions for c in confs]),
+            np.array([c.axes for c in confs]), gap)
+
+
 def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str:
     step = f" with dt = {dt:.3g}" if dt else ""
     advice = (f"reduce dt (try {0.25 * dt:.2g}) or use an adaptive or stiff method "
@@ -504,4 +509,5 @@ def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str
     return f"unstable: {method}{step} at t = {t:.6g}: {what}; {advice}"
 
 
-__all__ = ["RunConfig", "SimulationResult", "Stepper", "UnstableError", "run", "choose_method"]
+__all__ = ["RunConfig", "SimulationResult", "Stepper", "UnstableError", "run", "choose_method",
+           "frame_arrays"]
