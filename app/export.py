@@ -30,11 +30,6 @@ RECORDING_SECONDS_PER_PERIOD = 6.0
 """Playback speed of a recording: one rigid period in 6 s."""
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (``fibersim.atomic``)."""
-    write_bytes(path, data)
-
-
 def write_h5md(path: str | os.PathLike, sim: Simulation) -> None:
     """The saved frames since the last restart in fibersim's H5MD layout (docs/H5MD.md).
 
@@ -63,7 +58,7 @@ def csv_text(sim: Simulation) -> str:
 
 
 def write_csv(path: str | os.PathLike, sim: Simulation) -> None:
-    atomic_write_bytes(path, csv_text(sim).encode("utf-8"))
+    write_bytes(path, csv_text(sim).encode("utf-8"))
 
 
 def write_screenshot(path: str | os.PathLike, client, height: int = 720,
@@ -74,7 +69,7 @@ def write_screenshot(path: str | os.PathLike, client, height: int = 720,
     image = client.get_render(height=height, width=width, transport_format="png")
     buf = io.BytesIO()
     Image.fromarray(np.asarray(image)).save(buf, format="PNG")
-    atomic_write_bytes(path, buf.getvalue())
+    write_bytes(path, buf.getvalue())
 
 
 def write_recording(path: str | os.PathLike, sim: Simulation,
@@ -91,4 +86,4 @@ def write_recording(path: str | os.PathLike, sim: Simulation,
     keep = keep[::stride]
     html = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
                        RECORDING_SECONDS_PER_PERIOD / sim.rigid_period)
-    atomic_write_bytes(path, html.encode("utf-8"))
+    write_bytes(path, html.encode("utf-8"))

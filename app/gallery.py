@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fibersim.classify import CLASS_NAMES, classify_window
+from fibersim.atomic import write_bytes
+from fibersim.classify import classify_window, describe
 from fibersim.integrators import SimulationError
 
-from .export import atomic_write_bytes
 from .presets import GALLERY_PERIODS, GALLERY_PRESETS, PRESETS
 from .recording import record_html
 from .sim import FRAMES_PER_PERIOD as FRAMES_PER_PAGE_PERIOD_SOURCE
@@ -60,7 +60,7 @@ def record_preset(name: str, periods: float = 3.0) -> tuple[str, dict[str, float
 def index_page(entries: list[tuple[str, str, str | None]]) -> str:
     """The gallery's index: (file, preset name, classifier label of the last period)."""
     items = "".join(f'<li><a href="{html.escape(f)}">{html.escape(n)}</a>: the classifier '
-                    f"calls the last period <b>{html.escape(_class_text(label))}</b></li>"
+                    f"calls the last period <b>{html.escape(describe(label))}</b></li>"
                     for f, n, label in entries)
     return ("<!doctype html><meta charset='utf-8'><title>fibersim gallery</title>"
             "<h1>Classes of motion of a flexible fiber in shear flow</h1>"
@@ -72,9 +72,6 @@ def index_page(entries: list[tuple[str, str, str | None]]) -> str:
             "from a straight start).</p>"
             f"<ul>{items}</ul>")
 
-
-def _class_text(label: str | None) -> str:
-    return "undecided" if label is None else f"{label} ({CLASS_NAMES[label]})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -92,12 +89,12 @@ def main(argv: list[str] | None = None) -> int:
         periods = args.periods if args.periods is not None else GALLERY_PERIODS.get(stem, 3.0)
         page, info = record_preset(name, periods)
         path = args.out / f"{stem}.html"
-        atomic_write_bytes(path, page.encode("utf-8"))
+        write_bytes(path, page.encode("utf-8"))
         entries.append((path.name, name, info["label"]))
         print(f"{path}: {int(info['frames'])} frames, {len(page) / 1e6:.2f} MB, "
-              f"class {_class_text(info['label'])}, {time.perf_counter() - start:.1f} s",
+              f"class {describe(info['label'])}, {time.perf_counter() - start:.1f} s",
               flush=True)
-    atomic_write_bytes(args.out / "index.html", index_page(entries).encode("utf-8"))
+    write_bytes(args.out / "index.html", index_page(entries).encode("utf-8"))
     return 0
 
 

@@ -18,7 +18,6 @@ into them after every advance.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import math
 import queue
 import threading
@@ -31,6 +30,7 @@ import numpy as np
 
 from fibersim import flows, jeffery
 from fibersim.analysis import Crossing, OrbitSummary, summarize_orbit
+from fibersim.classify import describe as describe_label
 from fibersim.elastic import bend_angles
 from fibersim.initial import rigid_equivalent_aspect_ratio
 from fibersim.integrators import SimulationError
@@ -68,19 +68,6 @@ def display_method(settings: AppSettings) -> tuple[str, float, float]:
     """
     del settings  # the choice does not depend on the parameters yet
     return "seulex3", DISPLAY_RTOL, DISPLAY_ATOL
-
-
-def _limit_step(stepper: Stepper) -> None:
-    """Cap the adaptive step at ``DISPLAY_DT_MAX`` (see there for why)."""
-    integ = stepper.integrator
-    integ.dt_max = DISPLAY_DT_MAX
-    if getattr(integ, "_h", None) is not None and integ._h > DISPLAY_DT_MAX:
-        integ._h = DISPLAY_DT_MAX
-
-
-def classifier_available() -> bool:
-    """Whether issue 6's ``fibersim.classify`` module exists."""
-    return importlib.util.find_spec("fibersim.classify") is not None
 
 
 @dataclass(frozen=True)
@@ -243,15 +230,14 @@ class Simulation:
             st.y = y
         method, _, _ = display_method(new)
         st.replace_model(model, method=method, dt=st.integrator.current_dt)
-        _limit_step(st)
         self.version += 1
 
     def _restart(self, settings: AppSettings) -> None:
         config = settings.run_config()
         method, rtol, atol = display_method(settings)
         model = FiberModel(config.model)
-        stepper = Stepper(model, method, config.initial_state(), rtol=rtol, atol=atol)
-        _limit_step(stepper)
+        stepper = Stepper(model, method, config.initial_state(), rtol=rtol, atol=atol,
+                          dt_max=DISPLAY_DT_MAX)
         with self.lock:
             self.settings = settings
             self.config = config
@@ -382,8 +368,6 @@ class Simulation:
 
     def class_label(self, crossing_total: int | None = None) -> str:
         """The class of motion from ``fibersim.classify``, recomputed once per period."""
-        if not classifier_available():
-            return "classifier not available yet"
         total = self.crossing_count if crossing_total is None else crossing_total
         if total < 2:
             return "(after the first period)"
@@ -392,10 +376,7 @@ class Simulation:
             try:  # the window and the classifier: show any failure in the label, never crash
                 window = self.positions_window()
                 classify = importlib.import_module("fibersim.classify")
-                label = classify.classify_window(window).label
-                name = getattr(classify, "CLASS_NAMES", {}).get(label)
-                self._class_label = ("undecided" if label is None else
-                                     f"{label} ({name})" if name else str(label))
+                self._class_label = describe_label(classify.classify_window(window).label)
             except Exception as exc:  # the classifier is another module: show, never crash
                 self._class_label = f"classifier error: {exc}"
         return self._class_label
@@ -423,10 +404,6 @@ class Simulation:
             return (self.settings, list(self.history), list(self.crossings),
                     list(self.changes), dict(self.stepper.stats.as_dict()))
 
-    def result(self) -> SimulationResult:
-        """The saved frames as a ``SimulationResult`` (for the H5MD writer)."""
-        settings, frames, crossings, _, counters = self.snapshot_history()
-        return build_result(settings, frames, crossings, counters, self.stepper.method)
 
 
 def build_result(settings: AppSettings, frames: list[tuple[float, float, int, np.ndarray]],

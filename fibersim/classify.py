@@ -27,6 +27,13 @@ CLASS_NAMES = {"rigid": "rigid rotation", "1": "flexible spin", "2": "flexible s
                "3C2": "S-loop turn"}
 """Each label's name in the paper (Arlov, Forgacs & Mason's classes, Sec. III C 3)."""
 
+
+def describe(label: str | None) -> str:
+    """A label for people: ``"3A (springy rotation)"``, ``"undecided"`` for None."""
+    if label is None:
+        return "undecided"
+    return f"{label} ({CLASS_NAMES[label]})" if label in CLASS_NAMES else str(label)
+
 # --- thresholds (justified in docs/CLASSIFY.md) -------------------------------------------
 #: a frame is "bent" when its largest joint turning angle exceeds this [rad] (2 degrees)
 BENT_JOINT_ANGLE = math.radians(2.0)

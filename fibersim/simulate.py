@@ -326,12 +326,14 @@ class Stepper:
     y0 : array
         Initial state.
     dt, rtol, atol : integrator settings (``dt``: fixed step or first trial step).
+    dt_max : float
+        Largest step of an adaptive method (kept across ``replace_model``).
     """
 
     def __init__(self, model: FiberModel, method: str, y0: np.ndarray, dt: float | None = None,
-                 rtol: float = 1e-5, atol: float = 1e-7) -> None:
+                 rtol: float = 1e-5, atol: float = 1e-7, dt_max: float = math.inf) -> None:
         self.method = method
-        self.dt, self.rtol, self.atol = dt, rtol, atol
+        self.dt, self.rtol, self.atol, self.dt_max = dt, rtol, atol, dt_max
         self.y = np.array(y0, dtype=float)
         self.t = 0.0
         self.strain = 0.0
@@ -346,7 +348,7 @@ class Stepper:
         # bead centre crossing it (clearance below -a) is a failure.
         self._wall_floor = 0.0 if model.params.wall.hydrodynamics_on else -0.5
         self.integrator = make_integrator(self.method, model, dt=self.dt, rtol=self.rtol,
-                                          atol=self.atol)
+                                          atol=self.atol, dt_max=self.dt_max)
 
     def replace_model(self, model: FiberModel, method: str | None = None,
                       dt: float | None = None) -> None:
@@ -359,8 +361,7 @@ class Stepper:
         if dt is not None:
             self.dt = dt
         self._install(model)
-        for key, value in old.as_dict().items():
-            setattr(self.integrator.stats, key, value)
+        self.integrator.stats = old  # the counters run on across the change
 
     @property
     def stats(self):

@@ -28,12 +28,12 @@ import numpy as np
 import pytest
 import viser
 
-from app import export
 from app.panels import bend_colors, projection_svg
 from app.presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
 from app.server import FiberApp, c0_to_slider, parse_args, round_sig, slider_to_c0
 from app.sim import DISPLAY_DT_MAX, Simulation, display_method
 from fibersim import flows, jeffery
+from fibersim.atomic import write_bytes
 from fibersim.h5md import read_trajectory
 from fibersim.initial import rigid_equivalent_aspect_ratio
 from fibersim.integrators import SimulationError
@@ -472,7 +472,7 @@ def test_interrupted_export_leaves_no_file(tmp_path, monkeypatch) -> None:
 
     monkeypatch.setattr(os, "replace", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        export.atomic_write_bytes(target, b"x" * 1000)
+        write_bytes(target, b"x" * 1000)  # the writer every export uses
     assert not target.exists() and not list(tmp_path.iterdir())
 
 
