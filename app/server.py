@@ -111,7 +111,6 @@ class FiberApp:
         self._exports_cv = threading.Condition()
         self.frames_sent = 0
         self.nonfinite_blocked = 0
-        self.last_report = None
         self._window: deque[tuple[float, float, float, bool]] = deque(maxlen=RTF_WINDOW)
         self.real_time_factor = 0.0
         self.keeping_up = True
@@ -124,7 +123,6 @@ class FiberApp:
         self._shown_crossings = -1
         self._shown_status: tuple = ()
         self._frame_counter = 0
-        self.last_projection_html = ""
         self.show_projections = True
         self._remove_stale_temporaries()
         server.scene.configure_environment_map(None)  # the default map stalls software GL
@@ -352,7 +350,6 @@ class FiberApp:
         sim = self.sim
         sim.drain()
         report = sim.advance(wall_dt, max_wall)
-        self.last_report = report
         if sim.playing and sim.error is None and report.requested > 0:
             self._window.append((wall_dt, report.requested, report.achieved, report.reached))
         elif not sim.playing:
@@ -395,16 +392,13 @@ class FiberApp:
                 colors = self.scene.update_fiber(frame.positions, frame.r_cm, frame.bead_bend)
                 self.scene.update_wall(sim.settings, frame.r_cm)
                 self.scene.update_flow(sim.settings, frame.r_cm)
-                c_show = sim.settings.orbit_constant
-                readouts = sim.readouts()
-                if math.isfinite(readouts.apparent_orbit_constant) or math.isinf(
-                        readouts.apparent_orbit_constant):
-                    c_show = readouts.apparent_orbit_constant
+                c_show = sim.apparent_orbit_constant()  # NaN before the first crossing
+                if math.isnan(c_show):
+                    c_show = sim.settings.orbit_constant
                 self.scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
                 if self.show_projections:
-                    self.last_projection_html = projection_svg(
+                    self.projections.content = projection_svg(
                         frame.positions, colors, self.scene.half_length + 1.0)
-                    self.projections.content = self.last_projection_html
             self._shown_version = sim.version
             self.frames_sent += 1
         status = (sim.error, sim.notice, sim.playing, self.keeping_up)

@@ -355,9 +355,7 @@ class Simulation:
         strains = np.array([c.strain for c in crossings])
         periods = strains[2:] - strains[:-2] if strains.size >= 3 else np.zeros(0)
         index = (first_index + np.arange(len(crossings))) / 2.0 + 0.5
-        apparent = (math.tan(lam[-1]) / self.rigid_ratio if lam.size and
-                    abs(lam[-1] - 0.5 * math.pi) > 1e-9 else
-                    (math.inf if lam.size else math.nan))
+        apparent = self._apparent(lam[-1] if lam.size else None)
         return Readouts(
             time=st.t, strain=st.strain, periods_completed=total // 2,
             last_period=float(periods[-1]) if periods.size else math.nan,
@@ -365,6 +363,20 @@ class Simulation:
             period_index=index, periods=periods, class_label=self.class_label(total),
             method=st.method, dt=st.integrator.current_dt, steps=st.stats.steps,
             rigid_period=self.rigid_period, equivalent_aspect_ratio=self.rigid_ratio)
+
+    def apparent_orbit_constant(self) -> float:
+        """``tan(lambda_xz) / a_re`` of the last XZ crossing (NaN before the first); cheap
+        enough for every display frame, unlike ``readouts``."""
+        with self.lock:
+            last = self.crossings[-1].rock_angle if self.crossings else None
+        return self._apparent(last)
+
+    def _apparent(self, rock_angle: float | None) -> float:
+        if rock_angle is None:
+            return math.nan
+        if abs(rock_angle - 0.5 * math.pi) <= 1e-9:
+            return math.inf
+        return math.tan(rock_angle) / self.rigid_ratio
 
     def class_label(self, crossing_total: int | None = None) -> str:
         """The class of motion from ``fibersim.classify``, recomputed once per period."""
