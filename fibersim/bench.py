@@ -304,7 +304,7 @@ def _time_call(func, min_time: float = 0.2) -> float:
 
 
 def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
-    from . import initial, jeffery
+    from . import initial
     from .integrators import make_integrator
     from .model import FiberModel
     from .params import FiberParams, ModelParams
@@ -322,7 +322,7 @@ def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
         rhs_fast = _time_call(lambda: model.rhs(0.0, y))  # noqa: B023
         rhs_numpy = _time_call(lambda: ref_model.rhs_numpy(y))  # noqa: B023
         step = _time_call(lambda: integ.fixed_step(0.0, y, 0.1))  # noqa: B023
-        period_time = jeffery.period(initial.rigid_equivalent_aspect_ratio(fiber))
+        period_time = initial.rigid_period(fiber)
         fraction = 0.25 if beads > 50 else 1.0
         cfg = RunConfig(model=ModelParams(fiber=fiber), periods=fraction, method="seulex3",
                         rtol=1e-4, atol=1e-6, save_every=1e9)

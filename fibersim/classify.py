@@ -631,10 +631,9 @@ def drift(rock_angles_rad: Any, crossing_strains: Any = None,
 
 def rigid_period_of(fiber: Any) -> float:
     """Jeffery period of the rigid version of ``fiber`` [strain units] (closed-form a_re)."""
-    from . import jeffery
-    from .initial import rigid_equivalent_aspect_ratio
+    from .initial import rigid_period
 
-    return float(jeffery.period(rigid_equivalent_aspect_ratio(fiber)))
+    return rigid_period(fiber)
 
 
 def drift_of_run(result: Any, threshold_deg_per_period: float = DRIFT_THRESHOLD_DEG) -> Drift:

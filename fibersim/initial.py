@@ -28,6 +28,13 @@ def rigid_equivalent_aspect_ratio(fiber: FiberParams) -> float:
     return math.sqrt(1.0 + spacing**2 * (n * n - 1) / 2.0)
 
 
+def rigid_period(fiber: FiberParams) -> float:
+    """Jeffery period of the rigid chain, ``2 pi (a_re + 1/a_re)`` [strain units]."""
+    from .jeffery import period
+
+    return float(period(rigid_equivalent_aspect_ratio(fiber)))
+
+
 def direction_from_angles(theta: float, phi: float) -> np.ndarray:
     """``p = (sin theta sin phi, sin theta cos phi, cos theta)`` (paper's angles, radians)."""
     return np.array([math.sin(theta) * math.sin(phi), math.sin(theta) * math.cos(phi),

@@ -30,12 +30,12 @@ from typing import Any
 import numpy as np
 
 from . import initial, jeffery
+from .analysis import end_to_end
 from .reproduce_core import (
     DEFAULT_RTOL,
     WALL_RTOL,
     WallRun,
     contact_distance,
-    end_to_end_vectors,
     jeffery_rotation_rate,
     last_period_window,
     measured_orbit_constant,
@@ -289,7 +289,7 @@ def fig6(out_dir: str, quick: bool = False) -> dict[str, Any]:
         c_meas = measured_orbit_constant(res, a_re)
         t0, t1 = last_period_window(res)
         use = (res.times >= t0) & (res.times <= t1)
-        p = end_to_end_vectors(res.positions)[use]
+        p = end_to_end(res.positions)[use]
         p = p * np.sign(p[:, 2:3] + 1e-300)  # the axis p ~ -p: upper hemisphere
         theta = np.arccos(np.clip(p[:, 2], -1, 1))
         phi = np.arctan2(p[:, 0], p[:, 1])
@@ -430,7 +430,7 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
     out_dir = _check_out(out_dir)
     runs = _fig7_runs(quick)
     fiber = _wall_fiber()
-    unbounded = jeffery.period(initial.rigid_equivalent_aspect_ratio(fiber))
+    unbounded = initial.rigid_period(fiber)
     plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(10, 6), gridspec_kw={"height_ratios": [1.3, 1]})
     numbers, rows = {}, []

@@ -23,8 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from . import atomic, initial, jeffery
-from .analysis import summarize_orbit
+from . import atomic, initial
+from .analysis import end_to_end, summarize_orbit
+from .atomic import write_text
 from .geometry import quat_conjugate, quat_multiply
 from .integrators import StepFailure
 from .model import FiberModel
@@ -51,11 +52,6 @@ in period at ~2 s per period."""
 
 
 # Output ---------------------------------------------------------------------
-def write_text(path: str, text: str) -> None:
-    """Atomically write a text file."""
-    atomic.write_text(path, text)
-
-
 def write_csv(path: str, header: list[str], rows: list[list[Any]]) -> None:
     """Atomically write a CSV table (floats with 10 significant digits)."""
     buf = io.StringIO()
@@ -124,7 +120,7 @@ def unbounded_run(fiber: FiberParams, flow: str, orbit_constant: float, periods:
     ``RuntimeError`` with the core's message if the run is not ``ok``.
     """
     model = ModelParams(fiber=fiber, flow=FlowParams(kind=flow, channel_height=channel_height))
-    period_time = jeffery.period(initial.rigid_equivalent_aspect_ratio(fiber))
+    period_time = initial.rigid_period(fiber)
     config = RunConfig(model=model, orbit_constant=orbit_constant, periods=periods,
                        method="seulex3", rtol=rtol, atol=rtol * 1e-2,
                        save_every=period_time / frames_per_period)
@@ -140,12 +136,6 @@ def measured_period(result: SimulationResult) -> float:
     if periods.size < 2:
         raise RuntimeError("need at least two full periods (run >= 2.1 periods)")
     return float(np.mean(periods[1:]))
-
-
-def end_to_end_vectors(positions: np.ndarray) -> np.ndarray:
-    """Unit end-to-end vectors (T, 3) of frames (T, N, 3)."""
-    d = positions[:, -1] - positions[:, 0]
-    return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
 def last_period_window(result: SimulationResult) -> tuple[float, float]:
@@ -187,7 +177,7 @@ def measured_spin_count(result: SimulationResult) -> float:
     """
     t0, t1 = last_period_window(result)
     w = middle_bead_angular_velocities(result)
-    p = end_to_end_vectors(result.positions)
+    p = end_to_end(result.positions)
     rate = np.sum(w * p, axis=1)
     t = result.times
     cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
@@ -215,7 +205,7 @@ def measured_rock_angles(result: SimulationResult) -> tuple[float, float]:
     """
     t0, t1 = last_period_window(result)
     lam_xz = float(np.mean(result.orbit.rock_angles[-2:]))
-    p = end_to_end_vectors(result.positions)
+    p = end_to_end(result.positions)
     use = (result.times >= t0) & (result.times <= t1)
     yz = np.arctan2(np.abs(p[use, 1]), np.abs(p[use, 2]))
     return lam_xz, _refined_max(yz)
@@ -224,7 +214,7 @@ def measured_rock_angles(result: SimulationResult) -> tuple[float, float]:
 def measured_orbit_constant(result: SimulationResult, aspect_ratio: float) -> float:
     """Mean over the last period of Eq. 2, ``tan theta (cos^2 phi + r^-2 sin^2 phi)^(1/2)``."""
     t0, t1 = last_period_window(result)
-    p = end_to_end_vectors(result.positions)
+    p = end_to_end(result.positions)
     use = (result.times >= t0) & (result.times <= t1)
     pz = np.abs(p[use, 2])
     if np.all(pz < 1e-9):

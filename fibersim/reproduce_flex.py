@@ -27,9 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from . import initial, jeffery, sweep
+from . import initial, sweep
+from .analysis import end_to_end
 from .classify import classify_window
 from .params import FiberParams
+from .plot import DRIFT_STYLE
 from .reproduce_core import check_out_dir as _check_out
 from .reproduce_core import format_orbit as _fmt_c
 from .reproduce_core import markdown_table as _md_table
@@ -58,7 +60,7 @@ LATE_PERIODS = 5
 """Table III: the class is also taken as the most frequent label of the last 5 periods."""
 
 UP, DOWN, FLAT = "larger", "smaller", "none"
-PAPER_SYMBOL = {UP: "\u2191", DOWN: "\u2193", FLAT: "\u00d7"}
+PAPER_SYMBOL = {d: DRIFT_STYLE[d][1] for d in (UP, DOWN, FLAT)}
 PAPER_DRIFT_MATCHES = {UP: {"larger"}, DOWN: {"smaller"}, FLAT: {"none", "intermediate"}}
 """The paper's three Table II symbols and the ``drift`` values each one covers: its
 cross means "settled in an intermediate orbit, or no drift occurred (C = inf)"."""
@@ -192,7 +194,7 @@ def _fiber() -> FiberParams:
 
 def rigid_period_time() -> float:
     """Jeffery period of the standard chain's rigid equivalent aspect ratio [strain]."""
-    return jeffery.period(initial.rigid_equivalent_aspect_ratio(_fiber()))
+    return initial.rigid_period(_fiber())
 
 
 def _spec(name: str, reading: Reading, axes: dict[str, list[Any]], duration: dict[str, float],
@@ -321,8 +323,7 @@ def agreement(cells: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _drift_label(direction: str) -> str:
-    return {"larger": "\u2191", "smaller": "\u2193", "none": "\u00d7",
-            "intermediate": "\u2194"}[direction]
+    return DRIFT_STYLE[direction][1]
 
 
 def table2(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
@@ -376,8 +377,6 @@ def table2(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
 def _grid_png(path: str, cells: list[dict[str, Any]], flows: list[str], orbits: list[float],
               kbs: list[float]) -> None:
     plt = _plt()
-    colours = {"larger": "#d7301f", "smaller": "#2171b5", "none": "#bdbdbd",
-               "intermediate": "#fdae61"}
     fig, axes = plt.subplots(1, len(flows), figsize=(4.2 * len(flows), 0.55 * len(orbits) + 1.4),
                              squeeze=False)
     by = {(c["flow"], c["orbit_constant"], c["bending_stiffness"]): c for c in cells}
@@ -385,7 +384,7 @@ def _grid_png(path: str, cells: list[dict[str, Any]], flows: list[str], orbits: 
         for i, c0 in enumerate(orbits):
             for j, kb in enumerate(kbs):
                 c = by[flow, c0, kb]
-                ax.add_patch(plt.Rectangle((j, i), 1, 1, color=colours[c["drift"]]))
+                ax.add_patch(plt.Rectangle((j, i), 1, 1, color=DRIFT_STYLE[c["drift"]][0]))
                 paper = PAPER_SYMBOL[c["paper"]] if c["paper"] else "?"
                 edge = "none" if c["agrees"] is None else ("#1a9850" if c["agrees"] else "k")
                 ax.text(j + 0.5, i + 0.5, f"{_drift_label(c['drift'])} ({paper})",
@@ -407,14 +406,14 @@ def _grid_png(path: str, cells: list[dict[str, Any]], flows: list[str], orbits: 
 # ---------------------------------------------------------------------------------------
 # Table III and Figs. 13-17: classes of configurational dynamics
 # ---------------------------------------------------------------------------------------
-def _trajectory(rec: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(times, positions (T, N, 3), XZ crossing times) of a stored run."""
+def _trajectory(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(times, positions (T, N, 3), XZ crossing times) of a stored run (one file read)."""
     from .h5md import read_trajectory
 
-    traj = read_trajectory(rec["trajectory_path"])
+    traj = read_trajectory(path)
     return (np.asarray(traj["position"]["time"], float),
             np.asarray(traj["position"]["value"], float),
-            np.asarray(rec["summary"]["crossing_times"], float))
+            np.asarray(traj["summary"]["crossing_times"], float))
 
 
 def period_labels(times: np.ndarray, positions: np.ndarray, crossings: np.ndarray,
@@ -449,7 +448,7 @@ def table3_cells(out_dir: str, reading: Reading = DEFAULT_READING, quick: bool =
     records = _run_grid(out_dir, table3_spec(reading, quick))
     cells = []
     for (c0, kb, _flow), rec in records.items():
-        times, pos, crossings = _trajectory(rec)
+        times, pos, crossings = _trajectory(rec["trajectory_path"])
         # classes come from the stored trajectory with the current classifier (the summary's
         # `classification` was computed by the classifier of the run's day)
         labels = period_labels(times, pos, crossings)
@@ -657,7 +656,7 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
 def _last_half_period(path: str, what: str, count: int = 11
                       ) -> tuple[np.ndarray, Any]:
     """``count`` frames of a stored run's last half period and the last full period's class."""
-    times, pos, crossings = _trajectory({"trajectory_path": path, "summary": _summary_of(path)})
+    times, pos, crossings = _trajectory(path)
     if len(crossings) < 3:
         raise RuntimeError(f"{what}: fewer than three XZ crossings; run longer")
     call = classify_window(pos[(times >= crossings[-3]) & (times <= crossings[-1])])
@@ -693,12 +692,6 @@ def _class_gallery(path: str, table: dict[tuple[float, float], dict[str, Any]]
     return shown
 
 
-def _summary_of(path: str) -> dict[str, Any]:
-    from .h5md import read_trajectory
-
-    return read_trajectory(path)["summary"]
-
-
 # ---------------------------------------------------------------------------------------
 # Figs. 10-12: trajectories, rock angle and period against time
 # ---------------------------------------------------------------------------------------
@@ -724,9 +717,8 @@ def fig10(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     fig = plt.figure(figsize=(9, 4.5))  # after the runs: a failed run leaves no open figure
     rows = []
     for i, ((c0, kb), rec) in enumerate(zip(FIG10_CASES, records)):
-        times, pos, _ = _trajectory(rec)
-        p = pos[:, -1] - pos[:, 0]
-        p /= np.linalg.norm(p, axis=1, keepdims=True)
+        times, pos, _ = _trajectory(rec["trajectory_path"])
+        p = end_to_end(pos)
         p *= np.sign(p[:, 2:3] + 1e-300)  # sign-free axis: the upper hemisphere (Z >= 0)
         ax = fig.add_subplot(1, 2, i + 1, projection="3d")
         u, v = np.mgrid[0:2 * np.pi:25j, 0:np.pi / 2:10j]

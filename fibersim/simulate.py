@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from . import flows, initial, jeffery
+from . import flows, initial
 from .analysis import OrbitObserver, OrbitSummary, summarize_orbit
 from .geometry import joint_gaps
 from .integrators import SimulationError, StepFailure, get_integrator, make_integrator
@@ -171,7 +171,7 @@ class RunConfig:
         if rate == 0:
             raise ValueError("the local shear rate at the start height is zero; give time "
                              "instead of periods or move the fiber (wall_distance)")
-        return jeffery.period(initial.rigid_equivalent_aspect_ratio(self.model.fiber)) / rate
+        return initial.rigid_period(self.model.fiber) / rate
 
     def duration(self) -> float:
         return self.time if self.time is not None else self.periods * self.rigid_period_time()
@@ -226,7 +226,7 @@ class SimulationResult:
             "beads": fib.beads,
             "aspect_ratio": fib.aspect_ratio,
             "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
-            "rigid_period": jeffery.period(initial.rigid_equivalent_aspect_ratio(fib)),
+            "rigid_period": initial.rigid_period(fib),
             "periods": [float(p) for p in orbit.periods],
             "period_mean": finite_or_none(orbit.period_mean),
             "equivalent_aspect_ratio": finite_or_none(orbit.equivalent_aspect_ratio),
