@@ -225,19 +225,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-EXTRA_COMMAND_MODULES = ("bench", "reproduce", "sweep", "plot")
+EXTRA_COMMAND_MODULES = ("bench", "reproduce", "sweep", "plot", "export")
 
 
 def _extra_commands():
-    """``add_parser`` of each sub-command module present (each registers its own command)."""
+    """``add_parser`` of each sub-command module (each registers its own command)."""
     import importlib
-    import importlib.util
 
-    found = []
-    for name in EXTRA_COMMAND_MODULES:
-        if importlib.util.find_spec(f"fibersim.{name}") is not None:
-            found.append(importlib.import_module(f"fibersim.{name}").add_parser)
-    return found
+    return [importlib.import_module(f"fibersim.{name}").add_parser
+            for name in EXTRA_COMMAND_MODULES]
 
 
 def main(argv: list[str] | None = None) -> int:

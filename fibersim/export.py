@@ -169,7 +169,6 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-_every = positive_int  # argparse type shared with the main command line
 
 
 def add_parser(subparsers) -> None:
@@ -180,7 +179,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("file", help="H5MD trajectory (.h5)")
     p.add_argument("--format", choices=FORMATS, required=True, help="xyz or csv")
     p.add_argument("--out", default=None, help="output file (FILE with the format's suffix)")
-    p.add_argument("--every", type=_every, default=1, help="keep every K-th frame (1)")
+    p.add_argument("--every", type=positive_int, default=1, help="keep every K-th frame (1)")
     p.add_argument("--element", default="C", help="XYZ species name of a bead (C)")
     p.add_argument("--group", default=None, help="particle group (the first: fiber)")
     p.set_defaults(func=cmd_export)

@@ -27,6 +27,7 @@ import argparse
 import csv
 import difflib
 import hashlib
+import itertools
 import json
 import math
 import multiprocessing
@@ -42,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__, atomic
+from .classify import DRIFT_THRESHOLD_DEG
 from .cli import positive_int
 
 # --------------------------------------------------------------------------------------------
@@ -109,12 +111,9 @@ SPEC_KEYS = frozenset({"name", "description", "record", "periods", "time", "fixe
                        "integrator", "drift_threshold_deg"})
 RANGE_KEYS = frozenset({"start", "stop", "num", "log"})
 
-DRIFT_THRESHOLD_DEG = 0.05
-"""Default threshold (degrees of rock angle per period) of ``drift_provisional``.
-
-The paper calls a change of less than 0.28 degrees in 10 periods of its stiffest
-fiber (k_b = 2500, C0 = 0.1) no drift (round-off): 0.028 degrees per period. The
-threshold sits just above that, so a rigid-like fiber reads "none"."""
+# DRIFT_THRESHOLD_DEG (0.05 deg/period, imported from fibersim.classify) is the default
+# threshold of ``drift_provisional`` too: the paper calls a change of less than 0.28 deg in
+# 10 periods of its stiffest fiber no drift (round-off), and the threshold sits just above.
 
 FINISHED_STATUSES = frozenset({"ok", "unstable", "failed", "invalid"})
 """Statuses whose per-run file counts as finished: a rerun skips them. ``error``
@@ -359,7 +358,7 @@ def expand(spec: dict[str, Any] | str | os.PathLike) -> list[dict[str, Any]]:
     grids = [spec["axes"][n] for n in names]
     runs: list[dict[str, Any]] = []
     seen: set[str] = set()
-    for point in _product(grids):
+    for point in itertools.product(*grids):
         params = dict(SWEEP_DEFAULTS)
         params.update(spec["fixed"])
         params.update(zip(names, point))
@@ -369,12 +368,6 @@ def expand(spec: dict[str, Any] | str | os.PathLike) -> list[dict[str, Any]]:
         seen.add(rid)
         runs.append({"run_id": rid, "index": len(runs), "params": params})
     return runs
-
-
-def _product(grids: list[list[Any]]) -> Iterator[tuple[Any, ...]]:
-    import itertools
-
-    return itertools.product(*grids)
 
 
 # --------------------------------------------------------------------------------------------
@@ -502,12 +495,8 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
 # Storage and the table
 # --------------------------------------------------------------------------------------------
 
-def _write_bytes_atomic(path: Path, data: bytes) -> None:
-    atomic.write_bytes(path, data)
-
-
 def _write_json_atomic(path: Path, obj: Any) -> None:
-    _write_bytes_atomic(path, (json.dumps(obj, indent=1, sort_keys=True) + "\n").encode())
+    atomic.write_bytes(path, (json.dumps(obj, indent=1, sort_keys=True) + "\n").encode())
 
 
 def store_record(out_dir: Path, rec: dict[str, Any]) -> None:
@@ -516,7 +505,7 @@ def store_record(out_dir: Path, rec: dict[str, Any]) -> None:
     data = rec.pop("trajectory_bytes", None)
     if data is not None:
         rel = f"trajectories/{rec['run_id']}.h5"
-        _write_bytes_atomic(out_dir / rel, data)
+        atomic.write_bytes(out_dir / rel, data)
         rec["trajectory"] = rel
     rec["finished_at"] = time.time()
     _write_json_atomic(out_dir / "runs" / f"{rec['run_id']}.json", rec)
@@ -909,7 +898,6 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
 # Command line
 # --------------------------------------------------------------------------------------------
 
-_positive_int = positive_int  # argparse type shared with the main command line
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -954,7 +942,7 @@ def add_parser(subparsers) -> None:
                        help="run on an existing Dask cluster (needs fibersim[dask])")
     where.add_argument("--local-cluster", action="store_true",
                        help="run on a Dask LocalCluster on this machine (testing)")
-    p.add_argument("--workers", type=_positive_int, default=None,
+    p.add_argument("--workers", type=positive_int, default=None,
                    help="local processes or LocalCluster workers (all cores); 1: serial")
     p.add_argument("--out", default=None, help="sweep folder (SPEC-STEM-sweep)")
     p.add_argument("--plot", action="store_true", help="draw the charts into OUT/plots")
@@ -966,10 +954,6 @@ def add_parser(subparsers) -> None:
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (when stderr is a terminal)")
     p.set_defaults(func=cmd_sweep)
-
-    from . import export
-
-    export.add_parser(subparsers)
 
 
 __all__ = ["PARAMETERS", "Spec", "add_parser", "assemble_table", "build_config", "drift_columns",
