@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
+from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams, default_channel_height
 from fibersim.simulate import RunConfig
 
 SPEEDS: dict[str, float] = {"x1/8": 0.125, "x1/4": 0.25, "x1/2": 0.5, "x1": 1.0, "x2": 2.0,
@@ -26,10 +26,6 @@ The standard fiber (N = 15) has a rigid Jeffery period of about 80 strain units,
 x1 shows one period in about 10 s and x8 in about 1.25 s."""
 
 FLOW_KINDS = ("shear", "parabolic")
-CHANNEL_HEIGHT_FREE = 25.0
-"""``H`` without a wall (paper's unbounded flexible runs; sets the parabola's curvature)."""
-CHANNEL_HEIGHT_WALL = 50.0
-"""``H`` with the wall on (paper's wall runs)."""
 
 RESTART_FIELDS = ("beads", "orbit_constant", "wall", "wall_distance")
 """Changing any of these restarts the fiber from its initial condition."""
@@ -93,7 +89,7 @@ class AppSettings:
         self.run_config()
 
     def channel_height(self) -> float:
-        return CHANNEL_HEIGHT_WALL if self.wall else CHANNEL_HEIGHT_FREE
+        return default_channel_height(self.wall)
 
     def model_params(self) -> ModelParams:
         fiber = FiberParams(beads=self.beads, bending_stiffness=self.bending_stiffness,

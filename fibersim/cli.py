@@ -71,11 +71,11 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
 
 
 def _model_params(args: argparse.Namespace):
-    from .params import FiberParams, FlowParams, ModelParams, WallParams
+    from .params import FiberParams, FlowParams, ModelParams, WallParams, default_channel_height
 
     height = args.channel_height
     if height is None:
-        height = 50.0 if args.wall else 25.0
+        height = default_channel_height(args.wall)
     fiber = FiberParams(beads=args.beads, kappa1=args.kappa[0], kappa2=args.kappa[1],
                         bending_stiffness=args.bending_stiffness, twist_ratio=args.twist_ratio,
                         repulsion_strength=args.repulsion_strength,

@@ -18,6 +18,17 @@ import numpy as np
 BEAD_RADIUS = 0.5
 """Bead radius ``a`` in units of the bead diameter."""
 
+CHANNEL_HEIGHT_FREE = 25.0
+"""``H`` without a wall: the paper's unbounded runs (it sets only the parabola's curvature)."""
+CHANNEL_HEIGHT_WALL = 50.0
+"""``H`` with the wall on: the paper's wall runs."""
+
+
+def default_channel_height(wall: bool) -> float:
+    """The paper's ``H`` for a run with or without the wall (command line, sweeps, app)."""
+    return CHANNEL_HEIGHT_WALL if wall else CHANNEL_HEIGHT_FREE
+
+
 FLOWS = ("shear", "parabolic", "none")
 TWIST_DEFINITIONS = ("projection", "swing-twist")
 C0_MAPPINGS = ("equivalent", "nominal")

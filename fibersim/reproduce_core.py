@@ -29,13 +29,20 @@ from .atomic import write_text
 from .geometry import quat_conjugate, quat_multiply
 from .integrators import StepFailure
 from .model import FiberModel
-from .params import BEAD_RADIUS, FiberParams, FlowParams, ModelParams, WallParams
+from .params import (
+    BEAD_RADIUS,
+    CHANNEL_HEIGHT_WALL,
+    FiberParams,
+    FlowParams,
+    ModelParams,
+    WallParams,
+)
 from .simulate import RunConfig, SimulationResult, Stepper, UnstableError, run
 
 STIFF_BENDING = 2500.0
 """``k_b*`` of the paper's rigid runs (end-to-end length changes < 0.2 %)."""
 
-WALL_CHANNEL_HEIGHT = 50.0
+WALL_CHANNEL_HEIGHT = CHANNEL_HEIGHT_WALL
 """``H`` of the paper's wall runs (bead diameters)."""
 
 DEFAULT_RTOL = 1e-5

@@ -380,7 +380,7 @@ def build_config(params: dict[str, Any]):
     Without ``channel_height``, a wall run gets H = 50 and an unbounded one H = 25
     (the paper's and the command line's defaults); ``atol`` defaults to ``rtol/100``.
     """
-    from .params import FiberParams, FlowParams, ModelParams, WallParams
+    from .params import FiberParams, FlowParams, ModelParams, WallParams, default_channel_height
     from .simulate import RunConfig
 
     parts: dict[str, dict[str, Any]] = {"fiber": {}, "flow": {}, "wall": {}, "run": {}}
@@ -388,7 +388,7 @@ def build_config(params: dict[str, Any]):
         section, field = PARAMETERS[canonical_name(name)]
         parts[section][field] = value
     if "channel_height" not in parts["flow"]:
-        parts["flow"]["channel_height"] = 50.0 if parts["wall"].get("enabled") else 25.0
+        parts["flow"]["channel_height"] = default_channel_height(bool(parts["wall"].get("enabled")))
     run_kw = parts["run"]
     if "atol" not in run_kw and isinstance(run_kw.get("rtol"), float):
         run_kw["atol"] = run_kw["rtol"] * 1e-2
