@@ -17,12 +17,13 @@ import math
 import numpy as np
 from numba import njit
 
+from .walls import CROSSOVER_R_PAR, CROSSOVER_T_PAR, CROSSOVER_T_PERP
+
 FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2}
 TWIST_CODES = {"projection": 0, "swing-twist": 1}
-PAIR_CUTOFF_DISTANCE = 4.0  # bead centres; surface gap 3, force < F0 * 1e-13
-CROSSOVER_T_PAR = 0.034382
-CROSSOVER_T_PERP = 0.941374
-CROSSOVER_R_PAR = 0.122728
+PAIR_CUTOFF_DISTANCE = 4.0
+"""Bead-bead repulsion is dropped beyond this centre distance (surface gap 3, force below
+F0 * 1e-13); the numpy model uses the same. Numba freezes module globals when compiling."""
 
 
 @njit(cache=True)

@@ -27,9 +27,6 @@ from .geometry import bead_positions, body_axes, joint_gaps, quat_multiply
 from .mobility import solve_bead_velocities
 from .params import BEAD_RADIUS, ModelParams
 
-PAIR_CUTOFF_GAP = 3.0
-"""Bead-bead repulsion is dropped beyond this surface gap (force < F0 * 1e-13)."""
-
 BACKENDS = ("numba", "numpy")
 FREE_TRANSLATION_RESISTANCE = 3.0
 FREE_ROTATION_RESISTANCE = 1.0
@@ -120,7 +117,7 @@ class FiberModel:
             pair_i, pair_j = self._pairs
             d = pos[pair_i] - pos[pair_j]
             dist = np.linalg.norm(d, axis=1)
-            near = dist < 1.0 + PAIR_CUTOFF_GAP
+            near = dist < kernels.PAIR_CUTOFF_DISTANCE
             if np.any(near):
                 dn, rn = d[near], dist[near]
                 f = (fib.repulsion_strength * np.exp(-10.0 * (rn - 1.0)) / rn)[:, None] * dn
