@@ -278,13 +278,12 @@ def window_features(positions: Any) -> dict[str, Any]:
                               if rms_all > 0 else 0.0)
     # flatness: smallest / middle principal extent of the bent frames' shapes
     centred = pos - pos.mean(axis=1, keepdims=True)
-    sv = np.linalg.svd(centred, compute_uv=False)
-    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
     flatness = float(np.median((sv[:, 2] / np.maximum(sv[:, 1], 1e-300))[weight_frames]))
     normal_z = float(np.median(np.abs(vt[:, 2, 2])[weight_frames]))
 
     # orbit: tilt of the end-to-end vector from Z (sign-free), its XY projection's angle
-    p = chord / chord_len[:, None]
+    p = p_dir
     tilt = np.arctan2(np.hypot(p[:, 0], p[:, 1]), np.abs(p[:, 2]))
     phi_xy = np.unwrap(2.0 * np.arctan2(p[:, 0], p[:, 1])) / 2.0  # axis, sign-free
     # rock angle at the frame closest to the XZ plane (|p_y| smallest)
