@@ -72,9 +72,13 @@ def write_screenshot(path: str | os.PathLike, client, height: int = 720,
     write_bytes(path, buf.getvalue())
 
 
-def write_recording(path: str | os.PathLike, sim: Simulation,
-                    periods: float = RECORDING_PERIODS) -> None:
-    """A standalone HTML page replaying the last ``periods`` rigid periods (no Python needed)."""
+def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
+                   stride: int | None = None) -> tuple[str, int]:
+    """A standalone HTML page replaying the last ``periods`` rigid periods (no Python
+    needed), and its number of frames.
+
+    ``stride`` keeps every k-th saved frame (default: at most ``RECORDING_MAX_FRAMES``).
+    """
     from .recording import record_html
 
     settings, frames, _, _, _ = sim.snapshot_history()
@@ -82,8 +86,13 @@ def write_recording(path: str | os.PathLike, sim: Simulation,
         raise ValueError("nothing to record yet: let the fiber run for a moment")
     t_end = frames[-1][0]
     keep = [f for f in frames if f[0] >= t_end - periods * sim.rigid_period]
-    stride = max(1, len(keep) // RECORDING_MAX_FRAMES)
-    keep = keep[::stride]
-    html = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
+    keep = keep[::stride or max(1, len(keep) // RECORDING_MAX_FRAMES)]
+    page = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
                        RECORDING_SECONDS_PER_PERIOD / sim.rigid_period)
-    write_bytes(path, html.encode("utf-8"))
+    return page, len(keep)
+
+
+def write_recording(path: str | os.PathLike, sim: Simulation,
+                    periods: float = RECORDING_PERIODS) -> None:
+    """``recording_html`` written atomically to ``path``."""
+    write_bytes(path, recording_html(sim, periods)[0].encode("utf-8"))

@@ -14,20 +14,18 @@ import html
 import time
 from pathlib import Path
 
-import numpy as np
-
 from fibersim.atomic import write_bytes
 from fibersim.classify import classify_window, describe
 from fibersim.integrators import SimulationError
 
+from .export import recording_html
 from .presets import GALLERY_PERIODS, GALLERY_PRESETS, PRESETS
-from .recording import record_html
-from .sim import FRAMES_PER_PERIOD as FRAMES_PER_PAGE_PERIOD_SOURCE
+from .sim import FRAMES_PER_PERIOD as SAVED_FRAMES_PER_PERIOD
 from .sim import Simulation
 
 FRAMES_PER_PERIOD = 34
+"""Frames per rigid period on a gallery page (a page stays under a megabyte)."""
 RECORDED_PERIODS = 2.0
-SECONDS_PER_PERIOD = 6.0
 
 
 def record_preset(name: str, periods: float = 3.0) -> tuple[str, dict[str, float]]:
@@ -46,14 +44,11 @@ def record_preset(name: str, periods: float = 3.0) -> tuple[str, dict[str, float
     period = sim.config.rigid_period_time()
     if not sim.advance_time(periods * period):
         raise SimulationError(f"preset {name!r}: {sim.error}")
-    _, frames, _, _, _ = sim.snapshot_history()
-    keep = [f for f in frames if f[0] >= frames[-1][0] - RECORDED_PERIODS * period]
-    keep = keep[::max(1, round(FRAMES_PER_PAGE_PERIOD_SOURCE / FRAMES_PER_PERIOD))]
-    page = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
-                       SECONDS_PER_PERIOD / period)
+    stride = max(1, round(SAVED_FRAMES_PER_PERIOD / FRAMES_PER_PERIOD))
+    page, frames = recording_html(sim, RECORDED_PERIODS, stride=stride)
     # what this model does in the recording: the classifier on its last rigid period
     call = classify_window(sim.positions_window(1.0))
-    return page, {"frames": float(len(keep)), "wall_time_s": time.perf_counter() - start,
+    return page, {"frames": float(frames), "wall_time_s": time.perf_counter() - start,
                   "label": call.label, "confidence": call.confidence}
 
 
