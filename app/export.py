@@ -16,9 +16,9 @@ import os
 
 import numpy as np
 
-from fibersim.atomic import write_bytes
-from fibersim.h5md import write_trajectory
-from fibersim.model import FiberModel
+from fibersim.io.atomic import write_bytes
+from fibersim.io.h5md import write_trajectory
+from fibersim.model.fiber import FiberModel
 
 from .sim import Simulation, build_result
 

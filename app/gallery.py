@@ -14,9 +14,9 @@ import html
 import time
 from pathlib import Path
 
-from fibersim.atomic import write_bytes
-from fibersim.classify import classify_window, describe
 from fibersim.integrators import SimulationError
+from fibersim.io.atomic import write_bytes
+from fibersim.science.classify import classify_window, describe
 
 from .export import recording_html
 from .presets import GALLERY_PERIODS, GALLERY_PRESETS, PRESETS

@@ -12,8 +12,14 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams, default_channel_height
-from fibersim.simulate import RunConfig
+from fibersim.params import (
+    FiberParams,
+    FlowParams,
+    ModelParams,
+    WallParams,
+    default_channel_height,
+)
+from fibersim.simulate.runner import RunConfig
 
 SPEEDS: dict[str, float] = {"x1/8": 0.125, "x1/4": 0.25, "x1/2": 0.5, "x1": 1.0, "x2": 2.0,
                             "x4": 4.0, "x8": 8.0}

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import viser
 
-from fibersim.elastic import bend_angles
-from fibersim.model import FiberModel
+from fibersim.model.elastic import bend_angles
+from fibersim.model.fiber import FiberModel
 
 from .presets import AppSettings
 from .scene import FiberScene

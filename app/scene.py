@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from fibersim import flows, jeffery
+from fibersim.model import flows, jeffery
 
 from .panels import bend_colors
 from .presets import AppSettings

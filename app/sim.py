@@ -28,14 +28,14 @@ from typing import Any
 
 import numpy as np
 
-from fibersim import flows, jeffery
-from fibersim.analysis import Crossing, OrbitSummary, summarize_orbit
-from fibersim.classify import describe as describe_label
-from fibersim.elastic import bend_angles
-from fibersim.initial import rigid_equivalent_aspect_ratio
 from fibersim.integrators import SimulationError
-from fibersim.model import FiberModel
-from fibersim.simulate import SimulationResult, Stepper, frame_arrays
+from fibersim.model import flows, jeffery
+from fibersim.model.elastic import bend_angles
+from fibersim.model.fiber import FiberModel
+from fibersim.model.initial import rigid_equivalent_aspect_ratio
+from fibersim.science.classify import describe as describe_label
+from fibersim.science.orbits import Crossing, OrbitSummary, summarize_orbit
+from fibersim.simulate.runner import SimulationResult, Stepper, frame_arrays
 
 from .presets import BASE_RATE, PRESETS, AppSettings
 
@@ -387,7 +387,7 @@ class Simulation:
             self._class_at_crossing = total // 2
             try:  # the window and the classifier: show any failure in the label, never crash
                 window = self.positions_window()
-                classify = importlib.import_module("fibersim.classify")
+                classify = importlib.import_module("fibersim.science.classify")
                 self._class_label = describe_label(classify.classify_window(window).label)
             except Exception as exc:  # the classifier is another module: show, never crash
                 self._class_label = f"classifier error: {exc}"

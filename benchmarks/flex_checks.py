@@ -18,11 +18,17 @@ import time
 
 import numpy as np
 
-from fibersim import initial
-from fibersim.classify import classify_run, classify_window, drift, drift_of_run, rigid_period_of
-from fibersim.model import FiberModel
+from fibersim.model import initial
+from fibersim.model.fiber import FiberModel
 from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
-from fibersim.simulate import RunConfig, Stepper, run
+from fibersim.science.classify import (
+    classify_run,
+    classify_window,
+    drift,
+    drift_of_run,
+    rigid_period_of,
+)
+from fibersim.simulate.runner import RunConfig, Stepper, run
 
 
 def _fiber(bending_stiffness, **kw) -> FiberParams:

@@ -15,11 +15,15 @@ Public API::
 
 __version__ = "0.1.0"
 
-from .h5md import read_trajectory, write_trajectory  # noqa: E402
-from .model import FiberModel  # noqa: E402
-from .params import FiberParams, FlowParams, ModelParams, WallParams  # noqa: E402
-from .simulate import RunConfig, SimulationResult, UnstableError, run  # noqa: E402
+# The public API (docs/CLI.md): the names below, and the modules jeffery, initial and
+# orbits (also reachable under its former name, analysis).
+from fibersim.io.h5md import read_trajectory, write_trajectory  # noqa: E402
+from fibersim.model import FiberModel, initial, jeffery  # noqa: E402
+from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams  # noqa: E402
+from fibersim.science import orbits  # noqa: E402
+from fibersim.science import orbits as analysis  # noqa: E402
+from fibersim.simulate import RunConfig, SimulationResult, UnstableError, run  # noqa: E402
 
 __all__ = ["FiberModel", "FiberParams", "FlowParams", "ModelParams", "RunConfig",
-           "SimulationResult", "UnstableError", "WallParams", "__version__",
-           "read_trajectory", "run", "write_trajectory"]
+           "SimulationResult", "UnstableError", "WallParams", "__version__", "analysis",
+           "initial", "jeffery", "orbits", "read_trajectory", "run", "write_trajectory"]

@@ -23,7 +23,7 @@ def model_params(beads=15, kb=20.0, flow="shear", wall=False, hydro=True, shift=
 def random_state(fiber: FiberParams, rng: np.random.Generator, spread: float = 0.3,
                  r_cm=(0.0, 0.0, 0.0)) -> np.ndarray:
     """A random, bent and twisted (but not folded) chain."""
-    from fibersim.geometry import frame_with_axis, quat_from_axis_angle, quat_multiply
+    from fibersim.model.geometry import frame_with_axis, quat_from_axis_angle, quat_multiply
 
     q = [frame_with_axis(rng.standard_normal(3))]
     for _ in range(fiber.beads - 1):

@@ -32,12 +32,12 @@ from app.panels import bend_colors, projection_svg
 from app.presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
 from app.server import FiberApp, c0_to_slider, parse_args, round_sig, slider_to_c0
 from app.sim import DISPLAY_DT_MAX, Simulation, display_method
-from fibersim import flows, jeffery
-from fibersim.atomic import write_bytes
-from fibersim.h5md import read_trajectory
-from fibersim.initial import rigid_equivalent_aspect_ratio
 from fibersim.integrators import SimulationError
-from fibersim.simulate import UnstableError
+from fibersim.io.atomic import write_bytes
+from fibersim.io.h5md import read_trajectory
+from fibersim.model import flows, jeffery
+from fibersim.model.initial import rigid_equivalent_aspect_ratio
+from fibersim.simulate.runner import UnstableError
 
 FRAME = 1.0 / 30.0
 
@@ -266,7 +266,7 @@ def test_gallery_presets_show_their_class(stem: str, label: str, periods: float)
     # classifier sees it (display integrator, the last period of frames)
     from app.presets import GALLERY_PRESETS
     from app.sim import Simulation
-    from fibersim.classify import classify_window
+    from fibersim.science.classify import classify_window
 
     sim = Simulation(PRESETS[GALLERY_PRESETS[stem]])
     assert sim.advance_time(periods * sim.config.rigid_period_time()), sim.error
@@ -332,8 +332,8 @@ def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None
         app.tick(FRAME, None)
     # the real classifier on the default k_b* = 2500 fiber
     assert app.sim.readouts().class_label == "rigid (rigid rotation)"  # label and its name
-    fake = types.ModuleType("fibersim.classify")
-    fake.__spec__ = ModuleSpec("fibersim.classify", None)
+    fake = types.ModuleType("fibersim.science.classify")
+    fake.__spec__ = ModuleSpec("fibersim.science.classify", None)
     seen = []
 
     def classify_window(positions):
@@ -341,7 +341,7 @@ def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None
         return types.SimpleNamespace(label="springy rotation")
 
     fake.classify_window = classify_window
-    monkeypatch.setitem(sys.modules, "fibersim.classify", fake)
+    monkeypatch.setitem(sys.modules, "fibersim.science.classify", fake)
     while app.sim.crossing_count < 4:  # the label is recomputed once per period
         app.tick(FRAME, None)
     assert app.sim.readouts().class_label == "springy rotation"

@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from fibersim.classify import (
+from fibersim.params import FiberParams, ModelParams
+from fibersim.science.classify import (
     BENT_JOINT_ANGLE,
     OnlineClassifier,
     classify_run,
@@ -22,8 +23,7 @@ from fibersim.classify import (
     drift_of_run,
     rigid_period_of,
 )
-from fibersim.params import FiberParams, ModelParams
-from fibersim.simulate import RunConfig, run
+from fibersim.simulate.runner import RunConfig, run
 
 N = 15
 BOND = 2.0
@@ -355,7 +355,7 @@ def test_real_small_orbit_constant_is_flexible_spin_rotation():
 
 def test_drift_of_no_crossings_is_none():
     """A run stopped before its first crossing (e.g. refused as unstable) has no drift."""
-    from fibersim.classify import drift
+    from fibersim.science.classify import drift
 
     out = drift(np.zeros(0), np.zeros(0), 80.0)
     assert out.direction == "none" and out.rate_deg_per_period == 0.0

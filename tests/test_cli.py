@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
-from fibersim.cli import main
+from fibersim.cli.main import main
 
 JSON_KEYS = {"aspect_ratio", "equivalent_aspect_ratio_rigid", "periods", "period_mean",
              "rock_angles_deg", "apparent_orbit_constants", "time_end", "steps",

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from conftest import model_params, random_state
 
-from fibersim import initial
-from fibersim.elastic import elastic_energy, elastic_torques
-from fibersim.geometry import body_axes, quat_from_axis_angle, quat_multiply
-from fibersim.model import FiberModel
-from fibersim.simulate import RunConfig, run
+from fibersim.model import initial
+from fibersim.model.elastic import elastic_energy, elastic_torques
+from fibersim.model.fiber import FiberModel
+from fibersim.model.geometry import body_axes, quat_from_axis_angle, quat_multiply
+from fibersim.simulate.runner import RunConfig, run
 
 
 def _energy_of(fiber, q):

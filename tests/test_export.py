@@ -9,10 +9,11 @@ import h5py
 import numpy as np
 import pytest
 
-from fibersim import FiberParams, FlowParams, ModelParams, RunConfig, initial, run
-from fibersim.cli import main
-from fibersim.export import read_h5md_frames, to_csv, to_xyz
-from fibersim.h5md import write_trajectory
+from fibersim import FiberParams, FlowParams, ModelParams, RunConfig, run
+from fibersim.cli.main import main
+from fibersim.io.export import read_h5md_frames, to_csv, to_xyz
+from fibersim.io.h5md import write_trajectory
+from fibersim.model import initial
 
 BEADS = 7
 C0 = 0.5

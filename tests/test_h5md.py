@@ -8,7 +8,7 @@ import h5py
 import pytest
 
 from fibersim import FiberParams, ModelParams, RunConfig, read_trajectory, run
-from fibersim.h5md import write_atomic, write_trajectory
+from fibersim.io.h5md import write_atomic, write_trajectory
 
 
 def _small_result():

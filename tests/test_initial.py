@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from fibersim import initial, jeffery
-from fibersim.model import FiberModel
+from fibersim.model import initial, jeffery
+from fibersim.model.fiber import FiberModel
 from fibersim.params import FiberParams, ModelParams
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fibersim import jeffery
+from fibersim.model import jeffery
 
 
 @pytest.mark.parametrize("r", [1.5, 4.0, 12.7, 30.0])

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 from conftest import model_params
 
-from fibersim import initial, jeffery
-from fibersim.analysis import angles
-from fibersim.simulate import RunConfig, run
+from fibersim.model import initial, jeffery
+from fibersim.science.orbits import angles
+from fibersim.simulate.runner import RunConfig, run
 
 RTOL = 1e-6
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from conftest import model_params, random_state
 
-from fibersim import kernels
-from fibersim.mobility import dense_generalised_solve
-from fibersim.model import FiberModel
+from fibersim.model import _kernels as kernels
+from fibersim.model.fiber import FiberModel
+from fibersim.model.mobility import dense_generalised_solve
 
 
 def _terms(model, y):

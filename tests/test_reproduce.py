@@ -14,9 +14,10 @@ import os
 import numpy as np
 import pytest
 
-from fibersim import initial, jeffery, reproduce
-from fibersim.cli import main
-from fibersim.reproduce_core import contact_distance, jeffery_rotation_rate, stiff_fiber
+from fibersim.cli.main import main
+from fibersim.model import initial, jeffery
+from fibersim.studies import reproduce
+from fibersim.studies.reproduce_core import contact_distance, jeffery_rotation_rate, stiff_fiber
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,8 @@ import os
 import numpy as np
 import pytest
 
-from fibersim import reproduce_flex as rf
-from fibersim.cli import main
+from fibersim.cli.main import main
+from fibersim.studies import reproduce_flex as rf
 
 
 @pytest.fixture(scope="module")

@@ -16,10 +16,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fibersim import initial, run
-from fibersim.cli import main
-from fibersim.plot import choose_axes, read_table
-from fibersim.sweep import (
+from fibersim import run
+from fibersim.cli.main import main
+from fibersim.model import initial
+from fibersim.studies.plot import choose_axes, read_table
+from fibersim.studies.sweep import (
     assemble_table,
     build_config,
     drift_columns,

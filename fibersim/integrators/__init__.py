@@ -4,16 +4,16 @@
 builds one. Importing this package registers every built-in method.
 """
 
-from . import dopri5, explicit, extrapolation  # noqa: F401  (registration side effect)
-from .base import (
-                   REGISTRY,
-                   Integrator,
-                   SimulationError,
-                   Stats,
-                   StepFailure,
-                   get_integrator,
-                   make_integrator,
-                   register,
+from fibersim.integrators import dopri5, explicit, extrapolation  # noqa: F401  (registration side effect)
+from fibersim.integrators.base import (
+    REGISTRY,
+    Integrator,
+    SimulationError,
+    Stats,
+    StepFailure,
+    get_integrator,
+    make_integrator,
+    register,
 )
 
 __all__ = ["REGISTRY", "Integrator", "SimulationError", "Stats", "StepFailure",

@@ -24,7 +24,7 @@ from typing import ClassVar, Protocol
 
 import numpy as np
 
-from ..kernels import step_check
+from fibersim.model._kernels import step_check
 
 
 class SimulationError(RuntimeError):
@@ -169,7 +169,7 @@ class AdaptiveIntegrator(Integrator):
 
     def __init__(self, model: OdeModel, **kwargs) -> None:
         super().__init__(model, **kwargs)
-        from .controller import PIController
+        from fibersim.integrators.controller import PIController
 
         self.controller = PIController(order=self.order)
         self._h = self.dt

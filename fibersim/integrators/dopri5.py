@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import AdaptiveIntegrator, register
+from fibersim.integrators.base import AdaptiveIntegrator, register
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
 _A = [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import FixedStepIntegrator, register
+from fibersim.integrators.base import FixedStepIntegrator, register
 
 
 @register

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import AdaptiveIntegrator, register
+from fibersim.integrators.base import AdaptiveIntegrator, register
 
 
 class LinearlyImplicitExtrapolation(AdaptiveIntegrator):

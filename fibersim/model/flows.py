@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import FlowParams
+from fibersim.params import FlowParams
 
 
 def velocity(flow: FlowParams, positions: np.ndarray) -> np.ndarray:

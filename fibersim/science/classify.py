@@ -630,7 +630,7 @@ def drift(rock_angles_rad: Any, crossing_strains: Any = None,
 
 def rigid_period_of(fiber: Any) -> float:
     """Jeffery period of the rigid version of ``fiber`` [strain units] (closed-form a_re)."""
-    from .initial import rigid_period
+    from fibersim.model.initial import rigid_period
 
     return rigid_period(fiber)
 
@@ -652,8 +652,8 @@ def survey(orbit_constants: tuple[float, ...] = (math.inf, 0.5, 0.2, 0.1, 0.05),
     Each run: ``RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=k)),
     orbit_constant=C0, periods=periods, rtol=1e-4, save_every=0.5)``; about 1-2 s each.
     """
-    from .params import FiberParams, ModelParams
-    from .simulate import RunConfig, run
+    from fibersim.params import FiberParams, ModelParams
+    from fibersim.simulate.runner import RunConfig, run
 
     rows = []
     for c0 in orbit_constants:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import quat_conjugate, quat_multiply, quat_to_matrix
+from fibersim.model.geometry import quat_conjugate, quat_multiply, quat_to_matrix
 
 
 def bend_angles(e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

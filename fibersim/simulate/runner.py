@@ -20,14 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from . import flows, initial
-from .analysis import OrbitObserver, OrbitSummary, summarize_orbit
-from .geometry import joint_gaps
-from .integrators import SimulationError, StepFailure, get_integrator, make_integrator
-from .integrators.base import largest_turn
-from .model import FiberModel
-from .params import C0_MAPPINGS, ModelParams, _finite
-from .stability import stable_step_estimate
+from fibersim.integrators import SimulationError, StepFailure, get_integrator, make_integrator
+from fibersim.integrators.base import largest_turn
+from fibersim.integrators.stability import stable_step_estimate
+from fibersim.model import flows, initial
+from fibersim.model.fiber import FiberModel
+from fibersim.model.geometry import joint_gaps
+from fibersim.params import C0_MAPPINGS, ModelParams, _finite
+from fibersim.science.orbits import OrbitObserver, OrbitSummary, summarize_orbit
 
 MAX_ROTATION_PER_STEP = 0.25
 """Radians a bead may turn in one step before the run counts as unstable."""
@@ -251,7 +251,7 @@ class SimulationResult:
         """Issue 6's keys: drift of the orbit and the class of the last period (computed once)."""
         if self._motion is not None:
             return self._motion
-        from .classify import classify_run, drift_of_run
+        from fibersim.science.classify import classify_run, drift_of_run
 
         drift = drift_of_run(self)
         try:
@@ -293,7 +293,7 @@ def choose_method(config: RunConfig, model: FiberModel | None = None) -> MethodC
     methods are never chosen: they are cheapest only at loose accuracy and fail
     outright past their stability limit.
     """
-    from .stability import dominant_eigenvalue
+    from fibersim.integrators.stability import dominant_eigenvalue
 
     model = FiberModel(config.model) if model is None else model
     rho = abs(dominant_eigenvalue(model, config.initial_state()))

@@ -1,9 +1,4 @@
-"""The ``fibersim`` command line (docs/CLI.md).
-
-Exit codes: 0 success; 2 bad input (the message names the option and its valid
-range); 3 the run went unstable or a step could not be made (the message says
-what to change); 130 interrupted.
-"""
+"""`fibersim simulate`: one fiber, its summary as text or JSON, optionally its trajectory."""
 
 from __future__ import annotations
 
@@ -13,33 +8,9 @@ import math
 import sys
 from typing import Any
 
-EXIT_BAD_INPUT = 2
-EXIT_UNSTABLE = 3
-EXIT_INTERRUPTED = 130
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's own errors exit 2 as well
-        self.print_usage(sys.stderr)
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
-
-def _float(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
-    return value
+from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE
+from fibersim.cli.common import float_arg as _float
+from fibersim.io.jsonsafe import to_json_safe
 
 
 def _add_model_options(p: argparse.ArgumentParser) -> None:
@@ -71,7 +42,13 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
 
 
 def _model_params(args: argparse.Namespace):
-    from .params import FiberParams, FlowParams, ModelParams, WallParams, default_channel_height
+    from fibersim.params import (
+        FiberParams,
+        FlowParams,
+        ModelParams,
+        WallParams,
+        default_channel_height,
+    )
 
     height = args.channel_height
     if height is None:
@@ -87,7 +64,7 @@ def _model_params(args: argparse.Namespace):
 
 
 def _run_config(args: argparse.Namespace):
-    from .simulate import RunConfig
+    from fibersim.simulate.runner import RunConfig
 
     if args.periods is None and args.time is None:
         args.periods = 2.0
@@ -106,8 +83,8 @@ def _run_config(args: argparse.Namespace):
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .h5md import write_trajectory
-    from .simulate import run
+    from fibersim.io.h5md import write_trajectory
+    from fibersim.simulate.runner import run
 
     config = _run_config(args)
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
@@ -118,23 +95,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.out:
         summary["out"] = args.out
     if args.json:
-        print(json.dumps(_json_safe(summary)))
+        print(json.dumps(to_json_safe(summary)))
     else:
         _print_human(summary)
     if result.status != "ok":
         print(f"fibersim simulate: {result.message}", file=sys.stderr)
         return EXIT_INTERRUPTED if result.status == "interrupted" else EXIT_UNSTABLE
     return 0
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
 
 
 def _print_human(s: dict[str, Any]) -> None:
@@ -151,33 +118,8 @@ def _print_human(s: dict[str, Any]) -> None:
         print(f"trajectory        {s['out']}")
 
 
-def cmd_jeffery(args: argparse.Namespace) -> int:
-    from . import jeffery
-
-    r, c = args.aspect_ratio, args.orbit_constant
-    if not (math.isfinite(r) and r > 0):
-        raise ValueError(f"aspect-ratio must be a finite number in (0, inf), got {r!r}")
-    if math.isnan(c) or c < 0:
-        raise ValueError(f"orbit-constant must be in [0, inf], got {c!r}")
-    out = {
-        "aspect_ratio": r,
-        "orbit_constant": c,
-        "period": jeffery.period(r),
-        "rock_angle_xz_deg": math.degrees(jeffery.rock_angle_xz(r, c)),
-        "rock_angle_yz_deg": math.degrees(jeffery.rock_angle_yz(c)),
-        "spin_count": jeffery.spin_count(r, c),
-    }
-    if args.json:
-        print(json.dumps(_json_safe(out)))
-    else:
-        for k, v in out.items():
-            print(f"{k:20s} {v:.8g}")
-    return 0
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="fibersim", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def add_parser(sub) -> None:
+    """Register ``fibersim simulate``."""
     sim = sub.add_parser("simulate", help="simulate one fiber")
     _add_model_options(sim)
     ic = sim.add_argument_group("initial condition")
@@ -214,40 +156,3 @@ def build_parser() -> argparse.ArgumentParser:
                      help="progress bar on stderr (when stderr is a terminal)")
     sim.set_defaults(func=cmd_simulate)
 
-    jef = sub.add_parser("jeffery", help="Jeffery's analytic orbit quantities")
-    jef.add_argument("--aspect-ratio", type=_float, required=True)
-    jef.add_argument("--orbit-constant", type=_float, default=math.inf)
-    jef.add_argument("--json", action="store_true")
-    jef.set_defaults(func=cmd_jeffery)
-
-    for add_parser in _extra_commands():
-        add_parser(sub)
-    return parser
-
-
-EXTRA_COMMAND_MODULES = ("bench", "reproduce", "sweep", "plot", "export")
-
-
-def _extra_commands():
-    """``add_parser`` of each sub-command module (each registers its own command)."""
-    import importlib
-
-    return [importlib.import_module(f"fibersim.{name}").add_parser
-            for name in EXTRA_COMMAND_MODULES]
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except ValueError as exc:
-        print(f"fibersim {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print(f"fibersim {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-
-
-if __name__ == "__main__":
-    sys.exit(main())

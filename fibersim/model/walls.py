@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import BEAD_RADIUS
+from fibersim.params import BEAD_RADIUS
 
 CROSSOVER_T_PAR = 0.034382
 CROSSOVER_T_PERP = 0.941374

@@ -18,7 +18,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import solveh_banded
 
-from .geometry import bead_positions
+from fibersim.model.geometry import bead_positions
 
 
 def _cross_matrices(v: np.ndarray) -> np.ndarray:

@@ -23,13 +23,13 @@ from typing import Any
 
 import numpy as np
 
-from . import atomic, initial
-from .analysis import end_to_end, summarize_orbit
-from .atomic import write_text
-from .geometry import quat_conjugate, quat_multiply
-from .integrators import StepFailure
-from .model import FiberModel
-from .params import (
+from fibersim.integrators import StepFailure
+from fibersim.io import atomic
+from fibersim.io.atomic import write_text
+from fibersim.model import initial
+from fibersim.model.fiber import FiberModel
+from fibersim.model.geometry import quat_conjugate, quat_multiply
+from fibersim.params import (
     BEAD_RADIUS,
     CHANNEL_HEIGHT_WALL,
     FiberParams,
@@ -37,7 +37,8 @@ from .params import (
     ModelParams,
     WallParams,
 )
-from .simulate import RunConfig, SimulationResult, Stepper, UnstableError, run
+from fibersim.science.orbits import end_to_end, summarize_orbit
+from fibersim.simulate.runner import RunConfig, SimulationResult, Stepper, UnstableError, run
 
 STIFF_BENDING = 2500.0
 """``k_b*`` of the paper's rigid runs (end-to-end length changes < 0.2 %)."""

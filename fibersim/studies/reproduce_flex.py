@@ -27,16 +27,18 @@ from typing import Any
 
 import numpy as np
 
-from . import initial, sweep
-from .analysis import end_to_end
-from .classify import classify_window
-from .params import FiberParams
-from .plot import DRIFT_STYLE
-from .reproduce_core import check_out_dir as _check_out
-from .reproduce_core import format_orbit as _fmt_c
-from .reproduce_core import markdown_table as _md_table
-from .reproduce_core import pyplot as _plt
-from .reproduce_core import save_figure, write_csv, write_text
+from fibersim.io.jsonsafe import from_json_safe
+from fibersim.model import initial
+from fibersim.params import FiberParams
+from fibersim.science.classify import classify_window
+from fibersim.science.orbits import end_to_end
+from fibersim.studies import sweep
+from fibersim.studies.plot import DRIFT_STYLE
+from fibersim.studies.reproduce_core import check_out_dir as _check_out
+from fibersim.studies.reproduce_core import format_orbit as _fmt_c
+from fibersim.studies.reproduce_core import markdown_table as _md_table
+from fibersim.studies.reproduce_core import pyplot as _plt
+from fibersim.studies.reproduce_core import save_figure, write_csv, write_text
 
 # ---------------------------------------------------------------------------------------
 # The paper's grids and its results, as read from the scan
@@ -231,7 +233,7 @@ def _run_grid(out_dir: str, spec: dict[str, Any], progress: bool = False
             raise RuntimeError(f"run {run['params']} did not finish ok ({status}); "
                                f"record: {folder}/runs/{run['run_id']}.json (rerunning the "
                                "command retries it; a tighter rtol helps an unstable run)")
-        rec["summary"] = sweep.from_json_safe(rec["summary"])
+        rec["summary"] = from_json_safe(rec["summary"])
         if rec.get("trajectory"):
             rec["trajectory_path"] = str(folder / rec["trajectory"])
         key = tuple(sweep.normalize_value(n, run["params"][n]) for n in names)
@@ -408,7 +410,7 @@ def _grid_png(path: str, cells: list[dict[str, Any]], flows: list[str], orbits: 
 # ---------------------------------------------------------------------------------------
 def _trajectory(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(times, positions (T, N, 3), XZ crossing times) of a stored run (one file read)."""
-    from .h5md import read_trajectory
+    from fibersim.io.h5md import read_trajectory
 
     traj = read_trajectory(path)
     return (np.asarray(traj["position"]["time"], float),

@@ -15,7 +15,6 @@ Every PNG is written to a temporary name and renamed.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -25,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .atomic import save_figure
+from fibersim.io.atomic import save_figure
 
 DEFAULT_COLUMNS = ("drift", "classification", "drift_provisional",
                    "rock_angle_drift_deg_per_period", "period_mean", "rock_angle_last_deg")
@@ -91,7 +90,7 @@ def _sort_key(value: Any) -> tuple:
 
 
 def _varying(rows: list[dict[str, Any]]) -> list[str]:
-    from .sweep import PARAMETERS
+    from fibersim.studies.sweep import PARAMETERS
 
     return [name for name in PARAMETERS
             if len({json.dumps(r.get(name), default=str) for r in rows}) > 1]
@@ -124,7 +123,7 @@ def _levels(rows, name: str | None, descending: bool = False) -> list[Any]:
         return [None]
     values = {json.dumps(r.get(name), default=str): r.get(name) for r in rows}
     if name == "flow":  # the paper's order: shear, then parabolic (in parentheses in Table II)
-        from .params import FLOWS
+        from fibersim.params import FLOWS
 
         return sorted(values.values(), key=lambda v: (FLOWS.index(v) if v in FLOWS else 9,
                                                       str(v)))
@@ -291,27 +290,5 @@ def plot_table(table: str | os.PathLike, out_dir: str | os.PathLike,
         paths.append(plot_rock_angles(rows, out_dir / "rock_angles.png", x, y, facet))
     return paths
 
-
-def cmd_plot(args: argparse.Namespace) -> int:
-    for path in plot_table(args.table, args.out, args.column, args.x, args.y, args.facet):
-        print(path)
-    return 0
-
-
-def add_parser(subparsers) -> None:
-    """Register ``fibersim plot TABLE --out DIR``."""
-    p = subparsers.add_parser("plot", help="charts from a sweep table",
-                              description="Draw coloured grids (like the paper's Table II) "
-                                          "and rock-angle traces from a sweep table.")
-    p.add_argument("table", help="results.parquet or results.csv of a sweep")
-    p.add_argument("--out", required=True, help="folder for the PNG files")
-    p.add_argument("--column", action="append", default=None,
-                   help="summary column to grid (repeatable; default: drift, rates, period)")
-    p.add_argument("--x", default=None, help="parameter across (bending_stiffness)")
-    p.add_argument("--y", default=None, help="parameter down (orbit_constant)")
-    p.add_argument("--facet", default=None, help="one panel per value (flow)")
-    p.set_defaults(func=cmd_plot)
-
-
-__all__ = ["add_parser", "choose_axes", "plot_grid", "plot_rock_angles", "plot_table",
+__all__ = ["choose_axes", "plot_grid", "plot_rock_angles", "plot_table",
            "read_table"]

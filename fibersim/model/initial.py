@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from .geometry import frame_with_axis, quat_from_axis_angle, quat_multiply
-from .params import C0_MAPPINGS, FiberParams
+from fibersim.model.geometry import frame_with_axis, quat_from_axis_angle, quat_multiply
+from fibersim.params import C0_MAPPINGS, FiberParams
 
 
 def rigid_equivalent_aspect_ratio(fiber: FiberParams) -> float:
@@ -30,7 +30,7 @@ def rigid_equivalent_aspect_ratio(fiber: FiberParams) -> float:
 
 def rigid_period(fiber: FiberParams) -> float:
     """Jeffery period of the rigid chain, ``2 pi (a_re + 1/a_re)`` [strain units]."""
-    from .jeffery import period
+    from fibersim.model.jeffery import period
 
     return float(period(rigid_equivalent_aspect_ratio(fiber)))
 

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .walls import CROSSOVER_R_PAR, CROSSOVER_T_PAR, CROSSOVER_T_PERP
+from fibersim.model.walls import CROSSOVER_R_PAR, CROSSOVER_T_PAR, CROSSOVER_T_PERP
 
 FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2}
 TWIST_CODES = {"projection": 0, "swing-twist": 1}

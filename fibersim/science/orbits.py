@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import jeffery
+from fibersim.model import jeffery
 
 
 def end_to_end(positions: np.ndarray) -> np.ndarray:

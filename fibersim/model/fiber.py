@@ -21,11 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import flows, kernels, walls
-from .elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
-from .geometry import bead_positions, body_axes, joint_gaps, quat_multiply
-from .mobility import solve_bead_velocities
-from .params import BEAD_RADIUS, ModelParams
+from fibersim.model import _kernels as kernels
+from fibersim.model import flows, walls
+from fibersim.model.elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
+from fibersim.model.geometry import bead_positions, body_axes, joint_gaps, quat_multiply
+from fibersim.model.mobility import solve_bead_velocities
+from fibersim.params import BEAD_RADIUS, ModelParams
 
 BACKENDS = ("numba", "numpy")
 FREE_TRANSLATION_RESISTANCE = 3.0

@@ -29,8 +29,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from . import __version__
-from .atomic import atomic_path
+from fibersim import __version__
+from fibersim.io.atomic import atomic_path
 
 H5MD_VERSION = (1, 1)
 
@@ -66,8 +66,8 @@ def write_atomic(path: str | os.PathLike, writer) -> None:
 def write_trajectory(path: str | os.PathLike, result, extra: dict[str, Any] | None = None
                      ) -> None:
     """Write a ``SimulationResult`` to ``path`` in the H5MD layout, atomically."""
-    from .analysis import end_to_end
-    from .model import FiberModel
+    from fibersim.model.fiber import FiberModel
+    from fibersim.science.orbits import end_to_end
 
     config_dict = result.config.to_dict()
     summary = result.summary()

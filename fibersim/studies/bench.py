@@ -23,20 +23,18 @@ otherwise), all in one process on one machine, so ratios are comparable.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import os
 import platform
 import statistics
-import sys
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .atomic import atomic_path, save_figure, write_text
+from fibersim.io.atomic import atomic_path, save_figure, write_text
 
 CASES = ("stiff", "planar", "flexible3d")
 EXPLICIT = ("euler", "rk4")
@@ -45,8 +43,8 @@ EXPLICIT = ("euler", "rk4")
 # --- cases ---------------------------------------------------------------------------
 def case_config(case: str, **run_kwargs):
     """RunConfig of one benchmark case (method settings from ``run_kwargs``)."""
-    from .params import FiberParams, ModelParams
-    from .simulate import RunConfig
+    from fibersim.params import FiberParams, ModelParams
+    from fibersim.simulate.runner import RunConfig
 
     if case == "stiff":
         fiber, c0, periods = FiberParams(beads=15, bending_stiffness=2500.0), math.inf, 1.6
@@ -88,7 +86,7 @@ def _quantity(case: str, strains: np.ndarray, times: np.ndarray, rock: np.ndarra
 
 def measure_fibersim(case: str, method: str, repeats: int = 3, **settings) -> Measurement:
     """Run a case with one of fibersim's integrators."""
-    from .simulate import run
+    from fibersim.simulate.runner import run
 
     cfg = case_config(case, method=method, **settings)
     walls, res = [], None
@@ -108,8 +106,8 @@ def measure_scipy(case: str, method: str = "BDF", rtol: float = 1e-6, backend: s
     """scipy.integrate.solve_ivp (finite-difference Jacobian) on fibersim's right-hand side."""
     from scipy.integrate import solve_ivp
 
-    from .analysis import rock_angle
-    from .model import FiberModel
+    from fibersim.model.fiber import FiberModel
+    from fibersim.science.orbits import rock_angle
 
     cfg = case_config(case)
     model = FiberModel(cfg.model, backend=backend)
@@ -153,9 +151,9 @@ def error_of(case: str, value: Any, reference: Any) -> float:
 
 # --- 1. work-precision ---------------------------------------------------------------
 def explicit_limit(case: str, method: str) -> float:
-    from .integrators import get_integrator
-    from .model import FiberModel
-    from .stability import stable_step_estimate
+    from fibersim.integrators import get_integrator
+    from fibersim.integrators.stability import stable_step_estimate
+    from fibersim.model.fiber import FiberModel
 
     cfg = case_config(case)
     return stable_step_estimate(FiberModel(cfg.model), cfg.initial_state(),
@@ -222,10 +220,10 @@ def cheapest_at(rows, case: str, target: float) -> dict[str, dict[str, Any]]:
 
 # --- 2. stability map ----------------------------------------------------------------
 def _is_stable(method: str, beads: int, kb: float, dt: float, steps: int = 2000) -> bool:
-    from . import initial
-    from .integrators import make_integrator
-    from .model import FiberModel
-    from .params import FiberParams, FlowParams, ModelParams
+    from fibersim.integrators import make_integrator
+    from fibersim.model import initial
+    from fibersim.model.fiber import FiberModel
+    from fibersim.params import FiberParams, FlowParams, ModelParams
 
     fiber = FiberParams(beads=beads, bending_stiffness=kb)
     model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="none")))
@@ -241,7 +239,7 @@ def _is_stable(method: str, beads: int, kb: float, dt: float, steps: int = 2000)
 
 def _perturbed(fiber, initial):
     rng = np.random.default_rng(7)
-    from .geometry import quat_from_axis_angle, quat_multiply
+    from fibersim.model.geometry import quat_from_axis_angle, quat_multiply
     y = initial.straight(fiber, np.array([1.0, 0.0, 0.0]))
     q = y[3:].reshape(-1, 4)
     for i in range(q.shape[0]):
@@ -250,11 +248,11 @@ def _perturbed(fiber, initial):
 
 
 def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
-    from . import initial
-    from .integrators import get_integrator
-    from .model import FiberModel
-    from .params import FiberParams, FlowParams, ModelParams
-    from .stability import stable_step_estimate
+    from fibersim.integrators import get_integrator
+    from fibersim.integrators.stability import stable_step_estimate
+    from fibersim.model import initial
+    from fibersim.model.fiber import FiberModel
+    from fibersim.params import FiberParams, FlowParams, ModelParams
 
     kbs = [10.0, 100.0, 2500.0] if quick else [10.0, 30.0, 100.0, 300.0, 1000.0, 2500.0]
     beads_list = [15] if quick else [5, 15, 50]
@@ -304,11 +302,11 @@ def _time_call(func, min_time: float = 0.2) -> float:
 
 
 def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
-    from . import initial
-    from .integrators import make_integrator
-    from .model import FiberModel
-    from .params import FiberParams, ModelParams
-    from .simulate import RunConfig, run
+    from fibersim.integrators import make_integrator
+    from fibersim.model import initial
+    from fibersim.model.fiber import FiberModel
+    from fibersim.params import FiberParams, ModelParams
+    from fibersim.simulate.runner import RunConfig, run
 
     beads_list = [15, 50, 200] if quick else [15, 30, 50, 100, 200]
     rows = []
@@ -582,26 +580,3 @@ def replot(out: str) -> str:
         text += "\n" + targets_table(tg)
     write_text(os.path.join(out, "summary.md"), text)
     return text
-
-
-def cmd_bench(args: argparse.Namespace) -> int:
-    if args.replot:
-        print(replot(args.out))
-        return 0
-    parts = args.only or list(PARTS)
-    text = run_bench(args.out, parts, quick=args.quick,
-                     log=lambda msg: print(msg, file=sys.stderr, flush=True))
-    print(text)
-    return 0
-
-
-def add_parser(sub) -> None:
-    p = sub.add_parser("bench", help="speed against accuracy: work-precision, stability, "
-                                      "scaling charts")
-    p.add_argument("--out", default="bench-out", help="output folder (bench-out)")
-    p.add_argument("--quick", action="store_true", help="fewer points (a few minutes)")
-    p.add_argument("--only", action="append", choices=PARTS,
-                   help="run only this part (repeatable)")
-    p.add_argument("--replot", action="store_true",
-                   help="redraw charts and summary from the CSV files in --out (no runs)")
-    p.set_defaults(func=cmd_bench)

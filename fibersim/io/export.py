@@ -17,15 +17,13 @@ double exactly. Output files are written to a temporary name and renamed.
 
 from __future__ import annotations
 
-import argparse
 import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .atomic import atomic_path
-from .cli import positive_int
+from fibersim.io.atomic import atomic_path
 
 FORMATS = ("xyz", "csv")
 
@@ -160,29 +158,4 @@ def export(path: str | os.PathLike, out: str | os.PathLike, fmt: str, every: int
         return to_xyz(path, out, every=every, element=element, group=group)
     return to_csv(path, out, every=every, group=group)
 
-
-def cmd_export(args: argparse.Namespace) -> int:
-    out = args.out or str(Path(args.file).with_suffix(f".{args.format}"))
-    path = export(args.file, out, args.format, every=args.every, element=args.element,
-                  group=args.group)
-    print(path)
-    return 0
-
-
-
-
-def add_parser(subparsers) -> None:
-    """Register ``fibersim export FILE.h5 --format xyz|csv --out FILE``."""
-    p = subparsers.add_parser("export", help="export an H5MD trajectory to XYZ or CSV",
-                              description="Export the bead positions of an H5MD file to "
-                                          "extended XYZ or CSV (docs/SWEEPS.md).")
-    p.add_argument("file", help="H5MD trajectory (.h5)")
-    p.add_argument("--format", choices=FORMATS, required=True, help="xyz or csv")
-    p.add_argument("--out", default=None, help="output file (FILE with the format's suffix)")
-    p.add_argument("--every", type=positive_int, default=1, help="keep every K-th frame (1)")
-    p.add_argument("--element", default="C", help="XYZ species name of a bead (C)")
-    p.add_argument("--group", default=None, help="particle group (the first: fiber)")
-    p.set_defaults(func=cmd_export)
-
-
-__all__ = ["FORMATS", "add_parser", "export", "read_h5md_frames", "to_csv", "to_xyz"]
+__all__ = ["FORMATS", "export", "read_h5md_frames", "to_csv", "to_xyz"]

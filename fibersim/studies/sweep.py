@@ -23,7 +23,6 @@ Angles (``theta0``, ``phi0``, ``init_bend``, ``init_twist``) are radians, as in
 
 from __future__ import annotations
 
-import argparse
 import csv
 import difflib
 import hashlib
@@ -42,9 +41,10 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, atomic
-from .classify import DRIFT_THRESHOLD_DEG
-from .cli import positive_int
+from fibersim import __version__
+from fibersim.io import atomic
+from fibersim.io.jsonsafe import from_json_safe, to_json_safe
+from fibersim.science.classify import DRIFT_THRESHOLD_DEG
 
 # --------------------------------------------------------------------------------------------
 # Parameter names
@@ -380,8 +380,14 @@ def build_config(params: dict[str, Any]):
     Without ``channel_height``, a wall run gets H = 50 and an unbounded one H = 25
     (the paper's and the command line's defaults); ``atol`` defaults to ``rtol/100``.
     """
-    from .params import FiberParams, FlowParams, ModelParams, WallParams, default_channel_height
-    from .simulate import RunConfig
+    from fibersim.params import (
+        FiberParams,
+        FlowParams,
+        ModelParams,
+        WallParams,
+        default_channel_height,
+    )
+    from fibersim.simulate.runner import RunConfig
 
     parts: dict[str, dict[str, Any]] = {"fiber": {}, "flow": {}, "wall": {}, "run": {}}
     for name, value in params.items():
@@ -414,32 +420,6 @@ def resolved_parameters(config) -> dict[str, Any]:
     return out
 
 
-def _json_safe(obj: Any) -> Any:
-    """JSON with non-finite floats kept as the strings "inf", "-inf", "nan"."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else repr(obj)
-    if isinstance(obj, np.floating):
-        return _json_safe(float(obj))
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_json_safe(v) for v in obj]
-    return obj
-
-
-def from_json_safe(obj: Any) -> Any:
-    """Undo ``_json_safe``: the strings "inf", "-inf", "nan" in a stored record become floats."""
-    if obj in ("inf", "-inf", "nan"):
-        return float(obj)
-    if isinstance(obj, dict):
-        return {k: from_json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [from_json_safe(v) for v in obj]
-    return obj
-
-
 def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
     """Run one grid point and return its record (never raises for a bad run).
 
@@ -455,7 +435,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
         unexpected), ``message``, ``wall_time_s``, ``cpu_time_s``, ``resolved`` parameters,
         ``summary`` (``SimulationResult.summary()``), ``host``, ``pid``.
     """
-    from .simulate import run as simulate_run
+    from fibersim.simulate.runner import run as simulate_run
 
     rec: dict[str, Any] = {"run_id": run["run_id"], "index": run["index"],
                            "params": run["params"], "fibersim_version": __version__,
@@ -466,7 +446,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
     cpu_start = time.process_time()  # CPU seconds: the run's cost however loaded the host is
     try:
         config = build_config(from_json_safe(run["params"]))
-        rec["resolved"] = _json_safe(resolved_parameters(config))
+        rec["resolved"] = to_json_safe(resolved_parameters(config), nonfinite="string")
         result = simulate_run(config)
     except ValueError as exc:  # a bad parameter value (or a duration that cannot be set)
         rec.update(status="invalid", message=str(exc),
@@ -477,9 +457,10 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
                    wall_time_s=time.perf_counter() - start)
         return rec
     rec.update(status=result.status, message=result.message, wall_time_s=result.wall_time,
-               cpu_time_s=time.process_time() - cpu_start, summary=_json_safe(result.summary()))
+               cpu_time_s=time.process_time() - cpu_start,
+               summary=to_json_safe(result.summary(), nonfinite="string"))
     if record == "trajectory" and result.status != "interrupted":
-        from .h5md import write_trajectory
+        from fibersim.io.h5md import write_trajectory
 
         fd, tmp = tempfile.mkstemp(prefix="fibersim-", suffix=".h5")
         os.close(fd)
@@ -888,7 +869,8 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
         stats["interrupted_by_user"] = interrupted
         table = assemble_table(spec, out_dir, table_format)
         stats["table"] = table.name
-        _write_json_atomic(out_dir / "sweep.json", {"spec": _json_safe(spec), "last": stats})
+        _write_json_atomic(out_dir / "sweep.json",
+                           {"spec": to_json_safe(spec, nonfinite="string"), "last": stats})
     if interrupted:
         raise KeyboardInterrupt
     return table
@@ -898,64 +880,6 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
 # Command line
 # --------------------------------------------------------------------------------------------
 
-
-
-def cmd_sweep(args: argparse.Namespace) -> int:
-    spec = load_spec(args.spec)
-    out_dir = Path(args.out) if args.out else Path(f"{Path(args.spec).stem}-sweep")
-    runs = expand(spec)
-    if args.dry_run:
-        for r in runs:
-            print(r["run_id"], json.dumps(_json_safe(r["params"]), sort_keys=True))
-        print(f"{len(runs)} runs", file=sys.stderr)
-        return 0
-    backend = "dask" if (args.scheduler or args.local_cluster) else "local"
-    progress = args.progress if args.progress is not None else sys.stderr.isatty()
-    try:
-        table = run_sweep(spec, out_dir, backend=backend, scheduler=args.scheduler,
-                          workers=args.workers, progress=progress,
-                          retry_failed=args.retry_failed, table_format=args.table_format)
-    except KeyboardInterrupt:
-        print(f"fibersim sweep: interrupted; finished runs are kept in {out_dir / 'runs'}, "
-              "rerun the same command to complete the rest", file=sys.stderr)
-        return 130
-    last = json.loads((out_dir / "sweep.json").read_text())["last"]
-    print(f"{last['total']} runs: {last['skipped']} already done, {last['ran']} ran "
-          f"({last['ok']} ok, {last['failed']} failed, {last['lost']} lost) in "
-          f"{last['wall_time_s']:.1f} s; table {table}")
-    if args.plot:
-        from .plot import plot_table
-
-        for path in plot_table(table, out_dir / "plots"):
-            print(f"plot {path}")
-    return 0
-
-
-def add_parser(subparsers) -> None:
-    """Register ``fibersim sweep`` (and ``fibersim export``)."""
-    p = subparsers.add_parser("sweep", help="run a parameter sweep from a TOML/YAML spec",
-                              description="Run every grid point of SPEC (docs/SWEEPS.md); "
-                                          "rerunning skips finished runs.")
-    p.add_argument("spec", help="sweep spec, .toml (or .yaml with pyyaml)")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                       help="run on an existing Dask cluster (needs fibersim[dask])")
-    where.add_argument("--local-cluster", action="store_true",
-                       help="run on a Dask LocalCluster on this machine (testing)")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="local processes or LocalCluster workers (all cores); 1: serial")
-    p.add_argument("--out", default=None, help="sweep folder (SPEC-STEM-sweep)")
-    p.add_argument("--plot", action="store_true", help="draw the charts into OUT/plots")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="rerun stored runs that were not ok")
-    p.add_argument("--table-format", choices=["auto", "parquet", "csv"], default="auto",
-                   help="auto: Parquet with pyarrow, else CSV (auto)")
-    p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar on stderr (when stderr is a terminal)")
-    p.set_defaults(func=cmd_sweep)
-
-
-__all__ = ["PARAMETERS", "Spec", "add_parser", "assemble_table", "build_config", "drift_columns",
+__all__ = ["PARAMETERS", "Spec", "assemble_table", "build_config", "drift_columns",
            "execute_run", "expand", "load_spec", "run_id", "run_sweep", "table_row",
            "validate_spec"]

@@ -1,0 +1,31 @@
+"""`fibersim bench`: speed against accuracy (docs/INTEGRATORS.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from fibersim.studies.bench import PARTS, replot, run_bench
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    if args.replot:
+        print(replot(args.out))
+        return 0
+    parts = args.only or list(PARTS)
+    text = run_bench(args.out, parts, quick=args.quick,
+                     log=lambda msg: print(msg, file=sys.stderr, flush=True))
+    print(text)
+    return 0
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("bench", help="speed against accuracy: work-precision, stability, "
+                                      "scaling charts")
+    p.add_argument("--out", default="bench-out", help="output folder (bench-out)")
+    p.add_argument("--quick", action="store_true", help="fewer points (a few minutes)")
+    p.add_argument("--only", action="append", choices=PARTS,
+                   help="run only this part (repeatable)")
+    p.add_argument("--replot", action="store_true",
+                   help="redraw charts and summary from the CSV files in --out (no runs)")
+    p.set_defaults(func=cmd_bench)

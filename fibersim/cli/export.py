@@ -1,0 +1,33 @@
+"""`fibersim export FILE.h5`: XYZ or CSV for tools without H5MD (docs/H5MD.md)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from fibersim.cli.common import positive_int
+from fibersim.io.export import FORMATS, export
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    out = args.out or str(Path(args.file).with_suffix(f".{args.format}"))
+    path = export(args.file, out, args.format, every=args.every, element=args.element,
+                  group=args.group)
+    print(path)
+    return 0
+
+
+
+
+def add_parser(subparsers) -> None:
+    """Register ``fibersim export FILE.h5 --format xyz|csv --out FILE``."""
+    p = subparsers.add_parser("export", help="export an H5MD trajectory to XYZ or CSV",
+                              description="Export the bead positions of an H5MD file to "
+                                          "extended XYZ or CSV (docs/SWEEPS.md).")
+    p.add_argument("file", help="H5MD trajectory (.h5)")
+    p.add_argument("--format", choices=FORMATS, required=True, help="xyz or csv")
+    p.add_argument("--out", default=None, help="output file (FILE with the format's suffix)")
+    p.add_argument("--every", type=positive_int, default=1, help="keep every K-th frame (1)")
+    p.add_argument("--element", default="C", help="XYZ species name of a bead (C)")
+    p.add_argument("--group", default=None, help="particle group (the first: fiber)")
+    p.set_defaults(func=cmd_export)

@@ -1,0 +1,64 @@
+"""`fibersim reproduce NAME --out DIR`: the paper's figures and tables (docs/VALIDATION.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from fibersim.studies.reproduce import (
+    COMMANDS,
+    DEFAULT_READING,
+    EXTRA_COMMANDS,
+    FLEX_NAMES,
+    NAMES,
+    Reading,
+    reading_from_args,
+    reproduce_all,
+)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    name = args.name
+    if name != "all" and name not in NAMES:
+        raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
+    reading = reading_from_args(name, args)
+    start = time.perf_counter()
+    try:
+        _dispatch(name, args, reading)
+    except RuntimeError as exc:  # a run went unstable: the core's message says what to change
+        print(f"fibersim reproduce: {exc}", file=sys.stderr)
+        return 3
+    print(f"wrote {name} to {args.out} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _dispatch(name: str, args: argparse.Namespace, reading: Reading) -> None:
+    if name == "all":
+        results = reproduce_all(args.out, quick=args.quick, reading=reading)
+        for k, v in results["wall_times_s"].items():
+            print(f"{k:8s} {v:7.1f} s")
+    elif name in FLEX_NAMES:
+        COMMANDS[name](args.out, quick=args.quick, reading=reading)
+    else:
+        {**COMMANDS, **EXTRA_COMMANDS}[name](args.out, quick=args.quick)
+
+
+def add_parser(subparsers) -> None:
+    """Register ``fibersim reproduce NAME --out DIR [--quick] [reading options]``."""
+    p = subparsers.add_parser("reproduce", help="reproduce the paper's results",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("name", help=f"one of {', '.join(NAMES)}, all")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--quick", action="store_true", help="fewer points, shorter runs")
+    g = p.add_argument_group("reading of the paper's open choices (flexible results only; "
+                             "defaults: the best-reproducing reading, docs/VALIDATION.md)")
+    g.add_argument("--c0-mapping", choices=("nominal", "equivalent"), default=None,
+                   help=f"C0 to start angle (default {DEFAULT_READING.c0_mapping})")
+    g.add_argument("--twist-definition", choices=("projection", "swing-twist"), default=None,
+                   help=f"twist angle (default {DEFAULT_READING.twist_definition})")
+    g.add_argument("--neighbour-repulsion", action=argparse.BooleanOptionalAction,
+                   default=None, help="repulsion between neighbouring beads (default off)")
+    g.add_argument("--rtol", type=float, default=None,
+                   help=f"integrator tolerance, atol = rtol/100 (default {DEFAULT_READING.rtol:g})")
+    p.set_defaults(func=cmd_reproduce)

@@ -1,0 +1,68 @@
+"""`fibersim sweep SPEC`: a grid of runs, local or on Dask (docs/SWEEPS.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from fibersim.cli.common import positive_int
+from fibersim.io.jsonsafe import to_json_safe
+from fibersim.studies.plot import plot_table
+from fibersim.studies.sweep import expand, load_spec, run_sweep
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    spec = load_spec(args.spec)
+    out_dir = Path(args.out) if args.out else Path(f"{Path(args.spec).stem}-sweep")
+    runs = expand(spec)
+    if args.dry_run:
+        for r in runs:
+            print(r["run_id"], json.dumps(to_json_safe(r["params"], nonfinite="string"),
+                                          sort_keys=True))
+        print(f"{len(runs)} runs", file=sys.stderr)
+        return 0
+    backend = "dask" if (args.scheduler or args.local_cluster) else "local"
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    try:
+        table = run_sweep(spec, out_dir, backend=backend, scheduler=args.scheduler,
+                          workers=args.workers, progress=progress,
+                          retry_failed=args.retry_failed, table_format=args.table_format)
+    except KeyboardInterrupt:
+        print(f"fibersim sweep: interrupted; finished runs are kept in {out_dir / 'runs'}, "
+              "rerun the same command to complete the rest", file=sys.stderr)
+        return 130
+    last = json.loads((out_dir / "sweep.json").read_text())["last"]
+    print(f"{last['total']} runs: {last['skipped']} already done, {last['ran']} ran "
+          f"({last['ok']} ok, {last['failed']} failed, {last['lost']} lost) in "
+          f"{last['wall_time_s']:.1f} s; table {table}")
+    if args.plot:
+        for path in plot_table(table, out_dir / "plots"):
+            print(f"plot {path}")
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Register ``fibersim sweep`` (and ``fibersim export``)."""
+    p = subparsers.add_parser("sweep", help="run a parameter sweep from a TOML/YAML spec",
+                              description="Run every grid point of SPEC (docs/SWEEPS.md); "
+                                          "rerunning skips finished runs.")
+    p.add_argument("spec", help="sweep spec, .toml (or .yaml with pyyaml)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="run on an existing Dask cluster (needs fibersim[dask])")
+    where.add_argument("--local-cluster", action="store_true",
+                       help="run on a Dask LocalCluster on this machine (testing)")
+    p.add_argument("--workers", type=positive_int, default=None,
+                   help="local processes or LocalCluster workers (all cores); 1: serial")
+    p.add_argument("--out", default=None, help="sweep folder (SPEC-STEM-sweep)")
+    p.add_argument("--plot", action="store_true", help="draw the charts into OUT/plots")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="rerun stored runs that were not ok")
+    p.add_argument("--table-format", choices=["auto", "parquet", "csv"], default="auto",
+                   help="auto: Parquet with pyarrow, else CSV (auto)")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (when stderr is a terminal)")
+    p.set_defaults(func=cmd_sweep)

@@ -1,0 +1,1 @@
+"""Input and output: atomic writes, H5MD trajectories, XYZ/CSV export."""
