@@ -24,9 +24,11 @@ demo: setup
 test: setup
 	$(PY) -m pytest -q
 	$(VENV)/bin/ruff check fibersim app tests benchmarks
+	$(VENV)/bin/lint-imports
 
 lint: setup
 	$(VENV)/bin/ruff check fibersim app tests benchmarks
+	$(VENV)/bin/lint-imports
 
 bench: setup
 	$(PY) -m fibersim bench --out bench-out

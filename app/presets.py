@@ -19,7 +19,7 @@ from fibersim.params import (
     WallParams,
     default_channel_height,
 )
-from fibersim.simulate.runner import RunConfig
+from fibersim.simulate import RunConfig
 
 SPEEDS: dict[str, float] = {"x1/8": 0.125, "x1/4": 0.25, "x1/2": 0.5, "x1": 1.0, "x2": 2.0,
                             "x4": 4.0, "x8": 8.0}

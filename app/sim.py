@@ -35,7 +35,7 @@ from fibersim.model.fiber import FiberModel
 from fibersim.model.initial import rigid_equivalent_aspect_ratio
 from fibersim.science.classify import describe as describe_label
 from fibersim.science.orbits import Crossing, OrbitSummary, summarize_orbit
-from fibersim.simulate.runner import SimulationResult, Stepper, frame_arrays
+from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
 from .presets import BASE_RATE, PRESETS, AppSettings
 

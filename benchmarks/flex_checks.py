@@ -20,15 +20,15 @@ import numpy as np
 
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
+from fibersim.model.initial import rigid_period
 from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
 from fibersim.science.classify import (
     classify_run,
     classify_window,
     drift,
     drift_of_run,
-    rigid_period_of,
 )
-from fibersim.simulate.runner import RunConfig, Stepper, run
+from fibersim.simulate import RunConfig, Stepper, run
 
 
 def _fiber(bending_stiffness, **kw) -> FiberParams:
@@ -39,7 +39,7 @@ def _fiber(bending_stiffness, **kw) -> FiberParams:
 def _config(fiber: FiberParams, c0: float, wall: WallParams | None = None, **kw) -> RunConfig:
     model = ModelParams(fiber=fiber, flow=FlowParams(kind="shear", channel_height=25.0),
                         wall=wall or WallParams())
-    kw.setdefault("save_every", rigid_period_of(fiber) / 100)
+    kw.setdefault("save_every", rigid_period(fiber) / 100)
     return RunConfig(model=model, orbit_constant=c0, **kw)
 
 
@@ -83,7 +83,7 @@ def symmetry() -> None:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     y0[3:] = q.ravel()
     stepper = Stepper(model, "seulex3", y0, rtol=1e-6, atol=1e-8)
-    period = rigid_period_of(fiber)
+    period = rigid_period(fiber)
     times, frames = [], []
     while not times or times[-1] < 1000.0:
         stepper.advance_to((len(times) + 1) * period / 100)

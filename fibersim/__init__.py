@@ -13,7 +13,7 @@ Public API::
     result.summary()   # the same keys as ``fibersim simulate --json``
 """
 
-__version__ = "0.1.0"
+from fibersim._version import __version__  # noqa: E402
 
 # The public API (docs/CLI.md): the names below, and the modules jeffery, initial and
 # orbits (also reachable under its former name, analysis).

@@ -1,6 +1,6 @@
 """Parameters: frozen dataclasses, validated once at construction.
 
-Every quantity is dimensionless (MODEL.md): lengths in bead diameters, times in
+Every quantity is dimensionless (docs/MODEL.md): lengths in bead diameters, times in
 inverse shear rates, forces in ``pi sigma^2 eta gammadot``, torques in force x sigma.
 
 Bad input raises ``ValueError`` naming the parameter and its valid range; the
@@ -103,7 +103,7 @@ class FiberParams:
     repulsion_strength : float
         ``F0*`` of the short-range bead-bead and bead-wall repulsion (>= 0).
     neighbour_repulsion : bool
-        Whether joint-connected neighbours also repel (MODEL.md leaves it open;
+        Whether joint-connected neighbours also repel (the paper leaves it open;
         off by default: the joint already fixes their distance).
     twist_definition : {"projection", "swing-twist"}
         ``projection`` is the paper's angle between the projected body vectors;
@@ -272,3 +272,52 @@ class ModelParams:
     def to_dict(self) -> dict[str, Any]:
         return {"fiber": self.fiber.to_dict(), "flow": self.flow.to_dict(),
                 "wall": self.wall.to_dict()}
+
+
+# Flat parameter names: one name per field, shared by sweeps, plots and their tables.
+PARAMETERS: dict[str, tuple[str, str]] = {
+    # fiber
+    "beads": ("fiber", "beads"),
+    "kappa1": ("fiber", "kappa1"),
+    "kappa2": ("fiber", "kappa2"),
+    "bending_stiffness": ("fiber", "bending_stiffness"),
+    "twist_ratio": ("fiber", "twist_ratio"),
+    "twisting_stiffness": ("fiber", "twisting_stiffness"),
+    "bend_eq": ("fiber", "bend_eq"),
+    "twist_eq": ("fiber", "twist_eq"),
+    "repulsion_strength": ("fiber", "repulsion_strength"),
+    "neighbour_repulsion": ("fiber", "neighbour_repulsion"),
+    "twist_definition": ("fiber", "twist_definition"),
+    # flow
+    "flow": ("flow", "kind"),
+    "channel_height": ("flow", "channel_height"),
+    "shear_rate": ("flow", "shear_rate"),
+    # wall
+    "wall": ("wall", "enabled"),
+    "wall_hydrodynamics": ("wall", "hydrodynamics"),
+    "wall_shift": ("wall", "shift"),
+    # run
+    "initial": ("run", "initial"),
+    "orbit_constant": ("run", "orbit_constant"),
+    "c0_mapping": ("run", "c0_mapping"),
+    "theta0": ("run", "theta0"),
+    "phi0": ("run", "phi0"),
+    "init_bend": ("run", "init_bend"),
+    "init_twist": ("run", "init_twist"),
+    "wall_distance": ("run", "wall_distance"),
+    "periods": ("run", "periods"),
+    "time": ("run", "time"),
+    "method": ("run", "method"),
+    "dt": ("run", "dt"),
+    "rtol": ("run", "rtol"),
+    "atol": ("run", "atol"),
+    "save_every": ("run", "save_every"),
+    "check_stability": ("run", "check_stability"),
+}
+"""Flat parameter name -> (section, field): sections ``fiber``, ``flow``, ``wall`` are the
+dataclasses above, ``run`` is ``fibersim.simulate.RunConfig``."""
+
+INT_PARAMETERS = frozenset({"beads"})
+BOOL_PARAMETERS = frozenset({"neighbour_repulsion", "wall", "wall_hydrodynamics",
+                             "check_stability"})
+STR_PARAMETERS = frozenset({"twist_definition", "flow", "initial", "c0_mapping", "method"})

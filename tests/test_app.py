@@ -37,7 +37,7 @@ from fibersim.io.atomic import write_bytes
 from fibersim.io.h5md import read_trajectory
 from fibersim.model import flows, jeffery
 from fibersim.model.initial import rigid_equivalent_aspect_ratio
-from fibersim.simulate.runner import UnstableError
+from fibersim.simulate import UnstableError
 
 FRAME = 1.0 / 30.0
 

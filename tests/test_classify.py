@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from fibersim.model.initial import rigid_period
 from fibersim.params import FiberParams, ModelParams
 from fibersim.science.classify import (
     BENT_JOINT_ANGLE,
@@ -21,9 +22,8 @@ from fibersim.science.classify import (
     curvature_profiles,
     drift,
     drift_of_run,
-    rigid_period_of,
 )
-from fibersim.simulate.runner import RunConfig, run
+from fibersim.simulate import RunConfig, run
 
 N = 15
 BOND = 2.0
@@ -312,7 +312,7 @@ def test_real_drift_directions():
     # the time axis is in rigid periods: Jeffery's period of the closed-form a_re (~80.5 for
     # the standard fiber, docs/VALIDATION.md); flexible periods are within 10% of it
     assert 75.0 < large.details["rigid_period"] < 85.0
-    assert large.details["rigid_period"] == pytest.approx(rigid_period_of(FiberParams()))
+    assert large.details["rigid_period"] == pytest.approx(rigid_period(FiberParams()))
 
 
 def test_classify_run_takes_the_last_period():

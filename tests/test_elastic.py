@@ -12,7 +12,7 @@ from fibersim.model import initial
 from fibersim.model.elastic import elastic_energy, elastic_torques
 from fibersim.model.fiber import FiberModel
 from fibersim.model.geometry import body_axes, quat_from_axis_angle, quat_multiply
-from fibersim.simulate.runner import RunConfig, run
+from fibersim.simulate import RunConfig, run
 
 
 def _energy_of(fiber, q):

@@ -90,7 +90,7 @@ def test_adaptive_step_failure_is_honest():
 def test_stiff_method_stays_stable_far_beyond_explicit_limit():
     """At k_b* = 2500 the stiff method takes steps 100x Euler's limit and keeps the period."""
     from fibersim.integrators.stability import stable_step_estimate
-    from fibersim.simulate.runner import RunConfig, run
+    from fibersim.simulate import RunConfig, run
 
     params = model_params(beads=15, kb=2500.0)
     model = FiberModel(params)
@@ -108,7 +108,7 @@ def test_stiff_method_stays_stable_far_beyond_explicit_limit():
 
 def test_stiff_solver_really_is_efficient():
     """At k_b* = 2500 the stiff method needs far fewer evaluations than explicit dopri5."""
-    from fibersim.simulate.runner import RunConfig, run
+    from fibersim.simulate import RunConfig, run
 
     params = model_params(beads=15, kb=2500.0)
     work = {}
@@ -123,7 +123,7 @@ def test_stiff_solver_really_is_efficient():
 @pytest.mark.parametrize("kb,rtol,expected", [(2500.0, 1e-4, "seulex3"), (100.0, 1e-4, "seulex3"),
                                               (10.0, 1e-7, "dopri5")])
 def test_auto_method_choice_is_stated(kb, rtol, expected):
-    from fibersim.simulate.runner import RunConfig, run
+    from fibersim.simulate import RunConfig, run
 
     res = run(RunConfig(model=model_params(beads=15, kb=kb), time=0.5, rtol=rtol))
     assert res.method == expected

@@ -1,4 +1,4 @@
-"""Stiff fibers (k_b* = 2500) follow Jeffery orbits (issue 2, paper Sec. III A).
+"""Stiff fibers (k_b* = 2500) follow Jeffery orbits (paper Sec. III A).
 
 Tolerance 1e-4 on periods (the issue's); each run integrates 2.2 rigid periods and
 uses the periods after the first (the first contains the start-up transient: the
@@ -15,7 +15,7 @@ from conftest import model_params
 
 from fibersim.model import initial, jeffery
 from fibersim.science.orbits import angles
-from fibersim.simulate.runner import RunConfig, run
+from fibersim.simulate import RunConfig, run
 
 RTOL = 1e-6
 

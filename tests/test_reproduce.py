@@ -1,4 +1,4 @@
-"""``fibersim reproduce`` (issue 4): reduced versions of Figs. 4-9 and Table I.
+"""``fibersim reproduce``: reduced versions of Figs. 4-9 and Table I.
 
 Each test runs the ``quick`` variant of one result and checks its NUMBERS against
 the paper's statements, theory or an independent computation (tolerances are

@@ -23,11 +23,11 @@ from fibersim.studies.plot import choose_axes, read_table
 from fibersim.studies.sweep import (
     assemble_table,
     build_config,
-    drift_columns,
     expand,
     load_spec,
     run_id,
     run_sweep,
+    table_row,
     validate_spec,
 )
 
@@ -109,22 +109,24 @@ def test_spec_mistakes_raise_value_errors_naming_them(raw, words):
         validate_spec(raw)
 
 
-def test_drift_columns_on_synthetic_rock_angles():
-    # crossings every half period: lambda = 30 + s * k/2 has slope s deg/period exactly
-    k = 0.5 * np.arange(11)
-    up = drift_columns(list(30 + 1.0 * k), [0.1] * 11, 0.05, "ok")
-    assert up["rock_angle_drift_deg_per_period"] == pytest.approx(1.0, abs=1e-12)
-    assert up["drift_provisional"] == "up"
-    down = drift_columns(list(30 - 0.2 * k), [0.2] + [0.1] * 10, 0.05, "ok")
-    assert down["drift_provisional"] == "down"
-    assert down["orbit_constant_drift_per_period"] == pytest.approx(-0.1 / 5.0)
-    flat = drift_columns([90.0] * 11, [math.inf] * 11, 0.05, "ok")
-    assert flat["drift_provisional"] == "none"
-    assert flat["orbit_constant_drift_per_period"] is None  # inf - inf is no number
-    assert drift_columns([30.0, 31.0], [0.1, 0.1], 0.05, "ok")["drift_provisional"] == \
-        "undetermined"
-    assert drift_columns(list(30 + k), [0.1] * 11, 0.05, "unstable")["drift_provisional"] == \
-        "undetermined"
+def test_table_drift_is_the_runs_own_unless_the_spec_sets_another_threshold():
+    """One drift rule: the table shows the run's ``drift``; a spec threshold re-decides it."""
+    run_ = {"run_id": "x", "index": 0, "params": {"bending_stiffness": 30.0}}
+    k = np.arange(21)
+    lam = list(30.0 + 0.5 * 0.1 * k)  # 0.1 deg per period (crossings every half period)
+    rec = {"status": "ok", "message": "", "wall_time_s": 1.0, "resolved": {},
+           "summary": {"rock_angles_deg": lam, "apparent_orbit_constants": [0.1] * 21,
+                       "periods": [], "drift": "none", "drift_rate_deg_per_period": 0.0,
+                       "classification": "rigid"}}
+    row = table_row(run_, rec)
+    assert (row["drift"], row["drift_rate_deg_per_period"]) == ("none", 0.0)
+    assert "drift_provisional" not in row and "rock_angle_drift_deg_per_period" not in row
+    strict = table_row(run_, rec, threshold_deg=0.05)  # the default: the run's own
+    assert strict["drift"] == "none"
+    loose = table_row(run_, rec, threshold_deg=0.01)
+    assert loose["drift"] == "larger"
+    assert loose["drift_rate_deg_per_period"] == pytest.approx(0.1, rel=1e-9)
+    assert table_row(run_, rec, threshold_deg=0.5)["drift"] == "none"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -249,7 +251,7 @@ def test_bad_parameters_and_unstable_runs_are_recorded_while_others_finish(tmp_p
     assert len(by_status["unstable"]) == 2
     assert all(r["method"] == "euler" and "stability limit" in r["message"]
                for r in by_status["unstable"])
-    assert all(r["drift_provisional"] == "undetermined" for r in by_status["unstable"])
+    assert all(r["drift"] is None for r in by_status["unstable"])  # cut short: no drift
     # the other two finished normally
     assert len(by_status["ok"]) == 2
     assert all(r["method"] == "auto" and r["bending_stiffness"] == 50 and r["n_crossings"] >= 3
@@ -278,7 +280,7 @@ def test_cli_sweep_with_progress_csv_table_and_plots(tmp_path, capsys):
     # the CSV table carries the same numbers as a direct run (17 significant digits)
     direct = run(build_config(expand(TINY)[2]["params"])).summary()
     assert rows[2]["rock_angle_last_deg"] == direct["rock_angles_deg"][-1]
-    # issue 6's drift rule and class come through the run summary into the table
+    # the drift rule and class come through the run summary into the table
     assert rows[2]["drift"] == direct["drift"]
     assert rows[2]["classification"] == direct["classification"]
     assert {r["drift"] for r in rows} <= {"larger", "smaller", "intermediate", "none"}
@@ -294,7 +296,7 @@ def test_cli_sweep_with_progress_csv_table_and_plots(tmp_path, capsys):
                 assert a[key] == (b[key] if b[key] != "" else None), key
     pngs = sorted((out / "plots").glob("*.png"))
     assert {p.name for p in pngs} >= {"grid_drift.png", "grid_classification.png",
-                                      "grid_drift_provisional.png", "rock_angles.png"}
+                                      "rock_angles.png"}
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
     # bad input: exit 2 with a message naming the problem
     assert main(["sweep", str(tmp_path / "missing.toml")]) == 2

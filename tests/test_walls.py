@@ -9,7 +9,7 @@ import pytest
 from conftest import model_params
 
 from fibersim.model import walls
-from fibersim.simulate.runner import RunConfig, run
+from fibersim.simulate import RunConfig, run
 
 FUNCTIONS = [(walls.f_t_par, walls.CROSSOVER_T_PAR), (walls.f_t_perp, walls.CROSSOVER_T_PERP),
              (walls.f_r_par, walls.CROSSOVER_R_PAR)]

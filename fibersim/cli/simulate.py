@@ -64,7 +64,7 @@ def _model_params(args: argparse.Namespace):
 
 
 def _run_config(args: argparse.Namespace):
-    from fibersim.simulate.runner import RunConfig
+    from fibersim.simulate import RunConfig
 
     if args.periods is None and args.time is None:
         args.periods = 2.0
@@ -84,7 +84,7 @@ def _run_config(args: argparse.Namespace):
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from fibersim.io.h5md import write_trajectory
-    from fibersim.simulate.runner import run
+    from fibersim.simulate import run
 
     config = _run_config(args)
     progress = args.progress if args.progress is not None else sys.stderr.isatty()

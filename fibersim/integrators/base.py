@@ -1,7 +1,9 @@
 """The integrator contract, its counters and the registry by name.
 
-Every integrator advances a state ``y`` of a ``FiberModel``-like object (anything
-with ``rhs(t, y)``, ``project(y)`` and ``size``) by one accepted step at a time:
+Every integrator advances a state ``y`` of a system that satisfies ``OdeSystem``
+(``rhs(t, y)``, ``project(y)``, ``largest_turn(y0, y1)``, ``size``; stiff methods
+need ``StiffOdeSystem``, which adds the elastic Jacobian and the linearly implicit
+substep; ``FiberModel`` is both) by one accepted step at a time:
 
 ``step(t, y, t_stop) -> (t_new, y_new)``
     ``t < t_new <= t_stop``; ``y_new`` is projected back onto unit quaternions.
@@ -20,11 +22,11 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
-from typing import ClassVar, Protocol
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from fibersim.model._kernels import step_check
+from fibersim.integrators._norms import weighted_rms_norm
 
 
 class SimulationError(RuntimeError):
@@ -35,12 +37,32 @@ class StepFailure(SimulationError):
     """An adaptive or implicit integrator could not make an acceptable step."""
 
 
-class OdeModel(Protocol):
+@runtime_checkable
+class OdeSystem(Protocol):
+    """What every integrator needs of the system it advances."""
+
     size: int
 
-    def rhs(self, t: float, y: np.ndarray) -> np.ndarray: ...
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``dy/dt``."""
 
-    def project(self, y: np.ndarray) -> np.ndarray: ...
+    def project(self, y: np.ndarray) -> np.ndarray:
+        """``y`` put back on its manifold (unit quaternions) after a step."""
+
+    def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:
+        """Largest rotation of any body between two states [rad]; inf if non-finite."""
+
+
+@runtime_checkable
+class StiffOdeSystem(OdeSystem, Protocol):
+    """What the linearly implicit methods need in addition."""
+
+    def elastic_stiffness(self, y: np.ndarray) -> np.ndarray:
+        """The Jacobian of the stiff (elastic) part, in the system's own block layout."""
+
+    def implicit_euler(self, y: np.ndarray, stiffness: np.ndarray, h: float, substeps: int
+                       ) -> np.ndarray:
+        """``substeps`` linearly implicit Euler steps covering ``h`` with ``stiffness``."""
 
 
 @dataclass
@@ -62,7 +84,7 @@ class Integrator(ABC):
 
     Parameters
     ----------
-    model : OdeModel
+    model : OdeSystem
     dt : float or None
         Fixed step (fixed-step methods, required) or the first trial step
         (adaptive methods; None picks one).
@@ -78,9 +100,14 @@ class Integrator(ABC):
     implicit: ClassVar[bool] = False
     stability_bound: ClassVar[float | None] = None
     description: ClassVar[str] = ""
+    requires: ClassVar[type] = OdeSystem
+    """The protocol the system must satisfy (checked once, at construction)."""
 
-    def __init__(self, model: OdeModel, dt: float | None = None, rtol: float = 1e-6,
+    def __init__(self, model: OdeSystem, dt: float | None = None, rtol: float = 1e-6,
                  atol: float = 1e-8, dt_min: float = 1e-10, dt_max: float = math.inf) -> None:
+        if not isinstance(model, self.requires):
+            raise ValueError(f"method {self.name!r} needs a system with the methods of "
+                             f"{self.requires.__name__} (docs/ARCHITECTURE.md)")
         self.model = model
         self.stats = Stats()
         if not self.adaptive and (dt is None or not (math.isfinite(dt) and dt > 0)):
@@ -146,14 +173,6 @@ be small while a step skips over the tumbling it should resolve, so adaptive met
 reject steps that turn a bead further than this (half the run guard's 0.25 rad)."""
 
 
-def largest_turn(y0: np.ndarray, y1: np.ndarray) -> float:
-    """Largest rotation angle of any bead between two states (radians; inf if non-finite)."""
-    return step_check(y0, y1, _NO_ERROR, 1.0, 1.0)[1]
-
-
-_NO_ERROR = np.zeros(0)
-
-
 class AdaptiveIntegrator(Integrator):
     """Error-controlled stepping shared by every adaptive method.
 
@@ -167,7 +186,7 @@ class AdaptiveIntegrator(Integrator):
     adaptive = True
     failure_advice: ClassVar[str] = "loosen rtol/atol"
 
-    def __init__(self, model: OdeModel, **kwargs) -> None:
+    def __init__(self, model: OdeSystem, **kwargs) -> None:
         super().__init__(model, **kwargs)
         from fibersim.integrators.controller import PIController
 
@@ -199,7 +218,8 @@ class AdaptiveIntegrator(Integrator):
             h = min(self._h, self.dt_max, t_stop - t)
             last = h >= t_stop - t
             y_new, err_vec = self._attempt(t, y, h)
-            err, turn = step_check(y, y_new, err_vec, self.rtol, self.atol)
+            err = weighted_rms_norm(y, y_new, err_vec, self.rtol, self.atol)
+            turn = self.model.largest_turn(y, y_new)
             accepted = err <= 1.0 and math.isfinite(err)
             proposal = self.controller.propose(h, err, accepted)
             if accepted and turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
@@ -238,7 +258,7 @@ def get_integrator(name: str) -> type[Integrator]:
                          f"got {name!r}") from None
 
 
-def make_integrator(name: str, model: OdeModel, **kwargs) -> Integrator:
+def make_integrator(name: str, model: OdeSystem, **kwargs) -> Integrator:
     return get_integrator(name)(model, **kwargs)
 
 

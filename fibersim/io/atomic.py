@@ -61,7 +61,15 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
 
 
-def save_figure(fig, path: str | os.PathLike, dpi: int = 110, **savefig_kwargs) -> None:
-    """Save a matplotlib figure as PNG to ``path`` atomically (the figure stays open)."""
+def save_figure(fig, path: str | os.PathLike, dpi: int = 110, close: bool = True,
+                **savefig_kwargs) -> None:
+    """Save a matplotlib figure as PNG to ``path`` atomically, then close it (``close``).
+
+    The one figure saver of the project (benchmarks, reproductions, sweep plots).
+    """
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png", dpi=dpi, **savefig_kwargs)
+    if close:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

@@ -29,7 +29,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from fibersim import __version__
+from fibersim._version import __version__
 from fibersim.io.atomic import atomic_path
 
 H5MD_VERSION = (1, 1)

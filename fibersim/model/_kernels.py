@@ -5,14 +5,14 @@ Same equations as the pure-numpy modules (``geometry``, ``elastic``, ``walls``,
 ``O(N)`` without numpy's per-call overhead; tests compare the two paths to
 round-off. Compiled once per machine (``cache=True``).
 
-Argument bundle ``k`` (built by ``CompiledFiberModel``):
-``(n, ball, socket, kb, kt, bend_eq, twist_eq, twist_code, f0, min_sep, use_pairs,
-wall_repulsion, wall_hydro, height, shift, flow_code, rate)``.
+Every kernel takes the model's constants as one ``KernelParams`` named tuple ``k``
+(built by ``FiberModel``; numba compiles named tuples like plain ones).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -21,6 +21,30 @@ from fibersim.model.walls import CROSSOVER_R_PAR, CROSSOVER_T_PAR, CROSSOVER_T_P
 
 FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2}
 TWIST_CODES = {"projection": 0, "swing-twist": 1}
+
+
+class KernelParams(NamedTuple):
+    """The constants of one fiber model, as the compiled kernels take them."""
+
+    n_beads: int
+    ball_arm: float
+    socket_arm: float
+    bending_stiffness: np.ndarray  # (N - 1,) per joint
+    twisting_stiffness: np.ndarray  # (N - 1,)
+    bend_eq: np.ndarray  # (N - 1,) rest bend angle [rad]
+    twist_eq: np.ndarray  # (N - 1,) rest twist angle [rad]
+    twist_code: int  # TWIST_CODES
+    repulsion_strength: float
+    min_separation: int  # smallest index distance of a repelling pair (1 or 2)
+    use_pairs: bool
+    wall_repulsion: bool
+    wall_hydrodynamics: bool
+    channel_height: float
+    wall_shift: float
+    flow_code: int  # FLOW_CODES
+    shear_rate: float
+
+
 PAIR_CUTOFF_DISTANCE = 4.0
 """Bead-bead repulsion is dropped beyond this centre distance (surface gap 3, force below
 F0 * 1e-13); the numpy model uses the same. Numba freezes module globals when compiling."""
@@ -205,24 +229,26 @@ def _wall_factors(eps):
 @njit(cache=True)
 def _bead_terms(y, k):
     """Everything per bead that enters the balance: geometry, free velocities, mobilities."""
-    (n, ball, socket, kb, kt, beq, teq, twist_code, f0, min_sep, use_pairs,
-     wall_rep, wall_hydro, height, shift, flow_code, rate) = k
+    n, ball, socket = k.n_beads, k.ball_arm, k.socket_arm
+    f0, height, shift, rate = k.repulsion_strength, k.channel_height, k.wall_shift, k.shear_rate
+    flow_code = k.flow_code
     q = _normalized_quats(y, n)
     e, u = _axes(q)
     pos = _positions(y, e, ball, socket)
-    torque = _elastic_torques(q, e, u, kb, kt, beq, teq, twist_code)
+    torque = _elastic_torques(q, e, u, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
+                              k.twist_eq, k.twist_code)
     force = np.zeros((n, 3))
-    if use_pairs:
-        _pair_forces(pos, f0, min_sep, force)
+    if k.use_pairs:
+        _pair_forces(pos, f0, k.min_separation, force)
     mob_t = np.full((n, 3), 1.0 / 3.0)
     mob_r = np.ones((n, 3))
     flow_v = np.zeros((n, 3))
     flow_w = np.zeros((n, 3))
     for i in range(n):
         h = pos[i, 1] + 0.5 * height
-        if wall_rep:
+        if k.wall_repulsion:
             force[i, 1] += f0 * math.exp(-10.0 * (h - 0.5 - shift))
-        if wall_hydro:
+        if k.wall_hydrodynamics:
             tpar, tperp, rpar, rperp = _wall_factors((h - 0.5) / 0.5)
             mob_t[i, 0] = 1.0 / (3.0 * tpar)
             mob_t[i, 1] = 1.0 / (3.0 * tperp)
@@ -368,7 +394,8 @@ def _quat_rate(q, w):
 def rhs(y, k):
     """``dy/dt``: centre-of-mass velocity and quaternion rates."""
     q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
-    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k[1], k[2])
+    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k.ball_arm,
+                            k.socket_arm)
     out = np.empty(y.shape[0])
     for c in range(3):
         s = 0.0
@@ -432,10 +459,11 @@ def elastic_stiffness(y, k, delta=1e-7):
     forward difference costs nothing in accuracy. Returns ``(N, 3, 3, 3)``: block
     ``K[i, i + d - 1]`` stored at ``[i, d]``.
     """
-    n = k[0]
+    n = k.n_beads
     q0 = _normalized_quats(y, n)
     e0, u0 = _axes(q0)
-    t0 = _elastic_torques(q0, e0, u0, k[3], k[4], k[5], k[6], k[7])
+    t0 = _elastic_torques(q0, e0, u0, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
+                              k.twist_eq, k.twist_code)
     out = np.zeros((n, 3, 3, 3))
     qp = q0.copy()
     rv = np.zeros(3)
@@ -446,7 +474,8 @@ def elastic_stiffness(y, k, delta=1e-7):
             for j in range(colour, n, 3):
                 qp[j] = _rotate_quat(q0[j], rv)
             e, u = _axes(qp)
-            t = _elastic_torques(qp, e, u, k[3], k[4], k[5], k[6], k[7])
+            t = _elastic_torques(qp, e, u, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
+                              k.twist_eq, k.twist_code)
             for j in range(colour, n, 3):
                 for i in range(max(j - 1, 0), min(j + 2, n)):
                     d = j - i + 1
@@ -493,7 +522,7 @@ def implicit_velocities(y, k, stiffness, h):
     """
     q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
     n = e.shape[0]
-    ball, socket = k[1], k[2]
+    ball, socket = k.ball_arm, k.socket_arm
     size = 6 * n - 3
     kl = 8
     ku = 8
@@ -566,7 +595,7 @@ def implicit_euler_substeps(y, k, stiffness, h, substeps):
     centre of mass by ``dt V_cm`` and turns each bead by the rotation vector
     ``dt w`` (exact quaternion exponential, so quaternions stay unit).
     """
-    n = k[0]
+    n = k.n_beads
     dt = h / substeps
     cur = y.copy()
     for _ in range(substeps):
@@ -583,42 +612,12 @@ def implicit_euler_substeps(y, k, stiffness, h, substeps):
 
 
 @njit(cache=True)
-def extrapolation_step(y, k, stiffness, h, order):
-    """Aitken-Neville table of linearly implicit Euler with ``1..order`` substeps.
+def largest_turn(y0, y1):
+    """Largest rotation angle of any bead from state ``y0`` to ``y1`` [rad].
 
-    Returns the extrapolated state and the error estimate (last two columns).
+    A non-finite ``y1`` gives an infinite turn.
     """
-    m = y.shape[0]
-    prev = np.empty((order, m))
-    cur = np.empty((order, m))
-    for j in range(order):
-        nj = j + 1
-        cur[0] = implicit_euler_substeps(y, k, stiffness, h, nj)
-        for col in range(1, j + 1):
-            ratio = nj / (nj - col)
-            cur[col] = cur[col - 1] + (cur[col - 1] - prev[col - 1]) / (ratio - 1.0)
-        for col in range(j + 1):
-            prev[col] = cur[col]
-    best = cur[order - 1].copy()
-    err = cur[order - 1] - cur[order - 2]
-    return best, err
-
-
-@njit(cache=True)
-def step_check(y0, y1, err, rtol, atol):
-    """Weighted RMS norm of ``err`` (Hairer's) and the largest bead turn from ``y0`` to ``y1``.
-
-    One pass for the two numbers every adaptive step needs; ``err`` may be empty
-    (size 0) when only the turn is wanted. A non-finite ``y1`` gives an infinite turn.
-    """
-    m = y0.shape[0]
-    total = 0.0
-    if err.shape[0] == m:
-        for i in range(m):
-            scale = atol + rtol * max(abs(y0[i]), abs(y1[i]))
-            total += (err[i] / scale) ** 2
-        total = math.sqrt(total / m)
-    n = (m - 3) // 4
+    n = (y0.shape[0] - 3) // 4
     turn = 0.0
     for b in range(n):
         d = 0.0
@@ -632,8 +631,8 @@ def step_check(y0, y1, err, rtol, atol):
             s1 += a1 * a1
         cosine = abs(d) / math.sqrt(s0 * s1)
         if not cosine == cosine:  # NaN state
-            return total, math.inf
+            return math.inf
         angle = 2.0 * math.acos(min(1.0, cosine))
         if angle > turn:
             turn = angle
-    return total, turn
+    return turn

@@ -70,17 +70,19 @@ class FiberModel:
         self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
         min_sep = 1 if fib.neighbour_repulsion else 2
         self.use_flow = params.flow.kind != "none"
-        self._kargs = (
-            fib.beads, fib.ball_arm, fib.socket_arm,
-            np.ascontiguousarray(fib.bending_stiffness, dtype=float),
-            np.ascontiguousarray(fib.twisting_stiffness, dtype=float),
-            np.ascontiguousarray(fib.bend_eq, dtype=float),
-            np.ascontiguousarray(fib.twist_eq, dtype=float),
-            kernels.TWIST_CODES[fib.twist_definition], float(fib.repulsion_strength),
-            int(min_sep), bool(self.use_pairs), bool(self.use_wall_repulsion),
-            bool(self.use_wall_hydro), float(params.flow.channel_height),
-            float(params.wall.shift), kernels.FLOW_CODES[params.flow.kind],
-            float(params.flow.shear_rate))
+        self._kargs = kernels.KernelParams(
+            n_beads=fib.beads, ball_arm=fib.ball_arm, socket_arm=fib.socket_arm,
+            bending_stiffness=np.ascontiguousarray(fib.bending_stiffness, dtype=float),
+            twisting_stiffness=np.ascontiguousarray(fib.twisting_stiffness, dtype=float),
+            bend_eq=np.ascontiguousarray(fib.bend_eq, dtype=float),
+            twist_eq=np.ascontiguousarray(fib.twist_eq, dtype=float),
+            twist_code=kernels.TWIST_CODES[fib.twist_definition],
+            repulsion_strength=float(fib.repulsion_strength), min_separation=int(min_sep),
+            use_pairs=bool(self.use_pairs), wall_repulsion=bool(self.use_wall_repulsion),
+            wall_hydrodynamics=bool(self.use_wall_hydro),
+            channel_height=float(params.flow.channel_height),
+            wall_shift=float(params.wall.shift), flow_code=kernels.FLOW_CODES[params.flow.kind],
+            shear_rate=float(params.flow.shear_rate))
 
     # State ------------------------------------------------------------------
     def pack(self, r_cm: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
@@ -185,11 +187,20 @@ class FiberModel:
         """Block-tridiagonal ``dT_el/d(rotation)`` (N, 3, 3, 3), see ``kernels``."""
         return kernels.elastic_stiffness(np.ascontiguousarray(y, dtype=float), self._kargs)
 
-    def extrapolation_step(self, y: np.ndarray, stiffness: np.ndarray, h: float, order: int
-                           ) -> tuple[np.ndarray, np.ndarray]:
-        """Linearly implicit Euler extrapolation over ``h`` (see ``kernels``)."""
-        return kernels.extrapolation_step(np.ascontiguousarray(y, dtype=float), self._kargs,
-                                          stiffness, h, order)
+    def implicit_euler(self, y: np.ndarray, stiffness: np.ndarray, h: float, substeps: int
+                       ) -> np.ndarray:
+        """``substeps`` linearly implicit Euler steps covering ``h`` (compiled, ``O(N)`` each).
+
+        Each substep takes the elastic torque at its end, linearised with
+        ``stiffness`` (``elastic_stiffness``), and solves one banded balance.
+        """
+        return kernels.implicit_euler_substeps(np.ascontiguousarray(y, dtype=float),
+                                               self._kargs, stiffness, h, substeps)
+
+    def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:
+        """Largest rotation angle of any bead between two states [rad]; inf if non-finite."""
+        return kernels.largest_turn(np.ascontiguousarray(y0, dtype=float),
+                                    np.ascontiguousarray(y1, dtype=float))
 
     def implicit_velocities(self, y: np.ndarray, stiffness: np.ndarray, h: float
                             ) -> tuple[np.ndarray, np.ndarray]:

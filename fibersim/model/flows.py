@@ -1,7 +1,7 @@
 """Ambient flows: velocity, half-vorticity and local shear rate at bead centres.
 
 Flow along X, gradient along Y, vorticity along Z; the lower plate sits at
-``y = -H/2`` (MODEL.md, "Flows").
+``y = -H/2`` (docs/MODEL.md, "Flows").
 """
 
 from __future__ import annotations

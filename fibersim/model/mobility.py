@@ -5,7 +5,7 @@ Beads do not interact hydrodynamically, so each bead's mobility is a diagonal
 wall functions divide them). The joint constraint forces ``X_j`` (on bead
 ``j+1``; minus on bead ``j``, applied at the ball/socket point) then satisfy a
 symmetric positive definite **block tridiagonal** system ``A X = -G u_free``
-(MODEL.md, form 2), solved in ``O(N)`` with a banded Cholesky factorisation.
+(docs/MODEL.md, form 2), solved in ``O(N)`` with a banded Cholesky factorisation.
 
 ``dense_generalised_solve`` solves the same balance in generalised coordinates
 ``(V_cm, w_1..w_N)`` with a dense matrix: an independent check used in tests.
@@ -147,7 +147,7 @@ def dense_generalised_solve(e: np.ndarray, flow_v: np.ndarray, flow_w: np.ndarra
                             force: np.ndarray, torque: np.ndarray, res_t: np.ndarray,
                             res_r: np.ndarray, ball_arm: float, socket_arm: float
                             ) -> tuple[np.ndarray, np.ndarray]:
-    """Reference solve in generalised coordinates (MODEL.md form 1), dense.
+    """Reference solve in generalised coordinates (docs/MODEL.md form 1), dense.
 
     ``(J^T Zt J + Zr)(V_cm, w) = J^T (Zt U + F) + Zr Omega + T``.
     Returns ``V_cm`` (3,) and ``w`` (N, 3).

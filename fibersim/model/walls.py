@@ -3,7 +3,7 @@
 Resistance functions multiply the free-space bead resistances (translation
 ``3``, rotation ``1``) component-wise: parallel (x, z) and normal (y) to the wall.
 Near fields: Goldman, Cox & Brenner (1967); far fields: method of reflections.
-The crossovers are where near and far field meet (MODEL.md, reconstructed).
+The crossovers are where near and far field meet (docs/MODEL.md, reconstructed).
 Argument ``gap`` is ``eps = (h - a)/a`` with ``h`` the centre-to-wall distance.
 """
 

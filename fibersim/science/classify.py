@@ -1,10 +1,10 @@
-"""Automatic classifier of configurational dynamics and the orbit-drift rule (issue 6).
+"""Automatic classifier of configurational dynamics and the orbit-drift rule.
 
 Everything is computed from bead positions alone, so the same code runs on a
 ``SimulationResult``, an H5MD trajectory or the app's live window.
 
 Classes (Arlov, Forgacs & Mason, as Skjetne, Ross & Klingenberg 1997 use them,
-MODEL.md): ``"rigid"`` (no significant bending), ``"1"`` flexible spin, ``"2"``
+docs/CLASSIFY.md): ``"rigid"`` (no significant bending), ``"1"`` flexible spin, ``"2"``
 flexible spin-rotation, ``"3A"`` springy rotation, ``"3B"`` U-turn (snake turn),
 ``"3C1"`` pure S-turn, ``"3C2"`` S-loop turn; ``None`` when no rule is clearly
 satisfied. The features, rules and thresholds are documented in docs/CLASSIFY.md.
@@ -20,6 +20,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from fibersim.model.initial import rigid_period
+from fibersim.science.orbits import last_period_bounds
 
 LABELS = ("rigid", "1", "2", "3A", "3B", "3C1", "3C2")
 CLASS_NAMES = {"rigid": "rigid rotation", "1": "flexible spin", "2": "flexible spin-rotation",
@@ -412,8 +415,9 @@ def last_period_window(times: np.ndarray, crossing_times: np.ndarray | None,
     """Frames of the last period: between the last crossing and the one two before it,
     else the last ``period_time``, else everything."""
     times = np.asarray(times, dtype=float)
-    if crossing_times is not None and len(crossing_times) >= 3:
-        t0, t1 = float(crossing_times[-3]), float(crossing_times[-1])
+    bounds = None if crossing_times is None else last_period_bounds(crossing_times)
+    if bounds is not None:
+        t0, t1 = bounds
         idx = np.nonzero((times >= t0) & (times <= t1))[0]
         if idx.size >= 4:
             return slice(int(idx[0]), int(idx[-1]) + 1)
@@ -628,56 +632,10 @@ def drift(rock_angles_rad: Any, crossing_strains: Any = None,
     return Drift("none", slope_late, details)
 
 
-def rigid_period_of(fiber: Any) -> float:
-    """Jeffery period of the rigid version of ``fiber`` [strain units] (closed-form a_re)."""
-    from fibersim.model.initial import rigid_period
-
-    return rigid_period(fiber)
-
-
 def drift_of_run(result: Any, threshold_deg_per_period: float = DRIFT_THRESHOLD_DEG) -> Drift:
     """``drift`` of a ``SimulationResult``: its crossings, time in rigid periods."""
     orbit = result.orbit
-    rigid = rigid_period_of(result.config.model.fiber)
+    rigid = rigid_period(result.config.model.fiber)
     out = drift(orbit.rock_angles, orbit.crossing_strains, rigid, threshold_deg_per_period)
     out.details["rigid_period"] = rigid
     return out
-
-
-def survey(orbit_constants: tuple[float, ...] = (math.inf, 0.5, 0.2, 0.1, 0.05),
-           stiffnesses: tuple[float, ...] = (10, 20, 30, 50, 70, 100, 200),
-           periods: float = 10.0) -> list[dict[str, Any]]:
-    """Classify and decide the drift of standard-fiber runs in simple shear (docs/CLASSIFY.md).
-
-    Each run: ``RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=k)),
-    orbit_constant=C0, periods=periods, rtol=1e-4, save_every=0.5)``; about 1-2 s each.
-    """
-    from fibersim.params import FiberParams, ModelParams
-    from fibersim.simulate.runner import RunConfig, run
-
-    rows = []
-    for c0 in orbit_constants:
-        for kb in stiffnesses:
-            cfg = RunConfig(model=ModelParams(fiber=FiberParams(bending_stiffness=kb)),
-                            orbit_constant=c0, periods=periods, rtol=1e-4, save_every=0.5)
-            res = run(cfg)
-            row: dict[str, Any] = {"C0": c0, "k_b": kb, "status": res.status}
-            if res.status == "ok":
-                c, d = classify_run(res), drift_of_run(res)
-                row.update(label=c.label, confidence=c.confidence, drift=d.direction,
-                           drift_rate_deg_per_period=d.rate_deg_per_period,
-                           **{k: v for k, v in c.features.items() if k != "reason"})
-            rows.append(row)
-    return rows
-
-
-if __name__ == "__main__":  # python -m fibersim.classify [periods]
-    import sys
-
-    for r in survey(periods=float(sys.argv[1]) if len(sys.argv) > 1 else 10.0):
-        keys = ("label", "confidence", "drift", "drift_rate_deg_per_period", "max_bend_deg",
-                "max_end_turn_deg", "bend_vertical_fraction", "max_tilt_deg",
-                "persistent_fraction", "half_travel_span")
-        print(f"C0={r['C0']} k_b={r['k_b']} " + " ".join(
-            f"{k}={r[k]:.3g}" if isinstance(r.get(k), float) else f"{k}={r.get(k)}"
-            for k in keys), flush=True)

@@ -155,3 +155,16 @@ def summarize_orbit(crossings: list[Crossing], reference_aspect_ratio: float,
     return OrbitSummary(times, strains, lam, periods, mean,
                         jeffery.aspect_ratio_from_period(mean),
                         apparent_orbit_constants(lam, reference_aspect_ratio))
+
+
+def fmt_orbit(c: float) -> str:
+    """An orbit constant for a label, table or title: ``inf`` or the shortest float form."""
+    return "inf" if math.isinf(c) else f"{c:g}"
+
+
+def last_period_bounds(crossing_times) -> tuple[float, float] | None:
+    """Times of the crossings that bound the last full period (crossings ``-3`` and
+    ``-1``), or None with fewer than three crossings."""
+    if len(crossing_times) < 3:
+        return None
+    return float(crossing_times[-3]), float(crossing_times[-1])

@@ -44,7 +44,7 @@ EXPLICIT = ("euler", "rk4")
 def case_config(case: str, **run_kwargs):
     """RunConfig of one benchmark case (method settings from ``run_kwargs``)."""
     from fibersim.params import FiberParams, ModelParams
-    from fibersim.simulate.runner import RunConfig
+    from fibersim.simulate import RunConfig
 
     if case == "stiff":
         fiber, c0, periods = FiberParams(beads=15, bending_stiffness=2500.0), math.inf, 1.6
@@ -86,7 +86,7 @@ def _quantity(case: str, strains: np.ndarray, times: np.ndarray, rock: np.ndarra
 
 def measure_fibersim(case: str, method: str, repeats: int = 3, **settings) -> Measurement:
     """Run a case with one of fibersim's integrators."""
-    from fibersim.simulate.runner import run
+    from fibersim.simulate import run
 
     cfg = case_config(case, method=method, **settings)
     walls, res = [], None
@@ -306,7 +306,7 @@ def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
     from fibersim.model import initial
     from fibersim.model.fiber import FiberModel
     from fibersim.params import FiberParams, ModelParams
-    from fibersim.simulate.runner import RunConfig, run
+    from fibersim.simulate import RunConfig, run
 
     beads_list = [15, 50, 200] if quick else [15, 30, 50, 100, 200]
     rows = []
@@ -381,7 +381,6 @@ def plot_work_precision(rows, path: str) -> None:
     fig.suptitle(f"fibersim work-precision ({platform.processor() or platform.machine()}, "
                  f"{os.cpu_count()} cores)")
     save_figure(fig, path, bbox_inches="tight")
-    plt.close(fig)
 
 
 def plot_stability(rows, path: str) -> None:
@@ -405,7 +404,6 @@ def plot_stability(rows, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     save_figure(fig, path, bbox_inches="tight")
-    plt.close(fig)
 
 
 def plot_scaling(rows, path: str) -> None:
@@ -424,7 +422,6 @@ def plot_scaling(rows, path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     save_figure(fig, path, bbox_inches="tight")
-    plt.close(fig)
 
 
 def machine_line() -> str:
@@ -508,7 +505,7 @@ def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str
 PARTS = ("work-precision", "stability", "scaling", "targets")
 
 TARGETS = (("stiff", 1e-4, 0.1), ("planar", 1e-3, 0.05))
-"""(case, error bound, wall-time target per period in s): issue 3's speed targets."""
+"""(case, error bound, wall-time target per period in s): docs/INTEGRATORS.md's targets."""
 
 
 def targets(log=print) -> list[dict[str, Any]]:

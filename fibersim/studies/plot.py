@@ -3,7 +3,7 @@
 - ``grid_<column>.png``: a coloured grid of one summary column over two swept
   parameters (default: bending stiffness across, initial orbit constant down, as
   in the paper's Table II), one panel per value of a third (default: the flow).
-  Text columns (``drift_provisional``, ``status``) get discrete colours and the
+  Text columns (``drift``, ``status``) get discrete colours and the
   Table II symbols (up arrow: drift to larger C, down arrow: to smaller C, x: none);
   numeric columns a colour map with the value written in each cell. Runs that did
   not finish ok are drawn dark with their status.
@@ -26,13 +26,13 @@ import numpy as np
 
 from fibersim.io.atomic import save_figure
 
-DEFAULT_COLUMNS = ("drift", "classification", "drift_provisional",
-                   "rock_angle_drift_deg_per_period", "period_mean", "rock_angle_last_deg")
+DEFAULT_COLUMNS = ("drift", "classification", "drift_rate_deg_per_period", "period_mean",
+                   "rock_angle_last_deg")
 DRIFT_STYLE = {"up": ("#d7301f", "\u2191"), "down": ("#2171b5", "\u2193"),
                "larger": ("#d7301f", "\u2191"), "smaller": ("#2171b5", "\u2193"),
                "intermediate": ("#fdae61", "\u2194"),
                "none": ("#bdbdbd", "\u00d7"), "undetermined": ("#ffffff", "?")}
-"""Colour and Table II symbol of each ``drift`` / ``drift_provisional`` value."""
+"""Colour and Table II symbol of each ``drift`` value (and the paper's up/down arrows)."""
 NOT_OK_COLOUR = "#252525"
 TEXT_COLUMNS = frozenset({"run_id", "status", "message", "host", "trajectory", "drift",
                           "classification", "fibersim_version", "rock_angles_deg",
@@ -90,7 +90,7 @@ def _sort_key(value: Any) -> tuple:
 
 
 def _varying(rows: list[dict[str, Any]]) -> list[str]:
-    from fibersim.studies.sweep import PARAMETERS
+    from fibersim.params import PARAMETERS
 
     return [name for name in PARAMETERS
             if len({json.dumps(r.get(name), default=str) for r in rows}) > 1]
@@ -128,11 +128,6 @@ def _levels(rows, name: str | None, descending: bool = False) -> list[Any]:
         return sorted(values.values(), key=lambda v: (FLOWS.index(v) if v in FLOWS else 9,
                                                       str(v)))
     return sorted(values.values(), key=_sort_key, reverse=descending)
-
-
-def _savefig(fig, path: Path) -> Path:
-    save_figure(fig, path, dpi=120, bbox_inches="tight")
-    return path
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -217,8 +212,8 @@ def plot_grid(rows: list[dict[str, Any]], column: str, out: str | os.PathLike,
     else:
         title = f"{column} (dark: run not ok)"
     fig.suptitle(title, fontsize=10, y=1.04)
-    path = _savefig(fig, Path(out))
-    plt.close(fig)
+    path = Path(out)
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     return path
 
 
@@ -265,8 +260,8 @@ def plot_rock_angles(rows: list[dict[str, Any]], out: str | os.PathLike,
         fig.legend(handles, labels, title=x, loc="upper left", bbox_to_anchor=(0.87, 0.99),
                    fontsize=8)
     fig.tight_layout(rect=(0, 0, 0.86, 1))
-    path = _savefig(fig, Path(out))
-    plt.close(fig)
+    path = Path(out)
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     return path
 
 

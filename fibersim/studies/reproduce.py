@@ -28,20 +28,21 @@ from typing import Any
 
 import numpy as np
 
+from fibersim.io.atomic import save_figure
 from fibersim.model import initial, jeffery
-from fibersim.science.orbits import end_to_end
+from fibersim.science.orbits import end_to_end, fmt_orbit
 from fibersim.studies.reproduce_core import (
     DEFAULT_RTOL,
+    FIGURE_DPI,
     WALL_RTOL,
     WallRun,
     contact_distance,
     jeffery_rotation_rate,
-    last_period_window,
+    last_period,
     measured_orbit_constant,
     measured_period,
     measured_rock_angles,
     measured_spin_count,
-    save_figure,
     stiff_fiber,
     unbounded_run,
     wall_run,
@@ -49,7 +50,6 @@ from fibersim.studies.reproduce_core import (
     write_text,
 )
 from fibersim.studies.reproduce_core import check_out_dir as _check_out
-from fibersim.studies.reproduce_core import format_orbit as _fmt_c
 from fibersim.studies.reproduce_core import markdown_table as _md_table
 from fibersim.studies.reproduce_core import pyplot as _plt
 from fibersim.studies.reproduce_flex import COMMANDS as FLEX_COMMANDS
@@ -174,7 +174,7 @@ def fig4(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.set_title("Fig. 4: orbit period (all C, shear and parabolic)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig4.png"))
+    save_figure(fig, os.path.join(out_dir, "fig4.png"), dpi=FIGURE_DPI)
     header = ["kappa1", "kappa2", "beads", "aspect_ratio", "orbit_constant", "flow", "period",
               "closed_form_period", "wall_time_s"]
     write_csv(os.path.join(out_dir, "fig4.csv"), header,
@@ -186,10 +186,10 @@ def fig4(out_dir: str, quick: bool = False) -> dict[str, Any]:
                      for r in scan["rows"])
     md = [f"# Fig. 4: orbit period against aspect ratio{' (quick)' if quick else ''}\n",
           "Paper: \"The period is independent of orbit constant, and identical for simple "
-          "shear and parabolic velocity profiles.\" Issue 4: within 1e-4.\n",
+          "shear and parabolic velocity profiles.\" Target: within 1e-4.\n",
           f"- runs: {len(scan['rows'])} ({scan['periods']} periods each, seulex3, rtol "
           f"{DEFAULT_RTOL:g}), wall time {scan['wall_time_s']:.1f} s",
-          f"- orbit constants: {', '.join(_fmt_c(c) for c in sorted({r['orbit_constant'] for r in scan['rows']}))}",  # noqa: E501
+          f"- orbit constants: {', '.join(fmt_orbit(c) for c in sorted({r['orbit_constant'] for r in scan['rows']}))}",  # noqa: E501
           f"- largest relative spread of one fiber's period over C and flow: {max_spread:.2e}",
           f"- largest shear-vs-parabolic difference at equal C: {max_flow:.2e}",
           f"- largest deviation from the closed-form rigid-chain period: {closed_err:.2e}",
@@ -232,7 +232,7 @@ def fig5(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.set_title("Fig. 5: equivalent aspect ratio")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig5.png"))
+    save_figure(fig, os.path.join(out_dir, "fig5.png"), dpi=FIGURE_DPI)
     rows = [[pair[0], pair[1], a, r, c] for pair in KAPPA_PAIRS for a, r, c in series[pair]]
     write_csv(os.path.join(out_dir, "fig5.csv"),
               ["kappa1", "kappa2", "aspect_ratio", "a_re_over_a_r", "closed_form_ratio"], rows)
@@ -286,7 +286,7 @@ def fig6(out_dir: str, quick: bool = False) -> dict[str, Any]:
         res = _orbit_run(c0, quick, periods, 100)
         a_re = jeffery.aspect_ratio_from_period(measured_period(res))
         c_meas = measured_orbit_constant(res, a_re)
-        t0, t1 = last_period_window(res)
+        t0, t1 = last_period(res)
         use = (res.times >= t0) & (res.times <= t1)
         p = end_to_end(res.positions)[use]
         p = p * np.sign(p[:, 2:3] + 1e-300)  # the axis p ~ -p: upper hemisphere
@@ -310,7 +310,7 @@ def fig6(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax2.set_ylabel("theta (deg, from Z)")
     ax2.legend(fontsize=7)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig6.png"))
+    save_figure(fig, os.path.join(out_dir, "fig6.png"), dpi=FIGURE_DPI)
     write_csv(os.path.join(out_dir, "fig6.csv"),
               ["orbit_constant", "phi_rad", "theta_rad", "theta_jeffery_rad"], rows)
     md = [f"# Fig. 6: trajectories against Jeffery's orbits{' (quick)' if quick else ''}\n",
@@ -364,8 +364,8 @@ def table1(out_dir: str, quick: bool = False) -> dict[str, Any]:
     def cell(r: float) -> str:
         return "-" if math.isnan(r) else f"{r:.3f}"
 
-    table_rows = [[_fmt_c(c)] + [cell(ratios[c][k]) for k in cols] for c in TABLE1_ORBITS]
-    fine_rows = [[_fmt_c(c)] + ["-" if math.isnan(ratios[c][k]) else f"{ratios[c][k]:.6f}"
+    table_rows = [[fmt_orbit(c)] + [cell(ratios[c][k]) for k in cols] for c in TABLE1_ORBITS]
+    fine_rows = [[fmt_orbit(c)] + ["-" if math.isnan(ratios[c][k]) else f"{ratios[c][k]:.6f}"
                                 for k in cols] for c in TABLE1_ORBITS]
     inf_spin = absolute[math.inf]["sim"]["n"]
     md = [f"# Table I: simulation / Jeffery{' (quick)' if quick else ''}\n",
@@ -399,7 +399,7 @@ def _table_png(path: str, header: list[str], rows: list[list[str]]) -> None:
     ax.axis("off")
     ax.table(cellText=rows, colLabels=header, loc="center")
     ax.set_title("Table I: simulated / Jeffery (N = 15, kappas 0.1, k_b* = 2500)", fontsize=9)
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=FIGURE_DPI)
 
 
 # Fig. 7-9: the wall ----------------------------------------------------------------------
@@ -470,7 +470,7 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
                  f"d_cm(0) = {FIG7_START:g}; snapshots at phi = 120..240 deg (first flip)",
                  fontsize=9)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig7.png"))
+    save_figure(fig, os.path.join(out_dir, "fig7.png"), dpi=FIGURE_DPI)
     write_csv(os.path.join(out_dir, "fig7.csv"),
               ["treatment", "strain", "time", "d_cm", "min_clearance"], rows)
     md_rows = []
@@ -548,7 +548,7 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.set_title("Fig. 8: near-wall equivalent aspect ratio (treatment c)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig8.png"))
+    save_figure(fig, os.path.join(out_dir, "fig8.png"), dpi=FIGURE_DPI)
     header = ["flow", "bending_stiffness", "orbit_constant", "contact_distance", "d_start",
               "d_mean", "x", "period", "a_re_over_a_r", "status", "wall_time_s"]
     write_csv(os.path.join(out_dir, "fig8.csv"), header,
@@ -563,7 +563,7 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
           f"Wall time {time.perf_counter() - start:.1f} s.\n",
           _md_table(["flow", "k_b*", "C0", "l(C0)", "d start", "d mean", "d/(a_r/2)",
                      "period", "a_re/a_r", "status"],
-                    [[p["flow"], f"{p['bending_stiffness']:g}", _fmt_c(p["orbit_constant"]),
+                    [[p["flow"], f"{p['bending_stiffness']:g}", fmt_orbit(p["orbit_constant"]),
                       f"{p['contact_distance']:.3f}", f"{p['d_start']:.3f}",
                       f"{p['d_mean']:.3f}", f"{p['x']:.3f}", _num(p["period"], ".3f"),
                       _num(p["a_re_over_a_r"], ".4f"), p["status"]] for p in points])]
@@ -619,7 +619,7 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.set_title("Fig. 9: rotation-rate deviation near the wall (c), C = inf", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig9.png"))
+    save_figure(fig, os.path.join(out_dir, "fig9.png"), dpi=FIGURE_DPI)
     write_csv(os.path.join(out_dir, "fig9.csv"),
               ["phi_deg", "rate", "deviation_same_a_re", "deviation_unbounded",
                "relative_to_unbounded"],

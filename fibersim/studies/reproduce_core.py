@@ -1,6 +1,6 @@
 """Measurements and drivers behind ``fibersim reproduce`` (paper Secs. III A and III B).
 
-Everything here is dimensionless (MODEL.md): lengths in bead diameters, times in
+Everything here is dimensionless (docs/MODEL.md): lengths in bead diameters, times in
 inverse shear rates, periods in strain units (the integral of the local shear
 rate at the centre of mass).
 
@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 
 from fibersim.integrators import StepFailure
-from fibersim.io import atomic
 from fibersim.io.atomic import write_text
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
@@ -37,8 +36,8 @@ from fibersim.params import (
     ModelParams,
     WallParams,
 )
-from fibersim.science.orbits import end_to_end, summarize_orbit
-from fibersim.simulate.runner import RunConfig, SimulationResult, Stepper, UnstableError, run
+from fibersim.science.orbits import end_to_end, last_period_bounds, summarize_orbit
+from fibersim.simulate import RunConfig, SimulationResult, Stepper, UnstableError, run
 
 STIFF_BENDING = 2500.0
 """``k_b*`` of the paper's rigid runs (end-to-end length changes < 0.2 %)."""
@@ -90,11 +89,6 @@ def check_out_dir(out_dir: str) -> str:
     return out_dir
 
 
-def format_orbit(c: float) -> str:
-    """An orbit constant for a table or title: ``inf`` or the shortest float form."""
-    return "inf" if math.isinf(c) else f"{c:g}"
-
-
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     """A GitHub markdown table (ends with a newline)."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -102,12 +96,8 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def save_figure(fig, path: str, dpi: int = 90) -> None:
-    """Atomically save a matplotlib figure as PNG and close it."""
-    import matplotlib.pyplot as plt
-
-    atomic.save_figure(fig, path, dpi=dpi)
-    plt.close(fig)
+FIGURE_DPI = 90
+"""Resolution of the reproduction charts [dots per inch]."""
 
 
 # Fibers and unbounded runs ---------------------------------------------------------
@@ -146,12 +136,12 @@ def measured_period(result: SimulationResult) -> float:
     return float(np.mean(periods[1:]))
 
 
-def last_period_window(result: SimulationResult) -> tuple[float, float]:
-    """Times of the crossings that bound the last full period."""
-    times = result.orbit.crossing_times
-    if times.size < 3:
+def last_period(result: SimulationResult) -> tuple[float, float]:
+    """``orbits.last_period_bounds`` of a run; ``RuntimeError`` (exit 3) without them."""
+    bounds = last_period_bounds(result.orbit.crossing_times)
+    if bounds is None:
         raise RuntimeError("need three XZ-plane crossings for one full period")
-    return float(times[-3]), float(times[-1])
+    return bounds
 
 
 # Table I measurements ---------------------------------------------------------------
@@ -183,7 +173,7 @@ def measured_spin_count(result: SimulationResult) -> float:
     two crossings that bound the period (frames every period/400 keep its error
     below 1e-5).
     """
-    t0, t1 = last_period_window(result)
+    t0, t1 = last_period(result)
     w = middle_bead_angular_velocities(result)
     p = end_to_end(result.positions)
     rate = np.sum(w * p, axis=1)
@@ -211,7 +201,7 @@ def measured_rock_angles(result: SimulationResult) -> tuple[float, float]:
     projection angle is largest there). ``lambda_yz``: the largest angle between
     the YZ projection of ``p`` and Z over the period's frames (parabola-refined).
     """
-    t0, t1 = last_period_window(result)
+    t0, t1 = last_period(result)
     lam_xz = float(np.mean(result.orbit.rock_angles[-2:]))
     p = end_to_end(result.positions)
     use = (result.times >= t0) & (result.times <= t1)
@@ -221,7 +211,7 @@ def measured_rock_angles(result: SimulationResult) -> tuple[float, float]:
 
 def measured_orbit_constant(result: SimulationResult, aspect_ratio: float) -> float:
     """Mean over the last period of Eq. 2, ``tan theta (cos^2 phi + r^-2 sin^2 phi)^(1/2)``."""
-    t0, t1 = last_period_window(result)
+    t0, t1 = last_period(result)
     p = end_to_end(result.positions)
     use = (result.times >= t0) & (result.times <= t1)
     pz = np.abs(p[use, 2])

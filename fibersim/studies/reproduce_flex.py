@@ -27,18 +27,18 @@ from typing import Any
 
 import numpy as np
 
+from fibersim.io.atomic import save_figure
 from fibersim.io.jsonsafe import from_json_safe
 from fibersim.model import initial
 from fibersim.params import FiberParams
 from fibersim.science.classify import classify_window
-from fibersim.science.orbits import end_to_end
+from fibersim.science.orbits import end_to_end, fmt_orbit
 from fibersim.studies import sweep
 from fibersim.studies.plot import DRIFT_STYLE
+from fibersim.studies.reproduce_core import FIGURE_DPI, write_csv, write_text
 from fibersim.studies.reproduce_core import check_out_dir as _check_out
-from fibersim.studies.reproduce_core import format_orbit as _fmt_c
 from fibersim.studies.reproduce_core import markdown_table as _md_table
 from fibersim.studies.reproduce_core import pyplot as _plt
-from fibersim.studies.reproduce_core import save_figure, write_csv, write_text
 
 # ---------------------------------------------------------------------------------------
 # The paper's grids and its results, as read from the scan
@@ -187,7 +187,7 @@ SENSITIVITY_READINGS = (
     Reading(rtol=1e-5),
     Reading(rtol=1e-4),
 )
-"""The default plus one factor changed at a time (issue 6's (a)-(d))."""
+"""The default plus one factor changed at a time (open choices (a)-(d), docs/VALIDATION.md)."""
 
 
 def _fiber() -> FiberParams:
@@ -357,7 +357,7 @@ def table2(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     for flow in flows:
         md.append(f"\n## {'simple' if flow == 'shear' else flow} shear\n")
         md.append(_md_table(["C0 \\ k_b*"] + [f"{k:g}" for k in kbs],
-                            [[_fmt_c(c0)] + [cell_text(flow, c0, kb) for kb in kbs]
+                            [[fmt_orbit(c0)] + [cell_text(flow, c0, kb) for kb in kbs]
                              for c0 in orbits]))
     counts = agreement(cells)
     per_flow = {f: agreement([c for c in cells if c["flow"] == f]) for f in flows}
@@ -397,12 +397,12 @@ def _grid_png(path: str, cells: list[dict[str, Any]], flows: list[str], orbits: 
         ax.set_xlim(0, len(kbs))
         ax.set_ylim(len(orbits), 0)
         ax.set_xticks(np.arange(len(kbs)) + 0.5, [f"{k:g}" for k in kbs])
-        ax.set_yticks(np.arange(len(orbits)) + 0.5, [_fmt_c(c) for c in orbits])
+        ax.set_yticks(np.arange(len(orbits)) + 0.5, [fmt_orbit(c) for c in orbits])
         ax.set_xlabel("k_b*")
         ax.set_ylabel("C0")
         ax.set_title(f"{flow}: ours (paper); green frame agrees, black differs", fontsize=9)
     fig.tight_layout()
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=FIGURE_DPI)
 
 
 # ---------------------------------------------------------------------------------------
@@ -500,7 +500,7 @@ def table3(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
           f"{TABLE3_STRAIN:g} (quick: 5 periods). Each cell: our class of the last period "
           "(the `classification` key) [classes of the last five periods, oldest first] "
           "(our drift over the run) / the paper's class; - where the paper lists none.\n",
-          _md_table(["k_b* \\ C0"] + [_fmt_c(c) for c in orbits],
+          _md_table(["k_b* \\ C0"] + [fmt_orbit(c) for c in orbits],
                     [[f"{kb:g}"] + [cell_text(c0, kb) for c0 in orbits] for kb in kbs]),
           f"\n**Agreement (last period): {counts['matching']} / {counts['compared']}** cells "
           f"the paper classifies; most frequent class of the last five periods: "
@@ -538,13 +538,13 @@ def _class_grid_png(path: str, cells: list[dict[str, Any]], orbits: list[float],
                                            lw=1.5 if c["agrees"] else 2.5))
     ax.set_xlim(0, len(orbits))
     ax.set_ylim(len(kbs), 0)
-    ax.set_xticks(np.arange(len(orbits)) + 0.5, [_fmt_c(c) for c in orbits])
+    ax.set_xticks(np.arange(len(orbits)) + 0.5, [fmt_orbit(c) for c in orbits])
     ax.set_yticks(np.arange(len(kbs)) + 0.5, [f"{k:g}" for k in kbs])
     ax.set_xlabel("C0")
     ax.set_ylabel("k_b*")
     ax.set_title("Table III: ours (paper)", fontsize=9)
     fig.tight_layout()
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=FIGURE_DPI)
 
 
 EXAMPLES = (
@@ -623,18 +623,18 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
         fig, axes = plt.subplots(3, 1, figsize=(12, 3.9))
         for ax, dims, label in zip(axes, ((1, 2), (0, 2), (0, 1)), ("YZ", "XZ", "XY")):
             _snapshot_strip(ax, frames, dims, label)
-        fig.suptitle(f"{fig_name}: {flow}, C0 = {_fmt_c(c0)}, k_b* = {kb:g}; paper "
+        fig.suptitle(f"{fig_name}: {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g}; paper "
                      f"{paper_class}, ours {call.label or 'undecided'} "
                      f"(confidence {call.confidence:.2f})", fontsize=10)
         fig.tight_layout()
-        save_figure(fig, os.path.join(out_dir, f"{fig_name}.png"))
+        save_figure(fig, os.path.join(out_dir, f"{fig_name}.png"), dpi=FIGURE_DPI)
         numbers[fig_name] = {"paper": paper_class, "ours": call.label,
                              "confidence": call.confidence, "flow": flow, "orbit_constant": c0,
                              "bending_stiffness": kb,
                              "max_bend_deg": call.features["max_bend_deg"],
                              "max_end_turn_deg": call.features["max_end_turn_deg"],
                              "reason": call.features["reason"]}
-        md.append(f"| {fig_name} | {flow}, C0 = {_fmt_c(c0)}, k_b* = {kb:g} | {paper_class} | "
+        md.append(f"| {fig_name} | {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g} | {paper_class} | "
                   f"{call.label or 'undecided'} | {call.confidence:.2f} | "
                   f"{call.features['reason']} |")
     agree = sum(v["paper"] == v["ours"] for v in numbers.values())
@@ -687,10 +687,11 @@ def _class_gallery(path: str, table: dict[tuple[float, float], dict[str, Any]]
             ax = axes[2 * i + j, 0]
             _snapshot_strip(ax, frames, dims, name)
             if j == 0:
-                ax.set_title(f"{label}: C0 = {_fmt_c(c0)}, k_b* = {kb:g}", fontsize=9, loc="left")
-        shown[label] = f"C0 = {_fmt_c(c0)}, k_b* = {kb:g}"
+                ax.set_title(f"{label}: C0 = {fmt_orbit(c0)}, k_b* = {kb:g}", fontsize=9,
+                             loc="left")
+        shown[label] = f"C0 = {fmt_orbit(c0)}, k_b* = {kb:g}"
     fig.tight_layout()
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=FIGURE_DPI)
     return shown
 
 
@@ -741,7 +742,7 @@ def fig10(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
             "rate_deg_per_period": rec["summary"]["drift_rate_deg_per_period"]}
         rows += [[c0, kb, float(t), *map(float, q)] for t, q in zip(times, p)]
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig10.png"))
+    save_figure(fig, os.path.join(out_dir, "fig10.png"), dpi=FIGURE_DPI)
     write_csv(os.path.join(out_dir, "fig10.csv"), ["C0", "k_b", "time", "px", "py", "pz"], rows)
     md = [f"# Fig. 10: orbit trajectories of flexible fibers ({periods:g} periods)\n",
           "Paper: C0 = 0.2 (k_b* = 30) drifts towards the XY plane (lambda_xz -> 90 deg), "
@@ -821,17 +822,17 @@ def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     rows = []
     for idx, (flow, c0) in enumerate(panels):
         ax = axes[idx % 2, idx // 2]
-        key = f"{flow} C0={_fmt_c(c0)}"
+        key = f"{flow} C0={fmt_orbit(c0)}"
         numbers[key] = {}
         for kb, rec, x, lam in _plot_series(ax, runs, flow, c0, "rock_angles_deg", 0.5):
             numbers[key][kb] = {"drift": rec["summary"]["drift"],
                                 "rate_deg_per_period": rec["summary"]["drift_rate_deg_per_period"],
                                 "first_deg": _first(lam), "last_deg": _last(lam)}
             rows += [[flow, c0, kb, float(xi), float(li)] for xi, li in zip(x, lam)]
-        _finish_panel(ax, f"({'a' if flow == 'shear' else 'b'}) {flow}, C0 = {_fmt_c(c0)}",
+        _finish_panel(ax, f"({'a' if flow == 'shear' else 'b'}) {flow}, C0 = {fmt_orbit(c0)}",
                       "lambda_xz [deg]")
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig11.png"))
+    save_figure(fig, os.path.join(out_dir, "fig11.png"), dpi=FIGURE_DPI)
     write_csv(os.path.join(out_dir, "fig11.csv"),
               ["flow", "C0", "k_b", "periods", "rock_angle_deg"], rows)
     md = ["# Fig. 11: rock angle against periods\n",
@@ -868,9 +869,9 @@ def fig12(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
                 late[flow][kb] = float(periods[-LATE_PERIODS:].mean())
             rows += [[flow, c0, kb, int(xi), float(pi)] for xi, pi in zip(x, periods)]
         ax.axhline(rigid, color="k", ls="--", lw=1, label="rigid (Jeffery)")
-        _finish_panel(ax, f"{flow}, C0 = {_fmt_c(c0)}", "period [strain]")
+        _finish_panel(ax, f"{flow}, C0 = {fmt_orbit(c0)}", "period [strain]")
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig12.png"))
+    save_figure(fig, os.path.join(out_dir, "fig12.png"), dpi=FIGURE_DPI)
     write_csv(os.path.join(out_dir, "fig12.csv"), ["flow", "C0", "k_b", "period_index",
                                                      "period"], rows)
     md = ["# Fig. 12: orbit period against periods\n",
@@ -928,14 +929,14 @@ def sensitivity(out_dir: str, quick: bool = False,
     md.append("\n## Table II cells that change with the reading\n")
     changed2 = [k for k in t2[tags[0]] if len({t2[t][k] for t in tags}) > 1]
     md.append(_md_table(["flow, C0, k_b*", "paper"] + tags,
-                        [[f"{f}, {_fmt_c(c)}, {kb:g}",
+                        [[f"{f}, {fmt_orbit(c)}, {kb:g}",
                           PAPER_SYMBOL.get(PAPER_TABLE2[f, c, kb][0], "?")]
                          + [t2[t][(f, c, kb)] for t in tags] for f, c, kb in changed2])
               if changed2 else "None.")
     md.append("\n## Table III cells that change with the reading\n")
     changed3 = [k for k in t3[tags[0]] if len({t3[t][k] for t in tags}) > 1]
     md.append(_md_table(["C0, k_b*", "paper"] + tags,
-                        [[f"{_fmt_c(c)}, {kb:g}",
+                        [[f"{fmt_orbit(c)}, {kb:g}",
                           "/".join(sorted(PAPER_TABLE3.get((c, kb), (None,))[0] or ["-"]))]
                          + [t3[t][(c, kb)] or "undecided" for t in tags] for c, kb in changed3])
               if changed3 else "None.")

@@ -41,65 +41,21 @@ from typing import Any
 
 import numpy as np
 
-from fibersim import __version__
+from fibersim._version import __version__
 from fibersim.io import atomic
 from fibersim.io.jsonsafe import from_json_safe, to_json_safe
-from fibersim.science.classify import DRIFT_THRESHOLD_DEG
+from fibersim.params import BOOL_PARAMETERS, INT_PARAMETERS, PARAMETERS, STR_PARAMETERS
+from fibersim.science.classify import DRIFT_THRESHOLD_DEG, drift
 
 # --------------------------------------------------------------------------------------------
 # Parameter names
 # --------------------------------------------------------------------------------------------
-
-PARAMETERS: dict[str, tuple[str, str]] = {
-    # fiber
-    "beads": ("fiber", "beads"),
-    "kappa1": ("fiber", "kappa1"),
-    "kappa2": ("fiber", "kappa2"),
-    "bending_stiffness": ("fiber", "bending_stiffness"),
-    "twist_ratio": ("fiber", "twist_ratio"),
-    "twisting_stiffness": ("fiber", "twisting_stiffness"),
-    "bend_eq": ("fiber", "bend_eq"),
-    "twist_eq": ("fiber", "twist_eq"),
-    "repulsion_strength": ("fiber", "repulsion_strength"),
-    "neighbour_repulsion": ("fiber", "neighbour_repulsion"),
-    "twist_definition": ("fiber", "twist_definition"),
-    # flow
-    "flow": ("flow", "kind"),
-    "channel_height": ("flow", "channel_height"),
-    "shear_rate": ("flow", "shear_rate"),
-    # wall
-    "wall": ("wall", "enabled"),
-    "wall_hydrodynamics": ("wall", "hydrodynamics"),
-    "wall_shift": ("wall", "shift"),
-    # run
-    "initial": ("run", "initial"),
-    "orbit_constant": ("run", "orbit_constant"),
-    "c0_mapping": ("run", "c0_mapping"),
-    "theta0": ("run", "theta0"),
-    "phi0": ("run", "phi0"),
-    "init_bend": ("run", "init_bend"),
-    "init_twist": ("run", "init_twist"),
-    "wall_distance": ("run", "wall_distance"),
-    "periods": ("run", "periods"),
-    "time": ("run", "time"),
-    "method": ("run", "method"),
-    "dt": ("run", "dt"),
-    "rtol": ("run", "rtol"),
-    "atol": ("run", "atol"),
-    "save_every": ("run", "save_every"),
-    "check_stability": ("run", "check_stability"),
-}
-"""Canonical parameter name -> (section, dataclass field)."""
 
 ALIASES: dict[str, str] = {"kind": "flow", "enabled": "wall", "hydrodynamics": "wall_hydrodynamics",
                            "shift": "wall_shift"}
 for _name, (_section, _field) in PARAMETERS.items():
     ALIASES[f"{_section}.{_field}"] = _name
 
-INT_PARAMETERS = frozenset({"beads"})
-BOOL_PARAMETERS = frozenset({"neighbour_repulsion", "wall", "wall_hydrodynamics",
-                             "check_stability"})
-STR_PARAMETERS = frozenset({"twist_definition", "flow", "initial", "c0_mapping", "method"})
 INTEGRATOR_KEYS = frozenset({"method", "dt", "rtol", "atol", "save_every", "check_stability"})
 
 SWEEP_DEFAULTS: dict[str, Any] = {"method": "auto", "rtol": 1e-5}
@@ -111,9 +67,9 @@ SPEC_KEYS = frozenset({"name", "description", "record", "periods", "time", "fixe
                        "integrator", "drift_threshold_deg"})
 RANGE_KEYS = frozenset({"start", "stop", "num", "log"})
 
-# DRIFT_THRESHOLD_DEG (0.05 deg/period, imported from fibersim.classify) is the default
-# threshold of ``drift_provisional`` too: the paper calls a change of less than 0.28 deg in
-# 10 periods of its stiffest fiber no drift (round-off), and the threshold sits just above.
+# The table's ``drift`` is the run's own (fibersim.science.classify.drift, docs/CLASSIFY.md);
+# a spec's ``drift_threshold_deg`` other than DRIFT_THRESHOLD_DEG re-decides it from the
+# stored rock angles with that threshold (time axis: crossing k at k/2 periods).
 
 FINISHED_STATUSES = frozenset({"ok", "unstable", "failed", "invalid"})
 """Statuses whose per-run file counts as finished: a rerun skips them. ``error``
@@ -387,7 +343,7 @@ def build_config(params: dict[str, Any]):
         WallParams,
         default_channel_height,
     )
-    from fibersim.simulate.runner import RunConfig
+    from fibersim.simulate import RunConfig
 
     parts: dict[str, dict[str, Any]] = {"fiber": {}, "flow": {}, "wall": {}, "run": {}}
     for name, value in params.items():
@@ -435,7 +391,7 @@ def execute_run(run: dict[str, Any], record: str = "summary") -> dict[str, Any]:
         unexpected), ``message``, ``wall_time_s``, ``cpu_time_s``, ``resolved`` parameters,
         ``summary`` (``SimulationResult.summary()``), ``host``, ``pid``.
     """
-    from fibersim.simulate.runner import run as simulate_run
+    from fibersim.simulate import run as simulate_run
 
     rec: dict[str, Any] = {"run_id": run["run_id"], "index": run["index"],
                            "params": run["params"], "fibersim_version": __version__,
@@ -521,37 +477,6 @@ def _finite(x: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def drift_columns(rock_angles_deg: list[float], orbit_constants: list[float | None],
-                  threshold_deg: float, status: str) -> dict[str, Any]:
-    """Provisional drift columns of one run (issue 6 will define the official rule).
-
-    Crossings of the XZ plane come twice per period, so crossing ``k`` is at
-    ``k/2`` periods. ``rock_angle_drift_deg_per_period`` is the least-squares
-    slope of the rock angle (degrees) against that; ``orbit_constant_drift_per_period``
-    is (last - first apparent orbit constant) / (periods between them), None when
-    either is infinite. ``drift_provisional`` is "up" (towards larger C, the
-    paper's up arrow) when the slope exceeds ``+threshold_deg``, "down" below
-    ``-threshold_deg``, "none" in between, and "undetermined" with fewer than three
-    crossings (no full period) or a run that did not finish ok.
-    """
-    lam = np.asarray(rock_angles_deg, float)
-    out: dict[str, Any] = {"rock_angle_drift_deg_per_period": None,
-                           "orbit_constant_drift_per_period": None,
-                           "drift_provisional": "undetermined"}
-    if lam.size < 3:
-        return out
-    k_periods = 0.5 * np.arange(lam.size)
-    slope = float(np.polyfit(k_periods, lam, 1)[0])
-    out["rock_angle_drift_deg_per_period"] = slope
-    c_first, c_last = _finite(orbit_constants[0]), _finite(orbit_constants[-1])
-    if c_first is not None and c_last is not None:
-        out["orbit_constant_drift_per_period"] = (c_last - c_first) / k_periods[-1]
-    if status == "ok":
-        out["drift_provisional"] = ("up" if slope > threshold_deg else
-                                    "down" if slope < -threshold_deg else "none")
-    return out
-
-
 def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
               threshold_deg: float = DRIFT_THRESHOLD_DEG) -> dict[str, Any]:
     """One table row: every parameter, the summary observables, status and timing."""
@@ -586,10 +511,14 @@ def table_row(run: dict[str, Any], rec: dict[str, Any] | None,
         orbit_constant_first=cs[0] if cs else None,
         orbit_constant_last=cs[-1] if cs else None,
     )
-    row.update(drift_columns(lam, cs, threshold_deg, rec["status"]))
-    # issue 6's official rule and class (fibersim.classify, via the run's summary)
-    row.update(drift=s.get("drift"), drift_rate_deg_per_period=_finite(
-        s.get("drift_rate_deg_per_period")), classification=s.get("classification"))
+    direction, rate = s.get("drift"), _finite(s.get("drift_rate_deg_per_period"))
+    if rec["status"] != "ok":  # a run cut short claims no drift
+        direction, rate = None, None
+    elif threshold_deg != DRIFT_THRESHOLD_DEG and lam:
+        redecided = drift(np.radians(lam), threshold_deg_per_period=threshold_deg)
+        direction, rate = redecided.direction, _finite(redecided.rate_deg_per_period)
+    row.update(drift=direction, drift_rate_deg_per_period=rate,
+               classification=s.get("classification"))
     row.update(
         time_end=_finite(s.get("time_end")),
         strain_end=_finite(s.get("strain_end")),
@@ -880,6 +809,5 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
 # Command line
 # --------------------------------------------------------------------------------------------
 
-__all__ = ["PARAMETERS", "Spec", "assemble_table", "build_config", "drift_columns",
-           "execute_run", "expand", "load_spec", "run_id", "run_sweep", "table_row",
-           "validate_spec"]
+__all__ = ["PARAMETERS", "Spec", "assemble_table", "build_config", "execute_run", "expand",
+           "load_spec", "run_id", "run_sweep", "table_row", "validate_spec"]

@@ -1,0 +1,160 @@
+"""A run's configuration: the model, the initial state, the duration and the integrator settings."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fibersim.integrators import get_integrator
+from fibersim.model import flows, initial
+from fibersim.model.fiber import FiberModel
+from fibersim.params import C0_MAPPINGS, ModelParams, _finite
+
+INITIAL_KINDS = ("orbit", "angles", "arc")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One simulation run.
+
+    Parameters
+    ----------
+    model : ModelParams
+    initial : {"orbit", "angles", "arc"}
+        ``orbit``: straight (or, with ``init_bend``/``init_twist``, an arc) starting in
+        the XZ plane on orbit ``orbit_constant``; ``angles``: straight along
+        ``(theta0, phi0)``; ``arc``: a uniform arc along X bent in the XY plane.
+    orbit_constant : float
+        Initial orbit constant ``C0`` in [0, inf].
+    c0_mapping : {"equivalent", "nominal"}
+        Aspect ratio used to turn ``C0`` into the starting angle.
+    theta0, phi0 : float
+        Initial angles (radians) for ``initial="angles"``.
+    init_bend, init_twist : float
+        Bend and twist per joint (radians) of the initial arc.
+    wall_distance : float or None
+        Initial centre-of-mass distance from the wall; None: half the fiber
+        length with a wall, else the height where the local shear rate is 1.
+    periods, time : float or None
+        Duration in rigid Jeffery periods of this fiber (at the local shear rate)
+        or in time units; exactly one.
+    method : str
+        Integrator name or ``"auto"``.
+    dt, rtol, atol : step (fixed-step methods; first trial for adaptive) and tolerances.
+    save_every : float or None
+        Time between saved frames (None: 1/100 of a rigid period).
+    check_stability : bool
+        Refuse a fixed explicit step beyond the linear stability estimate at start.
+    """
+
+    model: ModelParams = field(default_factory=ModelParams)
+    initial: str = "orbit"
+    orbit_constant: float = math.inf
+    c0_mapping: str = "equivalent"
+    theta0: float = 0.5 * math.pi
+    phi0: float = 0.5 * math.pi
+    init_bend: float = 0.0
+    init_twist: float = 0.0
+    wall_distance: float | None = None
+    periods: float | None = None
+    time: float | None = None
+    method: str = "auto"
+    dt: float | None = None
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    save_every: float | None = None
+    check_stability: bool = True
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.initial not in INITIAL_KINDS:
+            raise ValueError(f"initial must be one of {INITIAL_KINDS}, got {self.initial!r}")
+        set_(self, "orbit_constant", _finite("orbit_constant", self.orbit_constant, 0.0,
+                                             None, allow_inf=True))
+        if self.c0_mapping not in C0_MAPPINGS:
+            raise ValueError(f"c0_mapping must be one of {C0_MAPPINGS}, got {self.c0_mapping!r}")
+        set_(self, "theta0", _finite("theta0", self.theta0, 0.0, math.pi))
+        set_(self, "phi0", _finite("phi0", self.phi0, -2 * math.pi, 2 * math.pi))
+        set_(self, "init_bend", _finite("init_bend", self.init_bend, 0.0, 3.14))
+        set_(self, "init_twist", _finite("init_twist", self.init_twist, -3.14, 3.14))
+        if (self.periods is None) == (self.time is None):
+            raise ValueError("give exactly one of periods and time")
+        if self.periods is not None:
+            set_(self, "periods", _finite("periods", self.periods, 0.0, 1e6, lo_open=True))
+            if self.model.flow.kind == "none":
+                raise ValueError("periods needs a flow (flow 'none' has no Jeffery period); "
+                                 "give time instead")
+        if self.time is not None:
+            set_(self, "time", _finite("time", self.time, 0.0, 1e9, lo_open=True))
+        if self.method != "auto":
+            get_integrator(self.method)
+        if self.dt is not None:
+            set_(self, "dt", _finite("dt", self.dt, 0.0, 1e3, lo_open=True))
+        elif self.method != "auto" and not get_integrator(self.method).adaptive:
+            raise ValueError(f"dt is required for the fixed-step method {self.method!r} "
+                             "(a number in (0, 1000])")
+        set_(self, "rtol", _finite("rtol", self.rtol, 0.0, 0.1, lo_open=True))
+        set_(self, "atol", _finite("atol", self.atol, 0.0, 0.1, lo_open=True))
+        if self.save_every is not None:
+            set_(self, "save_every", _finite("save_every", self.save_every, 0.0, 1e9,
+                                             lo_open=True))
+        fib, flow, wall = self.model.fiber, self.model.flow, self.model.wall
+        if wall.enabled and flow.channel_height <= fib.length:
+            raise ValueError(f"channel_height must exceed the fiber length a_r = "
+                             f"{fib.length:g} when a wall is modelled (no room for the fiber), "
+                             f"got {flow.channel_height:g}")
+        if self.wall_distance is not None:
+            set_(self, "wall_distance", _finite("wall_distance", self.wall_distance, 0.0,
+                                                flow.channel_height, lo_open=True))
+        if wall.enabled:
+            clearance = FiberModel(self.model).wall_clearance(self.initial_state())
+            if clearance <= 0:
+                raise ValueError(
+                    f"wall_distance {self.start_height() + 0.5 * flow.channel_height:g} puts "
+                    f"the fiber inside the wall (lowest bead surface {clearance:.3g} from it); "
+                    f"it must be large enough that every bead clears the wall")
+
+    # Derived ------------------------------------------------------------------
+    def start_height(self) -> float:
+        """Initial ``y`` of the centre of mass."""
+        flow = self.model.flow
+        if self.wall_distance is not None:
+            return -0.5 * flow.channel_height + self.wall_distance
+        if self.model.wall.enabled:
+            return -0.5 * flow.channel_height + 0.5 * self.model.fiber.length
+        return flows.unit_rate_height(flow)
+
+    def initial_state(self) -> np.ndarray:
+        fib = self.model.fiber
+        r_cm = (0.0, self.start_height(), 0.0)
+        if self.initial == "angles":
+            direction = initial.direction_from_angles(self.theta0, self.phi0)
+        elif self.initial == "arc":
+            direction = np.array([1.0, 0.0, 0.0])
+        else:
+            theta = initial.start_angle_for_orbit(fib, self.orbit_constant, self.c0_mapping)
+            direction = initial.direction_from_angles(theta, 0.5 * math.pi)
+        if self.init_bend or self.init_twist or self.initial == "arc":
+            return initial.arc(fib, self.init_bend, self.init_twist, direction=direction,
+                               r_cm=r_cm)
+        return initial.straight(fib, direction, r_cm)
+
+    def rigid_period_time(self) -> float:
+        """One rigid Jeffery period of this fiber in time units at the start height."""
+        rate = abs(float(flows.local_shear_rate(self.model.flow, self.start_height())))
+        if rate == 0:
+            raise ValueError("the local shear rate at the start height is zero; give time "
+                             "instead of periods or move the fiber (wall_distance)")
+        return initial.rigid_period(self.model.fiber) / rate
+
+    def duration(self) -> float:
+        return self.time if self.time is not None else self.periods * self.rigid_period_time()
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["model"] = self.model.to_dict()
+        return d
+

@@ -1,0 +1,97 @@
+"""What one run returns: frames, orbit observables, counters, status (the `--json` summary)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fibersim.integrators import SimulationError
+from fibersim.model import initial
+from fibersim.science.orbits import OrbitSummary
+from fibersim.simulate.config import RunConfig
+
+
+@dataclass
+class SimulationResult:
+    """Frames, orbit observables, counters and status of one run."""
+
+    config: RunConfig
+    method: str
+    times: np.ndarray
+    positions: np.ndarray
+    quaternions: np.ndarray
+    directors: np.ndarray
+    steps: np.ndarray
+    orbit: OrbitSummary
+    counters: dict[str, int]
+    wall_time: float
+    status: str = "ok"
+    message: str = ""
+    time_end: float = 0.0
+    strain_end: float = 0.0
+    max_joint_gap: float = 0.0
+    dt_last: float | None = None
+    method_reason: str = ""
+    _motion: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+
+    def raise_for_status(self) -> SimulationResult:
+        if self.status != "ok":
+            raise SimulationError(self.message)
+        return self
+
+    def summary(self) -> dict[str, Any]:
+        """The ``--json`` object (keys are a public interface: docs/CLI.md)."""
+        fib = self.config.model.fiber
+        orbit = self.orbit
+
+        def finite_or_none(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        return {
+            "status": self.status,
+            "message": self.message,
+            "method": self.method,
+            "method_reason": self.method_reason,
+            "beads": fib.beads,
+            "aspect_ratio": fib.aspect_ratio,
+            "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
+            "rigid_period": initial.rigid_period(fib),
+            "periods": [float(p) for p in orbit.periods],
+            "period_mean": finite_or_none(orbit.period_mean),
+            "equivalent_aspect_ratio": finite_or_none(orbit.equivalent_aspect_ratio),
+            "crossing_times": [float(t) for t in orbit.crossing_times],
+            "rock_angles_deg": [float(np.degrees(a)) for a in orbit.rock_angles],
+            "apparent_orbit_constants": [finite_or_none(c) for c in
+                                         orbit.apparent_orbit_constants],
+            "time_end": self.time_end,
+            "strain_end": self.strain_end,
+            "frames": int(self.times.size),
+            "steps": self.counters["steps"],
+            "rhs_evaluations": self.counters["nfev"],
+            "jacobian_evaluations": self.counters["njev"],
+            "rejected_steps": self.counters["nrejected"],
+            "wall_time_s": self.wall_time,
+            "max_joint_gap": self.max_joint_gap,
+            "dt_last": self.dt_last,
+            **self._motion_summary(),
+        }
+
+    def _motion_summary(self) -> dict[str, Any]:
+        """The motion keys: drift of the orbit and the class of the last period (computed once)."""
+        if self._motion is not None:
+            return self._motion
+        from fibersim.science.classify import classify_run, drift_of_run
+
+        drift = drift_of_run(self)
+        try:
+            label = classify_run(self).label
+        except ValueError:  # too few frames in the last period to classify
+            label = None
+        self._motion = {"drift": drift.direction,
+                        "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
+                        "classification": label}
+        return self._motion
+

@@ -1,0 +1,132 @@
+"""The guarded stepping core shared by `run()` and the web app.
+
+Guards: after every step the state must be finite, no bead may turn by more than
+``MAX_ROTATION_PER_STEP`` radians in one step (an explicit method past its
+stability limit does that long before NaN), and no bead may enter the wall.
+A failed guard raises ``UnstableError`` with a message that says what to change;
+the state stays at the last good step.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from fibersim.integrators import SimulationError, make_integrator
+from fibersim.model import flows
+from fibersim.model.fiber import FiberModel
+from fibersim.science.orbits import OrbitObserver
+
+MAX_ROTATION_PER_STEP = 0.25
+"""Radians a bead may turn in one step before the run counts as unstable."""
+
+
+class UnstableError(SimulationError):
+    """The integration went unstable (blow-up, non-finite state, wall penetration)."""
+
+
+class Stepper:
+    """One fiber advanced step by step, with the guards and the orbit observer.
+
+    This is the single time-stepping core: ``run`` drives it to an end time and
+    records frames; the web app drives it against a wall-clock budget. The model
+    and integrator can be swapped between steps (``replace_model``) for live
+    parameter changes that keep the state (stiffness, flow).
+
+    Parameters
+    ----------
+    model : FiberModel
+    method : str
+        Integrator name.
+    y0 : array
+        Initial state.
+    dt, rtol, atol : integrator settings (``dt``: fixed step or first trial step).
+    dt_max : float
+        Largest step of an adaptive method (kept across ``replace_model``).
+    """
+
+    def __init__(self, model: FiberModel, method: str, y0: np.ndarray, dt: float | None = None,
+                 rtol: float = 1e-5, atol: float = 1e-7, dt_max: float = math.inf) -> None:
+        self.method = method
+        self.dt, self.rtol, self.atol, self.dt_max = dt, rtol, atol, dt_max
+        self.y = np.array(y0, dtype=float)
+        self.t = 0.0
+        self.strain = 0.0
+        self._install(model)
+        self.observer = OrbitObserver()
+        self.observer.update(self.t, self.strain, model.end_to_end(self.y))
+
+    def _install(self, model: FiberModel) -> None:
+        self.model = model
+        # With wall hydrodynamics the lubrication functions diverge at contact, so a bead
+        # surface may never reach the wall; with repulsion alone the wall is soft and only a
+        # bead centre crossing it (clearance below -a) is a failure.
+        self._wall_floor = 0.0 if model.params.wall.hydrodynamics_on else -0.5
+        self.integrator = make_integrator(self.method, model, dt=self.dt, rtol=self.rtol,
+                                          atol=self.atol, dt_max=self.dt_max)
+
+    def replace_model(self, model: FiberModel, method: str | None = None,
+                      dt: float | None = None) -> None:
+        """Continue from the current state with new model parameters (same bead count)."""
+        if model.n_beads != self.model.n_beads:
+            raise ValueError("replace_model keeps the state: the bead count cannot change")
+        old = self.integrator.stats
+        if method is not None:
+            self.method = method
+        if dt is not None:
+            self.dt = dt
+        self._install(model)
+        self.integrator.stats = old  # the counters run on across the change
+
+    @property
+    def stats(self):
+        return self.integrator.stats
+
+    def _rate(self, y: np.ndarray) -> float:
+        return flows.local_shear_rate(self.model.params.flow, float(y[1]))
+
+    def step(self, t_stop: float) -> None:
+        """Take one accepted, guarded step towards ``t_stop`` (> ``t``).
+
+        Raises ``UnstableError`` (blow-up, non-finite state, wall penetration) or
+        ``StepFailure``; the state is left at the last good step.
+        """
+        integ, model = self.integrator, self.model
+        t_new, y_new = integ.step(self.t, self.y, t_stop)
+        if not integ.adaptive:
+            # adaptive methods already reject non-finite trials and turns above
+            # MAX_TURN_PER_STEP (AdaptiveIntegrator.step); fixed steps have no such check
+            turn = model.largest_turn(self.y, y_new)  # inf when any quaternion is non-finite
+            if not (math.isfinite(turn) and math.isfinite(float(y_new[:3].sum()))):
+                raise UnstableError(_unstable_message(
+                    self.method, self.t, integ.current_dt,
+                    "the state became non-finite (NaN/inf)"))
+            if turn > MAX_ROTATION_PER_STEP:
+                raise UnstableError(_unstable_message(
+                    self.method, self.t, integ.current_dt,
+                    f"a bead turned {turn:.2f} rad in one step (blow-up)"))
+        if model.params.wall.enabled and model.wall_clearance(y_new) <= self._wall_floor:
+            raise UnstableError(_unstable_message(self.method, self.t, integ.current_dt,
+                                                  "a bead entered the wall"))
+        self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
+        self.t, self.y = t_new, y_new
+        self.observer.update(self.t, self.strain, model.end_to_end(y_new))
+
+    def advance_to(self, t_target: float, max_wall: float | None = None) -> bool:
+        """Step until ``t_target`` (or until ``max_wall`` seconds pass); True if reached."""
+        deadline = None if max_wall is None else _time.perf_counter() + max_wall
+        while self.t < t_target * (1 - 1e-12):
+            self.step(t_target)
+            if deadline is not None and _time.perf_counter() > deadline:
+                return self.t >= t_target * (1 - 1e-12)
+        return True
+
+
+def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str:
+    step = f" with dt = {dt:.3g}" if dt else ""
+    advice = (f"reduce dt (try {0.25 * dt:.2g}) or use an adaptive or stiff method "
+              "(method auto)" if dt else "tighten rtol or use a stiff method")
+    return f"unstable: {method}{step} at t = {t:.6g}: {what}; {advice}"
+
