@@ -26,7 +26,7 @@ from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from fibersim.integrators._norms import weighted_rms_norm
+from fibersim.integrators._compiled import weighted_rms_norm
 
 
 class SimulationError(RuntimeError):
@@ -60,9 +60,11 @@ class StiffOdeSystem(OdeSystem, Protocol):
     def elastic_stiffness(self, y: np.ndarray) -> np.ndarray:
         """The Jacobian of the stiff (elastic) part, in the system's own block layout."""
 
-    def implicit_euler(self, y: np.ndarray, stiffness: np.ndarray, h: float, substeps: int
-                       ) -> np.ndarray:
-        """``substeps`` linearly implicit Euler steps covering ``h`` with ``stiffness``."""
+    def implicit_euler_column(self, y: np.ndarray, stiffness: np.ndarray, h: float, order: int
+                              ) -> np.ndarray:
+        """Linearly implicit Euler over ``h`` with ``1 .. order`` equal substeps, using
+        ``stiffness``: row ``j`` of the ``(order, size)`` result is the state after ``j + 1``
+        substeps (the first column of an extrapolation table)."""
 
 
 @dataclass

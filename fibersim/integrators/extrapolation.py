@@ -4,7 +4,7 @@ The stiff part of the fiber is its elasticity: explicit steps must stay below
 ``~ 2 / (k_b * mobility)``. Each substep here takes the elastic torque at the
 *end* of the substep, linearised, ``T_el + dt K w`` with ``K = dT_el/d(rotation)``
 (block tridiagonal, from ``model.elastic_stiffness``), and solves the balance
-with it: one banded ``O(N)`` system per substep (``model.implicit_euler``). That
+with it: one banded ``O(N)`` system per substep (``model.implicit_euler_column``). That
 is a linearly implicit Euler step with the elastic Jacobian, L-stable for the
 elastic modes whatever the step. ``K`` is evaluated once per step and kept for
 every substep (a W-method: an approximate Jacobian costs accuracy only through
@@ -19,26 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from fibersim.integrators._compiled import aitken_neville
 from fibersim.integrators.base import AdaptiveIntegrator, StiffOdeSystem, register
-
-
-def aitken_neville(results: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Extrapolate first-order results with ``1, 2, ..., k`` substeps to order ``k``.
-
-    ``results[j]`` is the state after ``j + 1`` equal substeps. Returns the
-    extrapolated state and the error estimate (difference of the last two columns
-    of the table).
-    """
-    order = len(results)
-    prev: list[np.ndarray] = []
-    for j in range(order):
-        nj = j + 1
-        cur = [results[j]]
-        for col in range(1, j + 1):
-            ratio = nj / (nj - col)
-            cur.append(cur[col - 1] + (cur[col - 1] - prev[col - 1]) / (ratio - 1.0))
-        prev = cur
-    return prev[order - 1].copy(), prev[order - 1] - prev[order - 2]
 
 
 class LinearlyImplicitExtrapolation(AdaptiveIntegrator):
@@ -59,8 +41,7 @@ class LinearlyImplicitExtrapolation(AdaptiveIntegrator):
         solves = self.order * (self.order + 1) // 2
         self.stats.nfev += solves
         self.stats.nlu += solves
-        return aitken_neville([self.model.implicit_euler(y, stiffness, h, n)
-                               for n in range(1, self.order + 1)])
+        return aitken_neville(self.model.implicit_euler_column(y, stiffness, h, self.order))
 
     def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         self.stats.njev += 1

@@ -612,6 +612,15 @@ def implicit_euler_substeps(y, k, stiffness, h, substeps):
 
 
 @njit(cache=True)
+def implicit_euler_column(y, k, stiffness, h, order):
+    """Rows ``j = 0 .. order-1``: ``implicit_euler_substeps`` with ``j + 1`` substeps."""
+    out = np.empty((order, y.shape[0]))
+    for j in range(order):
+        out[j] = implicit_euler_substeps(y, k, stiffness, h, j + 1)
+    return out
+
+
+@njit(cache=True)
 def largest_turn(y0, y1):
     """Largest rotation angle of any bead from state ``y0`` to ``y1`` [rad].
 

@@ -187,15 +187,17 @@ class FiberModel:
         """Block-tridiagonal ``dT_el/d(rotation)`` (N, 3, 3, 3), see ``kernels``."""
         return kernels.elastic_stiffness(np.ascontiguousarray(y, dtype=float), self._kargs)
 
-    def implicit_euler(self, y: np.ndarray, stiffness: np.ndarray, h: float, substeps: int
-                       ) -> np.ndarray:
-        """``substeps`` linearly implicit Euler steps covering ``h`` (compiled, ``O(N)`` each).
+    def implicit_euler_column(self, y: np.ndarray, stiffness: np.ndarray, h: float, order: int
+                              ) -> np.ndarray:
+        """Linearly implicit Euler over ``h`` with ``1 .. order`` equal substeps (compiled).
 
-        Each substep takes the elastic torque at its end, linearised with
-        ``stiffness`` (``elastic_stiffness``), and solves one banded balance.
+        Row ``j`` of the ``(order, size)`` result is the state after ``j + 1`` substeps;
+        each substep takes the elastic torque at its end, linearised with ``stiffness``
+        (``elastic_stiffness``), and solves one banded ``O(N)`` balance. The integrator
+        extrapolates the column (``fibersim.integrators.extrapolation``).
         """
-        return kernels.implicit_euler_substeps(np.ascontiguousarray(y, dtype=float),
-                                               self._kargs, stiffness, h, substeps)
+        return kernels.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
+                                             self._kargs, stiffness, h, order)
 
     def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:
         """Largest rotation angle of any bead between two states [rad]; inf if non-finite."""

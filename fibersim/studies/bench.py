@@ -247,7 +247,16 @@ def _perturbed(fiber, initial):
     return np.concatenate([y[:3], q.reshape(-1)])
 
 
+BRACKET = (0.3, 2.5)
+"""Start of the bisection for the stable step, in units of the linear estimate."""
+
+
 def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
+    """Largest stable fixed step of each explicit method, as the bracket a bisection leaves.
+
+    Each row gives ``dt_stable_measured`` (the largest step found stable) and
+    ``dt_unstable_measured`` (the smallest found unstable): the limit lies between them.
+    """
     from fibersim.integrators import get_integrator
     from fibersim.integrators.stability import stable_step_estimate
     from fibersim.model import initial
@@ -264,7 +273,9 @@ def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
                 fiber = FiberParams(beads=beads, bending_stiffness=kb)
                 model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="none")))
                 estimate = stable_step_estimate(model, _perturbed(fiber, initial), bound)
-                lo, hi = 0.25 * estimate, 4.0 * estimate
+                # a bracket that does not start on the estimate: a geometric bisection of
+                # [e/4, 4e] would test the estimate itself first and report it bit for bit
+                lo, hi = BRACKET[0] * estimate, BRACKET[1] * estimate
                 if not _is_stable(method, beads, kb, lo):
                     lo = hi = math.nan
                 iterations = 6 if quick else 9
@@ -277,8 +288,9 @@ def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
                 rows.append({"method": method, "beads": beads, "bending_stiffness": kb,
                              "dt_stable_measured": lo, "dt_unstable_measured": hi,
                              "dt_linear_estimate": estimate,
-                             "measured_over_estimate": lo / estimate})
-                log(f"[stability] {method} N={beads} k_b={kb:g}: measured {lo:.4g} "
+                             "measured_over_estimate": lo / estimate,
+                             "unstable_over_estimate": hi / estimate})
+                log(f"[stability] {method} N={beads} k_b={kb:g}: limit in [{lo:.4g}, {hi:.4g}] "
                     f"(estimate {estimate:.4g})")
     return rows
 
@@ -458,11 +470,13 @@ def summary_tables(wp, stab, scal) -> str:
     if stab:
         lines += ["", "## Stability limits of explicit fixed steps", "",
                   "| method | N | k_b* | largest stable step | smallest unstable step | "
-                  "linear estimate | stable / estimate |", "|---|---|---|---|---|---|---|"]
+                  "linear estimate | limit / estimate in |", "|---|---|---|---|---|---|---|"]
         for r in stab:
             lines.append(f"| {r['method']} | {r['beads']} | {r['bending_stiffness']:g} | "
                          f"{r['dt_stable_measured']:.4g} | {r['dt_unstable_measured']:.4g} | "
-                         f"{r['dt_linear_estimate']:.4g} | {r['measured_over_estimate']:.3f} |")
+                         f"{r['dt_linear_estimate']:.4g} | "
+                         f"[{r['measured_over_estimate']:.3f}, "
+                         f"{r['dt_unstable_measured'] / r['dt_linear_estimate']:.3f}] |")
     if scal:
         ns = [r["beads"] for r in scal]
         lines += ["", "## Cost against N", "", "| N | rhs compiled (us) | rhs numpy (us) | "
