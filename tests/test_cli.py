@@ -41,9 +41,12 @@ def test_simulate_json_has_the_documented_keys(capsys, tmp_path):
                         0.5 * data["equivalent_aspect_ratio_rigid"], rel_tol=1e-9)
     assert data["max_joint_gap"] < 1e-12
     assert out.exists()
-    # a k_b* = 2500 fiber does not bend: the classifier says so, and one period shows no drift
+    # a k_b* = 2500 fiber does not bend: the classifier says so; 1.1 periods give three
+    # crossings, fewer than the drift rule's four, so the rule says "none" (docs/CLASSIFY.md)
     assert data["classification"] == "rigid"
-    assert data["drift"] in {"larger", "smaller", "intermediate", "none"}
+    assert len(data["crossing_times"]) == 3
+    assert data["drift"] == "none"
+    assert abs(data["drift_rate_deg_per_period"]) < 0.05
 
 
 def test_h5md_layout_read_with_plain_h5py(tmp_path):
