@@ -81,11 +81,18 @@ def test_late_class_is_the_most_frequent_decided_label():
 def test_table2_quick_matches_the_papers_statements(out_dir):
     numbers = rf.table2(out_dir, quick=True)
     counts = numbers["agreement"]
-    # the quick grid's cells the paper's text states (C0 = inf, 0.5, 0.05 at k_b* = 30):
-    # none, larger, smaller; every legible cell of this grid agrees
-    assert counts["compared_text"] == 3 and counts["matching_text"] == 3, numbers["cells"]
-    assert counts["matching"] == counts["compared"] >= 5
     by = {(c["orbit_constant"], c["bending_stiffness"]): c for c in numbers["cells"]}
+    # the cells the paper's text states at k_b* = 30: C0 = inf none, 0.5 larger, 0.05
+    # smaller agree; C0 = 0.1 is the documented disagreement (docs/VALIDATION.md,
+    # "Disagreements" 1): the paper's fiber drifts to larger C, ours to smaller C
+    for c0, drift in ((math.inf, "none"), (0.5, "larger"), (0.05, "smaller")):
+        assert by[c0, 30.0]["drift"] == drift and by[c0, 30.0]["agrees"], by[c0, 30.0]
+    assert by[0.1, 30.0]["paper"] == "larger" and by[0.1, 30.0]["paper_source"] == "text"
+    assert by[0.1, 30.0]["drift"] == "smaller" and by[0.1, 30.0]["agrees"] is False
+    # the scan's C0 = 0.1, k_b* = 70 cell reads "smaller"; ours has not drifted in 6 periods
+    assert by[0.1, 70.0]["paper"] == "smaller" and by[0.1, 70.0]["drift"] == "none"
+    assert counts["compared_text"] == 4 and counts["matching_text"] == 3, numbers["cells"]
+    assert (counts["matching"], counts["compared"], counts["cells"]) == (5, 7, 8)
     # drift rates fall with stiffness (paper: "the drift rate increases with decreasing k_b*")
     assert abs(by[0.5, 30.0]["rate_deg_per_period"]) > abs(by[0.5, 70.0]["rate_deg_per_period"])
     for ext in ("md", "csv", "png"):
@@ -98,17 +105,24 @@ def test_rerun_resumes_and_recomputes_nothing(out_dir):
     rf.table2(out_dir, quick=True)  # after the test above: every run is stored
     spec = rf.table2_spec(quick=True)
     stats = json.load(open(os.path.join(out_dir, "runs", spec["folder"], "sweep.json")))["last"]
-    assert stats["ran"] == 0 and stats["skipped"] == stats["total"] == 6
+    assert stats["ran"] == 0 and stats["skipped"] == stats["total"] == 8
 
 
 def test_table3_quick_classes(out_dir):
     numbers = rf.table3(out_dir, quick=True)
-    by = {c["bending_stiffness"]: c for c in numbers["cells"]}
+    by = {c["bending_stiffness"]: c for c in numbers["cells"] if c["orbit_constant"] == math.inf}
+    by_orbit = {(c["orbit_constant"], c["bending_stiffness"]): c for c in numbers["cells"]}
     # C0 = inf: k_b* = 20 pure S-turn (Fig. 14), k_b* = 200 rigid-like (text; table: 3A)
     assert by[20.0]["last_class"] == "3C1", by[20.0]
     assert by[200.0]["last_class"] == "rigid", by[200.0]
-    assert numbers["agreement"] == {"matching": 2, "compared": 2, "cells": 2}
     assert len(by[20.0]["late_labels"]) >= 2
+    # documented disagreements (docs/VALIDATION.md): at C0 = 0.5 the k_b* = 20 fiber drifts
+    # into the XY plane and S-turns there (paper: S-loops, 3C2), and the straight k_b* = 50
+    # fiber makes no U-turn (paper: 3B, Fig. 16)
+    assert by_orbit[0.5, 20.0]["paper"] == ["3C2"] and by_orbit[0.5, 20.0]["late_class"] == "3C1"
+    assert by_orbit[0.5, 50.0]["paper"] == ["3B"]
+    assert "3B" not in by_orbit[0.5, 50.0]["late_labels"]
+    assert numbers["agreement"] == {"matching": 3, "compared": 5, "cells": 6}
 
 
 def test_figs13_17_quick_draws_the_parabolic_s_turn(out_dir):
@@ -160,10 +174,10 @@ def test_sensitivity_quick_compares_readings(out_dir):
     assert set(results) == {"default", "equivalent"}
     # the default reading's Table II count is the one table2 reports for the same runs
     assert results["default"]["table2"] == rf.table2(out_dir, quick=True)["agreement"]
-    # the mapping only moves finite-C0 start angles: both readings agree on C0 = inf and
-    # on the paper's text cells of the quick grid
+    # the mapping only moves finite-C0 start angles: both readings agree with the paper's
+    # text cells of the quick grid but the documented C0 = 0.1 one (3 of 4)
     for r in results.values():
-        assert r["table2"]["matching_text"] == r["table2"]["compared_text"] == 3
+        assert (r["table2"]["matching_text"], r["table2"]["compared_text"]) == (3, 4)
     md = open(os.path.join(out_dir, "sensitivity.md")).read()
     assert "| default |" in md and "| equivalent |" in md
 

@@ -242,9 +242,14 @@ def _run_grid(out_dir: str, spec: dict[str, Any], progress: bool = False
 
 
 def table2_spec(reading: Reading = DEFAULT_READING, quick: bool = False) -> dict[str, Any]:
-    """The Table II grid: C0 x k_b x flow, 20 rigid periods (quick: 6 cells, 6 periods)."""
+    """The Table II grid: C0 x k_b x flow, 20 rigid periods (quick: 8 cells, 6 periods).
+
+    The quick grid holds cells that agree with the paper and the documented disagreement
+    of simple shear at C0 = 0.1 (docs/VALIDATION.md), so that a change that fixes or
+    breaks either is seen.
+    """
     if quick:
-        axes = {"orbit_constant": [math.inf, 0.5, 0.05], "bending_stiffness": [30.0, 70.0],
+        axes = {"orbit_constant": [math.inf, 0.5, 0.1, 0.05], "bending_stiffness": [30.0, 70.0],
                 "flow": ["shear"]}
         return _spec("table2-quick", reading, axes, {"periods": 6.0})
     axes = {"orbit_constant": list(TABLE2_ORBITS),
@@ -253,9 +258,13 @@ def table2_spec(reading: Reading = DEFAULT_READING, quick: bool = False) -> dict
 
 
 def table3_spec(reading: Reading = DEFAULT_READING, quick: bool = False) -> dict[str, Any]:
-    """The Table III grid: C0 x k_b, simple shear, strain 1000, trajectories kept."""
+    """The Table III grid: C0 x k_b, simple shear, strain 1000, trajectories kept.
+
+    The quick grid (5 periods) holds agreeing cells and the documented disagreement at
+    C0 = 0.5, k_b* = 50 (the paper's U-turn, which a straight fiber does not make).
+    """
     if quick:
-        axes = {"orbit_constant": [math.inf], "bending_stiffness": [20.0, 200.0],
+        axes = {"orbit_constant": [math.inf, 0.5], "bending_stiffness": [20.0, 50.0, 200.0],
                 "flow": ["shear"]}
         return _spec("table3-quick", reading, axes, {"time": 5 * rigid_period_time()},
                      "trajectory")
