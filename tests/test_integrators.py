@@ -128,3 +128,22 @@ def test_auto_method_choice_is_stated(kb, rtol, expected):
     res = run(RunConfig(model=model_params(beads=15, kb=kb), time=0.5, rtol=rtol))
     assert res.method == expected
     assert res.summary()["method_reason"].startswith(f"auto: {expected}")
+
+
+@pytest.mark.parametrize("name", ["euler", "rk4"])
+def test_explicit_stability_limit_is_the_linear_estimate(name):
+    """A fixed step 1 % below the linear estimate beta / |lambda_max| is stable, 1 % above is
+    not (measured brackets: [0.997, 1.001] x estimate at N = 15, docs/INTEGRATORS.md)."""
+    from fibersim.integrators import get_integrator
+    from fibersim.integrators.stability import stable_step_estimate
+    from fibersim.params import FiberParams, FlowParams, ModelParams
+    from fibersim.studies.bench import BRACKET, _is_stable, _perturbed
+
+    fiber = FiberParams(beads=15, bending_stiffness=100.0)
+    model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="none")))
+    estimate = stable_step_estimate(model, _perturbed(fiber, initial),
+                                    get_integrator(name).stability_bound)
+    assert _is_stable(name, 15, 100.0, 0.99 * estimate)
+    assert not _is_stable(name, 15, 100.0, 1.01 * estimate)
+    # the bisection's first midpoint is not the estimate itself (it would report it exactly)
+    assert abs(math.sqrt(BRACKET[0] * BRACKET[1]) - 1.0) > 0.05
