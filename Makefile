@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: setup app test lint bench demo
+.PHONY: setup app test lint bench demo reproduce-docs
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,3 +32,10 @@ lint: setup
 
 bench: setup
 	$(PY) -m fibersim bench --out bench-out
+
+# The outputs docs/VALIDATION.md quotes (Markdown and CSV, not the trajectories), regenerated:
+# every paper result, about 35 min on 2 cores; tests/test_docs_numbers.py checks the quotes.
+reproduce-docs: setup
+	$(PY) -m fibersim reproduce all --out out/paper
+	mkdir -p docs/reproduce
+	cp out/paper/*.md out/paper/*.csv docs/reproduce/

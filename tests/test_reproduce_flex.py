@@ -123,6 +123,9 @@ def test_table3_quick_classes(out_dir):
     assert by_orbit[0.5, 50.0]["paper"] == ["3B"]
     assert "3B" not in by_orbit[0.5, 50.0]["late_labels"]
     assert numbers["agreement"] == {"matching": 3, "compared": 5, "cells": 6}
+    # without the cells a threshold or reading was tuned on ((inf, 50), (inf, 200) here)
+    assert numbers["agreement_independent"] == {"matching": 1, "compared": 3}
+    assert "Independent of calibration: 1 / 3" in open(os.path.join(out_dir, "table3.md")).read()
 
 
 def test_figs13_17_quick_draws_the_parabolic_s_turn(out_dir):

@@ -136,6 +136,17 @@ def _paper_table3() -> dict[tuple[float, float], tuple[frozenset[str] | None, st
 PAPER_TABLE2 = _paper_table2()
 PAPER_TABLE3 = _paper_table3()
 
+CALIBRATION_CELLS: dict[tuple[float, float], str] = {
+    (math.inf, 50.0): "end-turn threshold (3A vs 3C1) placed from the paper's 50-to-70 "
+                      "transition; the cell accepts 3A or 3C1",
+    (math.inf, 70.0): "end-turn threshold placed so that this cell (and Fig. 13) is 3A",
+    (math.inf, 200.0): "reading chosen to accept 3A or rigid (table vs text)",
+    (0.2, 10.0): "out-of-plane threshold OUT_OF_PLANE_Z set just below this S-loop run's 0.45",
+}
+"""Table III cells a classifier threshold or a lenient reading was tuned on
+(``fibersim.science.classify``, docs/CLASSIFY.md): counted apart, so that the independent
+agreement is visible. Fig. 13 (C0 = inf, k_b* = 70) is the same run as (inf, 70)."""
+
 
 # ---------------------------------------------------------------------------------------
 # Readings of the model (the sensitivity study's factors) and the runs
@@ -499,10 +510,16 @@ def table3(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
         return f"{c['last_class'] or 'undecided'} [{seq}] ({_drift_label(c['drift'])}) " \
                f"/ {paper}{mark}"
 
-    counts = {"matching": sum(bool(c["agrees"]) for c in cells if c["agrees"] is not None),
-              "compared": sum(c["agrees"] is not None for c in cells), "cells": len(cells)}
-    late = {"matching": sum(bool(c["agrees_late"]) for c in cells
-                            if c["agrees_late"] is not None), "compared": counts["compared"]}
+    def count(key: str, subset: list[dict[str, Any]]) -> tuple[int, int]:
+        decided = [c for c in subset if c[key] is not None]
+        return sum(bool(c[key]) for c in decided), len(decided)
+
+    independent = [c for c in cells
+                   if (c["orbit_constant"], c["bending_stiffness"]) not in CALIBRATION_CELLS]
+    matching, compared = count("agrees", cells)
+    counts = {"matching": matching, "compared": compared, "cells": len(cells)}
+    late = dict(zip(("matching", "compared"), count("agrees_late", cells)))
+    untuned = dict(zip(("matching", "compared"), count("agrees", independent)))
     md = [f"# Table III: class of the configurational dynamics (reading: {reading.tag}, "
           f"{'quick' if quick else 'full'})\n",
           "Simple shear, started straight in the XZ plane, run to a shear strain of "
@@ -513,7 +530,11 @@ def table3(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
                     [[f"{kb:g}"] + [cell_text(c0, kb) for c0 in orbits] for kb in kbs]),
           f"\n**Agreement (last period): {counts['matching']} / {counts['compared']}** cells "
           f"the paper classifies; most frequent class of the last five periods: "
-          f"{late['matching']} / {late['compared']}.\n"]
+          f"{late['matching']} / {late['compared']}.\n",
+          f"**Independent of calibration: {untuned['matching']} / {untuned['compared']}** "
+          "(the cells above without the ones a classifier threshold or reading was tuned on: "
+          + "; ".join(f"C0 = {fmt_orbit(c0)}, k_b* = {kb:g}: {why}"
+                      for (c0, kb), why in CALIBRATION_CELLS.items()) + ").\n"]
     write_text(os.path.join(out_dir, "table3.md"), "\n".join(md) + "\n")
     header = ["orbit_constant", "bending_stiffness", "last_class", "late_class", "drift",
               "rock_angle_last_deg", "paper", "paper_source", "agrees", "agrees_late"]
@@ -521,8 +542,8 @@ def table3(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
               [[("/".join(c[h]) if isinstance(c[h], list) else "" if c[h] is None else c[h])
                 for h in header] for c in cells])
     _class_grid_png(os.path.join(out_dir, "table3.png"), cells, orbits, kbs)
-    return {"agreement": counts, "agreement_late": late, "cells": cells,
-            "reading": asdict(reading)}
+    return {"agreement": counts, "agreement_late": late, "agreement_independent": untuned,
+            "cells": cells, "reading": asdict(reading)}
 
 
 CLASS_COLOURS = {"rigid": "#bdbdbd", "1": "#c7e9c0", "2": "#74c476", "3A": "#fdd0a2",
@@ -647,7 +668,13 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
                   f"{call.label or 'undecided'} | {call.confidence:.2f} | "
                   f"{call.features['reason']} |")
     agree = sum(v["paper"] == v["ours"] for v in numbers.values())
-    md.append(f"\n**Agreement: {agree} / {len(numbers)}** examples.\n")
+    untuned = {k: v for k, v in numbers.items()
+               if (v["orbit_constant"], v["bending_stiffness"]) not in CALIBRATION_CELLS
+               or v["flow"] != "shear"}
+    agree_untuned = sum(v["paper"] == v["ours"] for v in untuned.values())
+    md.append(f"\n**Agreement: {agree} / {len(numbers)}** examples; independent of "
+              f"calibration (without Fig. 13, on which the 3A/3C1 threshold was placed): "
+              f"**{agree_untuned} / {len(untuned)}**.\n")
     shown = _class_gallery(os.path.join(out_dir, "classes.png"), table)
     missing = [c for c in CLASS_COLOURS if c is not None and c not in shown]
     md.append("`classes.png`: one Table III run per class this model produced (last half "
@@ -965,6 +992,6 @@ COMMANDS = {"fig10": fig10, "fig11": fig11, "fig12": fig12, "table2": table2,
 """Registered into ``fibersim reproduce`` by ``fibersim.reproduce``."""
 
 
-__all__ = ["COMMANDS", "DEFAULT_READING", "PAPER_TABLE2", "PAPER_TABLE3", "Reading",
-           "SENSITIVITY_READINGS", "agreement", "fig10", "fig11", "fig12", "figs13_17",
+__all__ = ["CALIBRATION_CELLS", "COMMANDS", "DEFAULT_READING", "PAPER_TABLE2", "PAPER_TABLE3",
+           "Reading", "SENSITIVITY_READINGS", "agreement", "fig10", "fig11", "fig12", "figs13_17",
            "late_class", "period_labels", "sensitivity", "table2", "table3"]
