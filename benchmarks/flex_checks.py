@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/flex_checks.py end-turn    # 3A/3C1 threshold calibration (~1 min)
     .venv/bin/python benchmarks/flex_checks.py euler       # does explicit Euler change the drift?
-    .venv/bin/python benchmarks/flex_checks.py symmetry    # does a broken symmetry grow? (~3 min)
+    .venv/bin/python benchmarks/flex_checks.py symmetry    # does a broken symmetry grow? (~6 min)
     .venv/bin/python benchmarks/flex_checks.py wall        # does a wall change the drift?
     .venv/bin/python benchmarks/flex_checks.py all
 
@@ -70,34 +70,36 @@ def euler() -> None:
 def symmetry() -> None:
     """Symmetric part of the bend when the 180-degree symmetry of the start is broken.
 
-    (a) every bead's orientation perturbed by 1e-3 (random), k_b* = 50, C0 = 0.5, strain
-    1000; (b) a 10 % linear stiffness gradient along the chain, same case.
+    At C0 = 0.1 (the documented Table II disagreement) and 0.5, k_b* = 50, nominal C0
+    mapping (the reproduction's) for both parts, strain 1000: (a) every bead's orientation
+    perturbed by 1e-3 (random); (b) a 10 % linear stiffness gradient along the chain.
     """
-    kb, c0 = 50.0, 0.5
+    kb = 50.0
     fiber = _fiber(kb)
-    model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="shear",
-                                                                channel_height=25.0)))
-    y0 = initial.straight_on_orbit(fiber, c0).copy()
-    q = y0[3:].reshape(-1, 4)
-    q[:, 1:] += 1e-3 * np.random.default_rng(1).standard_normal((q.shape[0], 3))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    y0[3:] = q.ravel()
-    stepper = Stepper(model, "seulex3", y0, rtol=1e-6, atol=1e-8)
     period = rigid_period(fiber)
-    times, frames = [], []
-    while not times or times[-1] < 1000.0:
-        stepper.advance_to((len(times) + 1) * period / 100)
-        times.append(stepper.t)
-        frames.append(model.configuration(stepper.y).positions.copy())
-    _symmetry_table("(a) random 1e-3 perturbation", np.array(times), np.array(frames),
-                    np.array([c.time for c in stepper.observer.crossings]),
-                    np.array([c.rock_angle for c in stepper.observer.crossings]), period)
     s = np.linspace(0.0, 1.0, 14)
     graded = _fiber(tuple(kb * (1 + 0.1 * (s - 0.5))),
                     twisting_stiffness=tuple(kb * (1 + 0.1 * (s - 0.5)) * 2 / 3))
-    res = run(_config(graded, c0, c0_mapping="nominal", time=1000.0, rtol=1e-6, atol=1e-8))
-    _symmetry_table("(b) 10 % stiffness gradient", res.times, res.positions,
-                    res.orbit.crossing_times, res.orbit.rock_angles, period)
+    for c0 in (0.1, 0.5):
+        model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="shear",
+                                                                    channel_height=25.0)))
+        y0 = initial.straight_on_orbit(fiber, c0, mapping="nominal").copy()
+        q = y0[3:].reshape(-1, 4)
+        q[:, 1:] += 1e-3 * np.random.default_rng(1).standard_normal((q.shape[0], 3))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        y0[3:] = q.ravel()
+        stepper = Stepper(model, "seulex3", y0, rtol=1e-6, atol=1e-8)
+        times, frames = [], []
+        while not times or times[-1] < 1000.0:
+            stepper.advance_to((len(times) + 1) * period / 100)
+            times.append(stepper.t)
+            frames.append(model.configuration(stepper.y).positions.copy())
+        _symmetry_table(f"C0 = {c0}: (a) random 1e-3 perturbation", np.array(times),
+                        np.array(frames), np.array([c.time for c in stepper.observer.crossings]),
+                        np.array([c.rock_angle for c in stepper.observer.crossings]), period)
+        res = run(_config(graded, c0, c0_mapping="nominal", time=1000.0, rtol=1e-6, atol=1e-8))
+        _symmetry_table(f"C0 = {c0}: (b) 10 % stiffness gradient", res.times, res.positions,
+                        res.orbit.crossing_times, res.orbit.rock_angles, period)
 
 
 def _symmetry_table(title: str, times, positions, crossings, rock_angles, period) -> None:

@@ -1,4 +1,4 @@
-"""The ``fibersim`` command line (docs/CLI.md): one module per sub-command.
+"""fibersim: single flexible fibers in viscous shear flow (command line, docs/CLI.md).
 
 Exit codes: 0 success; 2 bad input (the message names the option and its valid
 range); 3 the run went unstable or a step could not be made (the message says
