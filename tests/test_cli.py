@@ -179,3 +179,24 @@ def test_console_script_entry_point():
                           env={**os.environ})
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["aspect_ratio"] == 5.0
+
+
+def test_every_flat_parameter_name_is_a_simulate_option():
+    """One vocabulary: the flat parameter names of sweeps and tables (params.PARAMETERS) are
+    the ``fibersim simulate`` options, with dashes; the exceptions are listed here."""
+    from fibersim.cli.main import build_parser
+    from fibersim.params import PARAMETERS
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    options = {o for a in sub.choices["simulate"]._actions for o in a.option_strings}
+    not_options = {
+        "kappa1": "--kappa K1 K2", "kappa2": "--kappa K1 K2",
+        "twisting_stiffness": "per joint: Python and sweeps only (--twist-ratio)",
+        "bend_eq": "per joint: Python and sweeps only", "twist_eq": "per joint: Python only",
+        "shear_rate": "the unit of time", "check_stability": "Python and sweeps only",
+    }
+    for name in PARAMETERS:
+        if name in not_options:
+            continue
+        assert f"--{name.replace('_', '-')}" in options, name
+    assert set(not_options) <= set(PARAMETERS)
