@@ -6,7 +6,8 @@ docs/reproduce/ holds the Markdown and CSV outputs of `fibersim reproduce` (rege
     <!-- numbers: reproduce/NAME.md -->  ...  <!-- /numbers -->
 
 and every decimal number inside (a number with a decimal point or an exponent) must be a
-correct rounding of some number in that file: 4.6e-5 quotes 4.56e-05, 80.534 quotes 80.5340.
+correct rounding of some number in that file (4.6e-5 quotes 4.56e-05, 80.534 quotes 80.5340),
+and every count written ``a / b`` (agreements: "54 / 66") must stand in that file as written.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 BLOCK = re.compile(r"<!-- numbers: (\S+) -->(.*?)<!-- /numbers -->", re.S)
+FRACTION = re.compile(r"(?<![\w.])(\d+) / (\d+)(?!\.?\d)")
 NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d+|\d+(?:\.\d+)?[eE][-+]?\d+)(?![\w.])")
 
 
@@ -48,6 +50,7 @@ def test_rounding_rule_accepts_roundings_and_rejects_other_numbers():
     assert rounds_to("4.6e-5", 4.56e-05) and rounds_to("80.534", 80.5340)
     assert rounds_to("0.7109", 0.71094) and not rounds_to("0.7109", 0.71096)
     assert not rounds_to("54", 52.0) and not rounds_to("3.9e-5", 4.0e-05)
+    assert FRACTION.findall("agree in 54 / 66 cells, 3/4") == [("54", "66")]
 
 
 BLOCKS = quoted_blocks()
@@ -66,7 +69,10 @@ def test_quoted_numbers_match_the_committed_outputs(doc, source, text):
     assert path.exists(), f"{doc} quotes {source}, which is not committed"
     available = [float(x) for x in numbers(path.read_text())]
     quoted = numbers(text)
-    assert quoted, f"{doc}: a marked passage for {source} quotes no decimal number"
+    assert quoted or FRACTION.search(text), f"{doc}: a marked passage quotes nothing from {source}"
     missing = [q for q in quoted
                if not any(rounds_to(q, v) for v in available if math.isfinite(v))]
     assert not missing, f"{doc} quotes {missing} from {source}, which does not hold them"
+    counts = set(FRACTION.findall(path.read_text()))
+    wrong = [f"{a} / {b}" for a, b in FRACTION.findall(text) if (a, b) not in counts]
+    assert not wrong, f"{doc} quotes the counts {wrong} from {source}, which does not hold them"
