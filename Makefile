@@ -34,8 +34,12 @@ bench: setup
 	$(PY) -m fibersim bench --out bench-out
 
 # The outputs docs/VALIDATION.md quotes (Markdown and CSV, not the trajectories), regenerated:
-# every paper result, about 35 min on 2 cores; tests/test_docs_numbers.py checks the quotes.
+# every paper result and Table II in the equivalent C0 reading, about 40 min on 2 cores;
+# tests/test_docs_numbers.py checks the quotes.
 reproduce-docs: setup
 	$(PY) -m fibersim reproduce all --out out/paper
+	$(PY) -m fibersim reproduce table2 --c0-mapping equivalent --out out/paper-equivalent
 	mkdir -p docs/reproduce
 	cp out/paper/*.md out/paper/*.csv docs/reproduce/
+	cp out/paper-equivalent/table2.md docs/reproduce/table2-equivalent.md
+	cp out/paper-equivalent/table2.csv docs/reproduce/table2-equivalent.csv
