@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from fibersim.io.outpath import check_output_dir
 from fibersim.studies.bench import PARTS, replot, run_bench
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    check_output_dir(args.out, "--out")  # before the work: exit 2 naming the option
     if args.replot:
         print(replot(args.out))
         return 0

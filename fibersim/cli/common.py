@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 2 bad input (the message names the option and its valid
 range); 3 the run went unstable or a step could not be made (the message says
-what to change); 130 interrupted.
+what to change); 4 a result could not be written where asked (the message says where it was
+kept instead); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import sys
 
 EXIT_BAD_INPUT = 2
 EXIT_UNSTABLE = 3
+EXIT_WRITE_FAILED = 4
 EXIT_INTERRUPTED = 130
 
 

@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 2 bad input (the message names the option and its valid
 range); 3 the run went unstable or a step could not be made (the message says
-what to change); 130 interrupted.
+what to change); 4 a result could not be written where asked (the message says where it was
+kept instead); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import argparse
 import sys
 
 from fibersim.cli import bench, export, jeffery, plot, reproduce, simulate, sweep
-from fibersim.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, Parser
+from fibersim.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_WRITE_FAILED, Parser
 
 COMMANDS = (simulate, jeffery, bench, reproduce, sweep, plot, export)
 """Sub-command modules, in the order ``fibersim --help`` lists them; each has ``add_parser``."""
@@ -36,6 +37,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"fibersim {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except OSError as exc:  # a write failed after the work (atomic: no partial file is left)
+        from fibersim.io.outpath import describe_os_error
+
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        text = str(exc) if exc.__class__.__name__ == "OutputWriteError" else (
+            f"could not write{where}: {describe_os_error(exc)}; no partial file was left")
+        print(f"fibersim {args.command}: error: {text}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ import argparse
 import sys
 import time
 
+from fibersim.io.outpath import check_output_dir
 from fibersim.studies.reproduce import (
     COMMANDS,
     DEFAULT_READING,
@@ -23,6 +24,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if name != "all" and name not in NAMES:
         raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
     reading = reading_from_args(name, args)
+    check_output_dir(args.out, "--out")  # before the work: exit 2 naming the option
     start = time.perf_counter()
     try:
         _dispatch(name, args, reading)

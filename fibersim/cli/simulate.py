@@ -8,7 +8,7 @@ import math
 import sys
 from typing import Any
 
-from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE
+from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE, EXIT_WRITE_FAILED
 from fibersim.cli.common import float_arg as _float
 from fibersim.io.jsonsafe import to_json_safe
 
@@ -84,20 +84,30 @@ def _run_config(args: argparse.Namespace):
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from fibersim.io.h5md import write_trajectory
+    from fibersim.io.outpath import OutputWriteError, check_output_file, write_or_rescue
     from fibersim.simulate import run
 
     config = _run_config(args)
+    if args.out:
+        check_output_file(args.out, "--out")  # before the work: exit 2 naming the option
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
     result = run(config, progress=progress)
-    if args.out:
-        write_trajectory(args.out, result)
+    write_error = None
     summary = result.summary()
     if args.out:
-        summary["out"] = args.out
+        try:
+            summary["out"] = write_or_rescue(lambda p: write_trajectory(p, result), args.out)
+        except OutputWriteError as exc:
+            write_error = exc
+            summary["out"] = exc.rescued
     if args.json:
         print(json.dumps(to_json_safe(summary)))
     else:
         _print_human(summary)
+    if write_error is not None:
+        print(f"fibersim simulate: {write_error}", file=sys.stderr)
+        if result.status == "ok":
+            return EXIT_WRITE_FAILED
     if result.status != "ok":
         print(f"fibersim simulate: {result.message}", file=sys.stderr)
         return EXIT_INTERRUPTED if result.status == "interrupted" else EXIT_UNSTABLE

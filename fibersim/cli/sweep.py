@@ -9,6 +9,7 @@ from pathlib import Path
 
 from fibersim.cli.common import positive_int
 from fibersim.io.jsonsafe import to_json_safe
+from fibersim.io.outpath import check_output_dir
 from fibersim.studies.plot import plot_table
 from fibersim.studies.sweep import expand, load_spec, run_sweep
 
@@ -23,6 +24,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                           sort_keys=True))
         print(f"{len(runs)} runs", file=sys.stderr)
         return 0
+    check_output_dir(out_dir, "--out")  # before the work: exit 2 naming the option
     backend = "dask" if (args.scheduler or args.local_cluster) else "local"
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
     try:

@@ -25,6 +25,7 @@ import numpy as np
 
 from fibersim.integrators import StepFailure
 from fibersim.io.atomic import write_text
+from fibersim.io.outpath import check_output_dir
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
 from fibersim.model.geometry import quat_conjugate, quat_multiply
@@ -85,6 +86,7 @@ def check_out_dir(out_dir: str) -> str:
         raise ValueError(f"out must be a directory path, got {out_dir!r}")
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise ValueError(f"out must be a directory, but {out_dir!r} is a file")
+    check_output_dir(out_dir, "out")
     os.makedirs(out_dir, exist_ok=True)
     return out_dir
 
