@@ -24,6 +24,12 @@ CHANNEL_HEIGHT_WALL = 50.0
 """``H`` with the wall on: the paper's wall runs."""
 
 
+DEFAULT_WALL_ROUGHNESS = 0.05
+"""Default wall roughness ``delta_r`` [bead diameters]: the paper's own reading of its wall,
+whose ``delta_shift = 0.05`` it takes for ~500 nm of surface roughness on beads of ~10 um
+(docs/MODEL_CHOICES.md). 0 is the smooth wall of the paper's equations."""
+
+
 def default_channel_height(wall: bool) -> float:
     """The paper's ``H`` for a run with or without the wall (command line, sweeps, app)."""
     return CHANNEL_HEIGHT_WALL if wall else CHANNEL_HEIGHT_FREE
@@ -238,16 +244,23 @@ class WallParams:
         Wall-corrected resistance functions (paper Eqs. 34-36); only with ``enabled``.
     shift : float
         ``delta_shift`` (>= 0) that lengthens the repulsion's range.
+    roughness : float
+        ``delta_r`` in [0, 0.5] bead diameters: the lubrication gap is cut off there and
+        asperity contact carries the load below it (``fibersim.model.walls``); 0: the
+        smooth wall (the exact lubrication functions down to contact).
     """
 
     enabled: bool = False
     hydrodynamics: bool = True
     shift: float = 0.0
+    roughness: float = DEFAULT_WALL_ROUGHNESS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "enabled", bool(self.enabled))
         object.__setattr__(self, "hydrodynamics", bool(self.hydrodynamics))
         object.__setattr__(self, "shift", _finite("wall_shift", self.shift, 0.0, 10.0))
+        object.__setattr__(self, "roughness",
+                           _finite("wall_roughness", self.roughness, 0.0, 0.5))
 
     @property
     def hydrodynamics_on(self) -> bool:
@@ -296,6 +309,7 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "wall": ("wall", "enabled"),
     "wall_hydrodynamics": ("wall", "hydrodynamics"),
     "wall_shift": ("wall", "shift"),
+    "wall_roughness": ("wall", "roughness"),
     # run
     "initial": ("run", "initial"),
     "orbit_constant": ("run", "orbit_constant"),

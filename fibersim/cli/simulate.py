@@ -11,6 +11,7 @@ from typing import Any
 from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE, EXIT_WRITE_FAILED
 from fibersim.cli.common import float_arg as _float
 from fibersim.io.jsonsafe import to_json_safe
+from fibersim.params import DEFAULT_WALL_ROUGHNESS
 
 
 def _add_model_options(p: argparse.ArgumentParser) -> None:
@@ -37,6 +38,9 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
                    default=True, help="wall-corrected drag when the wall is on (on)")
     f.add_argument("--wall-shift", type=_float, default=0.0,
                    help="delta_shift of the wall repulsion, 0..10 (0)")
+    f.add_argument("--wall-roughness", type=_float, default=DEFAULT_WALL_ROUGHNESS,
+                   help="delta_r: lubrication cut-off and asperity contact, bead diameters "
+                        f"0..0.5 (0: smooth wall) ({DEFAULT_WALL_ROUGHNESS:g})")
     f.add_argument("--wall-distance", type=_float, default=None,
                    help="initial centre-of-mass distance from the wall (half the fiber length)")
 
@@ -60,7 +64,7 @@ def _model_params(args: argparse.Namespace):
                         twist_definition=args.twist_definition)
     return ModelParams(fiber=fiber, flow=FlowParams(kind=args.flow, channel_height=height),
                        wall=WallParams(enabled=args.wall, hydrodynamics=args.wall_hydrodynamics,
-                                       shift=args.wall_shift))
+                                       shift=args.wall_shift, roughness=args.wall_roughness))
 
 
 def _run_config(args: argparse.Namespace):

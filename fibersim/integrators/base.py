@@ -65,6 +65,20 @@ class StiffOdeSystem(OdeSystem, Protocol):
         """``substeps`` linearly implicit Euler steps covering ``h`` with ``stiffness``."""
 
 
+@runtime_checkable
+class GapSystem(OdeSystem, Protocol):
+    """A system with gaps that must stay open (a fiber near a wall): optional.
+
+    Adaptive methods given such a system control their local error on the gaps as well,
+    relative to the gaps themselves (so that the tolerances apply to the distance from
+    the wall, not to a coordinate measured from the channel centre), and reject a step
+    that closes a gap or shrinks one by more than ``MAX_GAP_SHRINK`` (like the turn limit).
+    """
+
+    def wall_gaps(self, y: np.ndarray) -> np.ndarray:
+        """The gaps of a state (any length, empty when there are none)."""
+
+
 @dataclass
 class Stats:
     """Work counters of one integrator (cumulative)."""
@@ -167,6 +181,10 @@ class FixedStepIntegrator(Integrator):
         return t + h, y_new
 
 
+MAX_GAP_SHRINK = 0.5
+"""An adaptive step may close a gap to no less than this fraction of its start (and
+never to zero): a contact is approached in steps that resolve it."""
+
 MAX_TURN_PER_STEP = 0.12
 """Radians any bead may turn in one adaptive step: the error estimate of a stiff method can
 be small while a step skips over the tumbling it should resolve, so adaptive methods also
@@ -192,6 +210,26 @@ class AdaptiveIntegrator(Integrator):
 
         self.controller = PIController(order=self.order)
         self._h = self.dt
+        # checked once: a system with gaps (GapSystem) gets them controlled
+        self._gaps = model.wall_gaps if isinstance(model, GapSystem) else None
+        self._rejected_for = "error"
+
+    def _gap_check(self, y: np.ndarray, y_new: np.ndarray, err_vec: np.ndarray, h: float
+                   ) -> tuple[float, float | None]:
+        """The error norm on the gaps and, for a step that closes a gap, a shorter step."""
+        g1 = self._gaps(y_new)
+        if g1.size == 0:
+            return 0.0, None
+        g0 = self._gaps(y)
+        if not np.all(np.isfinite(g1)):
+            return math.inf, 0.25 * h
+        ratio = float(np.min(g1 / g0)) if np.all(g0 > 0) else 1.0
+        if ratio < MAX_GAP_SHRINK:
+            # the gap closes about linearly over the step: aim at closing it by half
+            return 0.0, 0.7 * h * (1 - MAX_GAP_SHRINK) / max(1.0 - ratio, 1e-12)
+        g_low = self._gaps(y_new - err_vec)  # the embedded solution's gaps
+        scale = self.atol + self.rtol * np.minimum(np.abs(g0), np.abs(g1))
+        return float(np.max(np.abs(g1 - g_low) / scale)), None
 
     @property
     def current_dt(self) -> float | None:
@@ -219,12 +257,22 @@ class AdaptiveIntegrator(Integrator):
             last = h >= t_stop - t
             y_new, err_vec = self._attempt(t, y, h)
             err = weighted_rms_norm(y, y_new, err_vec, self.rtol, self.atol)
+            closing = None
+            if self._gaps is not None and math.isfinite(err):
+                gap_err, closing = self._gap_check(y, y_new, err_vec, h)
+                err = max(err, gap_err)
             turn = self.model.largest_turn(y, y_new)
             accepted = err <= 1.0 and math.isfinite(err)
             proposal = self.controller.propose(h, err, accepted)
+            self._rejected_for = "error"
+            if closing is not None:  # the step would close a gap: approach the contact
+                accepted = False
+                proposal = min(proposal, closing)
+                self._rejected_for = "gap"
             if accepted and turn > MAX_TURN_PER_STEP:  # resolve the motion, not only the error
                 accepted = False
                 proposal = min(proposal, 0.7 * h * MAX_TURN_PER_STEP / turn)
+                self._rejected_for = "turn"
             if accepted:
                 self.stats.steps += 1
                 if not last or proposal < self._h:
@@ -233,11 +281,21 @@ class AdaptiveIntegrator(Integrator):
                 return (t_stop if last else t + h), self.model.project(y_new)
             self.stats.nrejected += 1
             if h <= self.dt_min * (1 + 1e-12):
-                raise StepFailure(
-                    f"{self.name} could not make a step at t = {t:.6g}: the error estimate "
-                    f"{err:.3g} stays above tolerance at the smallest step dt_min = "
-                    f"{self.dt_min:g}; {self.failure_advice}")
+                raise StepFailure(self._failure_message(t, err))
             self._h = max(proposal, self.dt_min)
+
+
+    def _failure_message(self, t: float, err: float) -> str:
+        """What stopped the step at ``dt_min``, and one thing that helps this method."""
+        what = {"gap": "every step, down to the smallest, closes a gap to the wall",
+                "turn": "every step, down to the smallest, turns a bead too far",
+                "error": f"the error estimate {err:.3g} stays above tolerance"}[
+                    self._rejected_for]
+        advice = (self.failure_advice if self._rejected_for == "error" else
+                  "raise the wall roughness (--wall-roughness)" if self._rejected_for == "gap"
+                  else "loosen rtol/atol")
+        return (f"{self.name} could not make a step at t = {t:.6g}: {what} (smallest step "
+                f"dt_min = {self.dt_min:g}); {advice}")
 
 
 REGISTRY: dict[str, type[Integrator]] = {}

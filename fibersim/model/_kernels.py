@@ -17,7 +17,13 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from fibersim.model.walls import CROSSOVER_R_PAR, CROSSOVER_T_PAR, CROSSOVER_T_PERP
+from fibersim.model.walls import (
+    CONTACT_STRENGTH,
+    CROSSOVER_R_PAR,
+    CROSSOVER_T_PAR,
+    CROSSOVER_T_PERP,
+    GAP_FLOOR,
+)
 
 FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2}
 TWIST_CODES = {"projection": 0, "swing-twist": 1}
@@ -43,6 +49,8 @@ class KernelParams(NamedTuple):
     wall_shift: float
     flow_code: int  # FLOW_CODES
     shear_rate: float
+    wall_contact: bool  # asperity contact below the roughness (a wall with delta_r > 0)
+    wall_roughness: float  # delta_r: lubrication cut-off and asperity contact (walls.py)
 
 
 PAIR_CUTOFF_DISTANCE = 4.0
@@ -248,8 +256,11 @@ def _bead_terms(y, k):
         h = pos[i, 1] + 0.5 * height
         if k.wall_repulsion:
             force[i, 1] += f0 * math.exp(-10.0 * (h - 0.5 - shift))
+        rough = k.wall_roughness
+        if k.wall_contact and h - 0.5 < rough:
+            force[i, 1] += CONTACT_STRENGTH * (rough / max(h - 0.5, GAP_FLOOR * rough) - 1.0)
         if k.wall_hydrodynamics:
-            tpar, tperp, rpar, rperp = _wall_factors((h - 0.5) / 0.5)
+            tpar, tperp, rpar, rperp = _wall_factors(max(h - 0.5, rough) / 0.5)
             mob_t[i, 0] = 1.0 / (3.0 * tpar)
             mob_t[i, 1] = 1.0 / (3.0 * tperp)
             mob_t[i, 2] = 1.0 / (3.0 * tpar)
@@ -416,6 +427,13 @@ def end_to_end(y, n, ball, socket):
         for c in range(3):
             d[c] += ball * e[i, c] + socket * e[i + 1, c]
     return d / math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+
+
+@njit(cache=True)
+def bead_heights(y, n, ball, socket):
+    """Bead-centre ``y`` of every bead of a state (the adaptive step's gap control)."""
+    e, _ = _axes(_normalized_quats(y, n))
+    return _positions(y, e, ball, socket)[:, 1].copy()
 
 
 @njit(cache=True)

@@ -67,6 +67,7 @@ class FiberModel:
         self.socket_arm = fib.socket_arm
         self.use_wall_hydro = params.wall.hydrodynamics_on
         self.use_wall_repulsion = params.wall.enabled and fib.repulsion_strength > 0
+        self.use_wall_contact = params.wall.enabled and params.wall.roughness > 0
         self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
         min_sep = 1 if fib.neighbour_repulsion else 2
         self.use_flow = params.flow.kind != "none"
@@ -82,7 +83,9 @@ class FiberModel:
             wall_hydrodynamics=bool(self.use_wall_hydro),
             channel_height=float(params.flow.channel_height),
             wall_shift=float(params.wall.shift), flow_code=kernels.FLOW_CODES[params.flow.kind],
-            shear_rate=float(params.flow.shear_rate))
+            shear_rate=float(params.flow.shear_rate),
+            wall_contact=bool(self.use_wall_contact),
+            wall_roughness=float(params.wall.roughness if params.wall.enabled else 0.0))
 
     # State ------------------------------------------------------------------
     def pack(self, r_cm: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
@@ -129,6 +132,9 @@ class FiberModel:
         if self.use_wall_repulsion:
             force += walls.repulsion(pos[:, 1], self.params.flow.channel_height,
                                      fib.repulsion_strength, self.params.wall.shift)
+        if self.use_wall_contact:
+            force += walls.contact(pos[:, 1], self.params.flow.channel_height,
+                                   self.params.wall.roughness)
         return force
 
     def elastic_torques(self, conf: Configuration) -> np.ndarray:
@@ -141,7 +147,8 @@ class FiberModel:
         """Diagonal translational and rotational resistances per bead (N, 3)."""
         n = pos.shape[0]
         if self.use_wall_hydro:
-            ft, fr = walls.resistance_factors(pos[:, 1], self.params.flow.channel_height)
+            ft, fr = walls.resistance_factors(pos[:, 1], self.params.flow.channel_height,
+                                              self.params.wall.roughness)
             return FREE_TRANSLATION_RESISTANCE * ft, FREE_ROTATION_RESISTANCE * fr
         return (np.full((n, 3), FREE_TRANSLATION_RESISTANCE),
                 np.full((n, 3), FREE_ROTATION_RESISTANCE))
@@ -233,6 +240,16 @@ class FiberModel:
         conf = self.configuration(y)
         return float(np.max(joint_gaps(conf.positions, conf.axes, self.ball_arm,
                                        self.socket_arm), initial=0.0))
+
+    def wall_gaps(self, y: np.ndarray) -> np.ndarray:
+        """Surface-to-wall gap ``h - a`` of every bead (N,), measured from the wall; empty
+        without a wall. The adaptive methods control their error on it and reject a step
+        that closes it (``integrators.base.GapSystem``)."""
+        if not self.params.wall.enabled:
+            return np.empty(0)
+        h = kernels.bead_heights(np.ascontiguousarray(y, dtype=float), self.n_beads,
+                                 self.ball_arm, self.socket_arm)
+        return h + (0.5 * self.params.flow.channel_height - BEAD_RADIUS)
 
     def wall_clearance(self, y: np.ndarray) -> float:
         """Smallest surface-to-wall gap of any bead (``h - a``); inf without a wall."""

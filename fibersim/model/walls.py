@@ -5,17 +5,38 @@ Resistance functions multiply the free-space bead resistances (translation
 Near fields: Goldman, Cox & Brenner (1967); far fields: method of reflections.
 The crossovers are where near and far field meet (docs/MODEL.md, reconstructed).
 Argument ``gap`` is ``eps = (h - a)/a`` with ``h`` the centre-to-wall distance.
+
+Roughness (``WallParams.roughness``, ``delta_r``, bead diameters): real surfaces touch at
+their asperities before the mean surfaces meet. Two consequences, both switched off by
+``roughness = 0`` (the paper's smooth wall):
+
+- the lubrication gap is cut off at the roughness: the resistance functions are evaluated
+  at ``max(h - a, delta_r)`` (exact above the cut-off, constant below it, continuous);
+- below the roughness the asperities carry the load: a contact force
+  ``CONTACT_STRENGTH (delta_r / (h - a) - 1)`` along +Y, zero at ``h - a = delta_r`` and
+  diverging as the mean surfaces meet, so that no finite load puts a bead surface into
+  the wall (a load ``L`` sits at ``h - a = delta_r K / (K + L)``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from fibersim.params import BEAD_RADIUS
+from fibersim.params import BEAD_RADIUS, DEFAULT_WALL_ROUGHNESS
 
 CROSSOVER_T_PAR = 0.034382
 CROSSOVER_T_PERP = 0.941374
 CROSSOVER_R_PAR = 0.122728
+
+DEFAULT_ROUGHNESS = DEFAULT_WALL_ROUGHNESS
+CONTACT_STRENGTH = 50.0
+"""``K`` of the asperity contact [force units]: a load ``L`` compresses the rough layer to
+``delta_r K/(K + L)``; 50 keeps the end bead of a vaulting fiber (loads up to ~100) at
+a third of the roughness or more, and the contact's relaxation rate
+``(K + L)^2 / (3 K delta_r)`` at ~5e3 or below, which explicit stages still follow."""
+GAP_FLOOR = 1e-9
+"""Gaps are floored at ``GAP_FLOOR delta_r`` inside the contact force (trial states of a
+step that would close the gap are rejected, but must stay finite)."""
 
 
 def _s(eps: np.ndarray) -> np.ndarray:
@@ -56,15 +77,17 @@ def f_r_perp(eps: np.ndarray) -> np.ndarray:
     return 1.0 + 1 / 8 * s**3
 
 
-def wall_gap(y: np.ndarray, channel_height: float) -> np.ndarray:
-    """``eps = (h - a)/a`` for bead centres at heights ``y``."""
+def wall_gap(y: np.ndarray, channel_height: float, roughness: float = 0.0) -> np.ndarray:
+    """``eps = (h - a)/a`` for bead centres at heights ``y``, the surface gap cut off at
+    ``roughness`` (the lubrication gap)."""
     h = y + 0.5 * channel_height
-    return (h - BEAD_RADIUS) / BEAD_RADIUS
+    return np.maximum(h - BEAD_RADIUS, roughness) / BEAD_RADIUS
 
 
-def resistance_factors(y: np.ndarray, channel_height: float) -> tuple[np.ndarray, np.ndarray]:
+def resistance_factors(y: np.ndarray, channel_height: float, roughness: float = 0.0
+                       ) -> tuple[np.ndarray, np.ndarray]:
     """Per-bead diagonal factors (n, 3) for translation and rotation resistance."""
-    eps = wall_gap(y, channel_height)
+    eps = wall_gap(y, channel_height, roughness)
     t_par, t_perp = f_t_par(eps), f_t_perp(eps)
     r_par, r_perp = f_r_par(eps), f_r_perp(eps)
     return (np.stack([t_par, t_perp, t_par], axis=-1),
@@ -76,4 +99,16 @@ def repulsion(y: np.ndarray, channel_height: float, strength: float, shift: floa
     h = y + 0.5 * channel_height
     out = np.zeros((y.shape[0], 3))
     out[:, 1] = strength * np.exp(-10.0 * (h - BEAD_RADIUS - shift))
+    return out
+
+
+def contact(y: np.ndarray, channel_height: float, roughness: float) -> np.ndarray:
+    """Asperity contact force (n, 3) along +Y: ``K (delta_r/g - 1)`` for a surface gap
+    ``g < delta_r``, else 0 (none for ``roughness = 0``)."""
+    out = np.zeros((y.shape[0], 3))
+    if roughness <= 0:
+        return out
+    gap = y + 0.5 * channel_height - BEAD_RADIUS
+    g = np.maximum(gap, GAP_FLOOR * roughness)
+    out[:, 1] = np.where(gap < roughness, CONTACT_STRENGTH * (roughness / g - 1.0), 0.0)
     return out

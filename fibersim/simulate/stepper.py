@@ -60,10 +60,12 @@ class Stepper:
 
     def _install(self, model: FiberModel) -> None:
         self.model = model
-        # With wall hydrodynamics the lubrication functions diverge at contact, so a bead
-        # surface may never reach the wall; with repulsion alone the wall is soft and only a
-        # bead centre crossing it (clearance below -a) is a failure.
-        self._wall_floor = 0.0 if model.params.wall.hydrodynamics_on else -0.5
+        # A rough wall's asperity contact (roughness > 0) and the lubrication functions of a
+        # smooth one diverge at contact, so a bead surface may never reach the wall; a smooth
+        # wall with repulsion alone is soft and only a bead centre crossing it (clearance
+        # below -a) is a failure.
+        wall = model.params.wall
+        self._wall_floor = 0.0 if (wall.hydrodynamics_on or wall.roughness > 0) else -0.5
         self.integrator = make_integrator(self.method, model, dt=self.dt, rtol=self.rtol,
                                           atol=self.atol, dt_max=self.dt_max)
 
@@ -101,15 +103,14 @@ class Stepper:
             turn = model.largest_turn(self.y, y_new)  # inf when any quaternion is non-finite
             if not (math.isfinite(turn) and math.isfinite(float(y_new[:3].sum()))):
                 raise UnstableError(_unstable_message(
-                    self.method, self.t, integ.current_dt,
-                    "the state became non-finite (NaN/inf)"))
+                    integ, self.t, "the state became non-finite (NaN/inf)"))
             if turn > MAX_ROTATION_PER_STEP:
                 raise UnstableError(_unstable_message(
-                    self.method, self.t, integ.current_dt,
-                    f"a bead turned {turn:.2f} rad in one step (blow-up)"))
+                    integ, self.t, f"a bead turned {turn:.2f} rad in one step (blow-up)"))
         if model.params.wall.enabled and model.wall_clearance(y_new) <= self._wall_floor:
-            raise UnstableError(_unstable_message(self.method, self.t, integ.current_dt,
-                                                  "a bead entered the wall"))
+            raise UnstableError(_unstable_message(
+                integ, self.t, f"a bead surface reached the wall (gap "
+                f"{model.wall_clearance(y_new):.2g})", wall=True))
         self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
         self.t, self.y = t_new, y_new
         self.observer.update(self.t, self.strain, model.end_to_end(y_new))
@@ -124,9 +125,18 @@ class Stepper:
         return True
 
 
-def _unstable_message(method: str, t: float, dt: float | None, what: str) -> str:
-    step = f" with dt = {dt:.3g}" if dt else ""
-    advice = (f"reduce dt (try {0.25 * dt:.2g}) or use an adaptive or stiff method "
-              "(method auto)" if dt else "tighten rtol or use a stiff method")
-    return f"unstable: {method}{step} at t = {t:.6g}: {what}; {advice}"
-
+def _unstable_message(integ, t: float, what: str, wall: bool = False) -> str:
+    """What happened and one thing that helps, for the method in use (docs/CLI.md)."""
+    dt = integ.current_dt
+    if not integ.adaptive:
+        step = f" with dt = {dt:.3g}"
+        advice = (f"reduce dt (try {0.25 * dt:.2g}), or let method auto choose an "
+                  "error-controlled step")
+    elif wall:  # an adaptive method rejects steps that close the gap: only a smooth wall
+        step = ""
+        advice = f"tighten rtol (try {0.1 * integ.rtol:.2g}) or give the wall a roughness " \
+                 "(--wall-roughness)"
+    else:
+        step = ""
+        advice = f"tighten rtol (try {0.1 * integ.rtol:.2g})"
+    return f"unstable: {integ.name}{step} at t = {t:.6g}: {what}; {advice}"

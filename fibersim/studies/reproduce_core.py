@@ -320,7 +320,7 @@ def wall_run(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
                 save()
                 next_save += save_every
     except UnstableError as exc:
-        entered = "entered the wall" in str(exc)
+        entered = "reached the wall" in str(exc)
         status = "contact" if (entered and hydrodynamics) else "unstable"
         message = (f"lubrication gap collapsed at t = {stepper.t:.4g} (last gap "
                    f"{fm.wall_clearance(stepper.y):.2g}): {exc}"
