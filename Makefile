@@ -5,30 +5,39 @@ PY     := $(VENV)/bin/python
 
 .PHONY: setup app test lint bench demo
 
-$(VENV)/.installed: pyproject.toml
+# Two stamps: the app needs only the core packages (viser and trimesh are core), the tests add
+# the `test` and `dask` extras (pytest, ruff, import-linter, playwright, MDAnalysis, dask).
+$(VENV)/.created:
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install -q --upgrade pip
-	$(VENV)/bin/pip install -q -e ".[app,test,dask]"
 	touch $@
 
-setup: $(VENV)/.installed
+$(VENV)/.installed-app: pyproject.toml $(VENV)/.created
+	$(VENV)/bin/pip install -q -e .
+	touch $@
+
+$(VENV)/.installed-test: pyproject.toml $(VENV)/.installed-app
+	$(VENV)/bin/pip install -q -e ".[test,dask]"
+	touch $@
+
+setup: $(VENV)/.installed-test
 
 # The web app on http://127.0.0.1:8080 (embedded default: the paper's S-turn fiber).
-app: setup
+app: $(VENV)/.installed-app
 	$(PY) -m app
 
 # A terminal demo without the browser.
-demo: setup
+demo: $(VENV)/.installed-app
 	$(PY) -m fibersim simulate --bending-stiffness 20 --orbit-constant inf --periods 2 --progress
 
-test: setup
+test: $(VENV)/.installed-test
 	$(PY) -m pytest -q
 	$(VENV)/bin/ruff check fibersim app tests benchmarks
 	$(VENV)/bin/lint-imports
 
-lint: setup
+lint: $(VENV)/.installed-test
 	$(VENV)/bin/ruff check fibersim app tests benchmarks
 	$(VENV)/bin/lint-imports
 
-bench: setup
+bench: $(VENV)/.installed-app
 	$(PY) -m fibersim bench --out bench-out
