@@ -102,10 +102,22 @@ def test_fig7_wall_treatments(out_dir):
     # (b) no irreversible vault: it falls back to within 0.1 of its start (a rises 0.4)
     assert b["d_final"] - b["d_start"] < 0.1
     assert b["d_max"] > b["d_final"] + 0.3  # the lift during contact is reversible
-    # (c) slows down: period > 3 % above unbounded (measured +5.8 %) ...
+    # (c) slows down: period > 3 % above unbounded (measured +5.4 %) ...
     assert c["period"] > 1.03 * unbounded
-    # ... and the shifted repulsion helps it away from the wall more than (b)
-    assert c["d_final"] > b["d_final"]
+    # ... and, on the rough wall, pole-vaults "essentially complete during the first half
+    # period" (paper): half a period in, the centre of mass has risen > 0.4 (measured 0.50;
+    # smooth (b): 0.005), more than 3/4 of its rise by the end of the run
+    assert c["d_half_period"] - c["d_start"] > 0.4
+    assert b["d_half_period"] - b["d_start"] < 0.1
+    assert c["d_half_period"] - c["d_start"] > 0.75 * (c["d_final"] - c["d_start"])
+    assert c["min_clearance"] > 0  # the rough wall's contact: no bead surface in the wall
+    # the quarter-fiber-length start (d_cm(0) = a_r/4 = 4.1, the orbit would put the end
+    # 4.1 into the wall) runs to the end and vaults to the same height within half a period
+    q = numbers[reproduce.FIG7_QUARTER]
+    assert q["status"] == "ok" and q["min_clearance"] > 0
+    assert q["d_start"] == pytest.approx(4.1)
+    assert abs(q["d_half_period"] - c["d_half_period"]) < 0.1
+    assert abs(q["period"] - c["period"]) < 1e-3 * c["period"]
 
 
 def test_fig8_near_wall_equivalent_aspect_ratio_rises(out_dir):

@@ -7,14 +7,14 @@ from pathlib import Path
 
 from fibersim.cli.common import positive_int
 from fibersim.io.export import FORMATS, export
-from fibersim.io.outpath import check_output_file
+from fibersim.io.outpath import check_output_file, write_or_rescue
 
 
 def cmd_export(args: argparse.Namespace) -> int:
     out = args.out or str(Path(args.file).with_suffix(f".{args.format}"))
     check_output_file(out, "--out")  # before the work: exit 2 naming the option
-    path = export(args.file, out, args.format, every=args.every, element=args.element,
-                  group=args.group)
+    path = write_or_rescue(lambda p: export(args.file, p, args.format, every=args.every,
+                                            element=args.element, group=args.group), out)
     print(path)
     return 0
 

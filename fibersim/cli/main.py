@@ -38,10 +38,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fibersim {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except OSError as exc:  # a write failed after the work (atomic: no partial file is left)
-        from fibersim.io.outpath import describe_os_error
+        from fibersim.io.outpath import OutputWriteError, describe_os_error
 
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        text = str(exc) if exc.__class__.__name__ == "OutputWriteError" else (
+        text = str(exc) if isinstance(exc, OutputWriteError) else (
             f"could not write{where}: {describe_os_error(exc)}; no partial file was left")
         print(f"fibersim {args.command}: error: {text}", file=sys.stderr)
         return EXIT_WRITE_FAILED

@@ -242,10 +242,13 @@ class FiberModel:
                                        self.socket_arm), initial=0.0))
 
     def wall_gaps(self, y: np.ndarray) -> np.ndarray:
-        """Surface-to-wall gap ``h - a`` of every bead (N,), measured from the wall; empty
-        without a wall. The adaptive methods control their error on it and reject a step
-        that closes it (``integrators.base.GapSystem``)."""
-        if not self.params.wall.enabled:
+        """Surface-to-wall gap ``h - a`` of every bead (N,), measured from the wall, when the
+        wall is hard (rough, or with the diverging lubrication of wall hydrodynamics); empty
+        otherwise (no wall, or the paper's soft smooth wall, which beads may overlap). The
+        adaptive methods control their error on these gaps and reject a step that closes
+        one (``integrators.base.GapSystem``)."""
+        wall = self.params.wall
+        if not (wall.enabled and (wall.roughness > 0 or wall.hydrodynamics)):
             return np.empty(0)
         h = kernels.bead_heights(np.ascontiguousarray(y, dtype=float), self.n_beads,
                                  self.ball_arm, self.socket_arm)

@@ -30,6 +30,7 @@ import numpy as np
 
 from fibersim.io.atomic import save_figure
 from fibersim.model import initial, jeffery
+from fibersim.params import DEFAULT_WALL_ROUGHNESS
 from fibersim.science.orbits import end_to_end, fmt_orbit
 from fibersim.studies.reproduce_core import (
     DEFAULT_RTOL,
@@ -76,12 +77,19 @@ contact distance a_r/2 = 8.2, so the C = inf orbit would penetrate the wall by 0
 
 FIG7_TREATMENTS = {
     # (a) has no lubrication, so the loose tolerance is converged (d_cm after 3 periods
-    # 8.1055 at rtol 1e-5, 1e-6 and 1e-7, measured); (b) and (c) need WALL_RTOL
+    # 8.1055 at rtol 1e-5, 1e-6 and 1e-7, measured); (b) and (c) need WALL_RTOL.
+    # (a) and (b) are the paper's smooth wall; (c) is the rough wall the paper reads its
+    # delta_shift = 0.05 as (~500 nm): roughness 0.05 (docs/VALIDATION.md)
     "a": {"hydrodynamics": False, "shift": 0.0, "label": "(a) repulsion only",
-          "rtol": DEFAULT_RTOL},
-    "b": {"hydrodynamics": True, "shift": 0.0, "label": "(b) + wall hydrodynamics"},
-    "c": {"hydrodynamics": True, "shift": 0.05, "label": "(c) + delta_shift = 0.05"},
+          "rtol": DEFAULT_RTOL, "roughness": 0.0},
+    "b": {"hydrodynamics": True, "shift": 0.0, "label": "(b) + wall hydrodynamics",
+          "roughness": 0.0},
+    "c": {"hydrodynamics": True, "shift": 0.05, "roughness": DEFAULT_WALL_ROUGHNESS,
+          "label": f"(c) + delta_shift = 0.05, roughness {DEFAULT_WALL_ROUGHNESS:g}"},
 }
+FIG7_QUARTER = "c, d_cm(0) = a_r/4"
+"""The fourth Fig. 7 run: treatment (c) from a quarter fiber length (d_cm(0) = a_r/4 = 4.1), a
+start the smooth wall could not follow (docs/VALIDATION.md)."""
 FIG8_ORBITS = (0.05, 0.1, 0.5, math.inf)
 FIG8_CASES = (("shear", 30.0), ("shear", 2500.0), ("parabolic", 2500.0))
 
@@ -412,26 +420,40 @@ def _fig7_runs(quick: bool) -> dict[str, WallRun]:
     key = ("fig7", quick)
     if key not in _CACHE:
         periods = 2.2 if quick else 6.05
-        _CACHE[key] = {name: wall_run(_wall_fiber(), "shear", t["hydrodynamics"], t["shift"],
-                                      FIG7_START, math.inf, periods,
-                                      rtol=t.get("rtol", WALL_RTOL))
-                       for name, t in FIG7_TREATMENTS.items()}
+        runs = {name: wall_run(_wall_fiber(), "shear", t["hydrodynamics"], t["shift"],
+                               FIG7_START, math.inf, periods, rtol=t.get("rtol", WALL_RTOL),
+                               roughness=t["roughness"])
+                for name, t in FIG7_TREATMENTS.items()}
+        c = FIG7_TREATMENTS["c"]
+        runs[FIG7_QUARTER] = wall_run(_wall_fiber(), "shear", c["hydrodynamics"], c["shift"],
+                                      0.25 * _wall_fiber().aspect_ratio, math.inf, periods,
+                                      roughness=c["roughness"])
+        _CACHE[key] = runs
     return _CACHE[key]
+
+
+def _fig7_label(name: str) -> str:
+    if name == FIG7_QUARTER:
+        return f"(c) from d_cm(0) = a_r/4 = {0.25 * _wall_fiber().aspect_ratio:g}"
+    return FIG7_TREATMENTS[name]["label"]
 
 
 def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
     """Pole-vaulting near the wall: treatments (a), (b), (c) (C = inf, H = 50, kappas (0, 0.1)).
 
-    Returns, per treatment, ``status``, ``d_start``, ``d_final`` (centre-of-mass
-    height at the end), ``d_max``, ``period`` (mean after the first),
-    ``period_unbounded`` and ``min_clearance``.
+    Returns, per treatment (keys ``a``, ``b``, ``c`` and ``FIG7_QUARTER``, treatment (c)
+    from a quarter fiber length), ``status``, ``d_start``, ``d_half_period`` (the height
+    half an unbounded period in), ``d_final`` (centre-of-mass height at the end),
+    ``d_max``, ``period`` (mean after the first), ``period_unbounded`` and
+    ``min_clearance``.
     """
     out_dir = _check_out(out_dir)
     runs = _fig7_runs(quick)
     fiber = _wall_fiber()
     unbounded = initial.rigid_period(fiber)
     plt = _plt()
-    fig, axes = plt.subplots(2, 3, figsize=(10, 6), gridspec_kw={"height_ratios": [1.3, 1]})
+    fig, axes = plt.subplots(2, len(runs), figsize=(13, 6),
+                             gridspec_kw={"height_ratios": [1.3, 1]})
     numbers, rows = {}, []
     for col, (name, run_) in enumerate(runs.items()):
         ax = axes[0, col]
@@ -445,7 +467,7 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
         ax.axhline(0.0, color="k", lw=1.5)
         ax.set_aspect("equal")
         ax.set_ylim(-1, 19)
-        ax.set_title(FIG7_TREATMENTS[name]["label"], fontsize=9)
+        ax.set_title(_fig7_label(name), fontsize=9)
         ax.set_xlabel("x - x_cm")
         axes[1, col].plot(run_.strains, run_.heights, "-")
         axes[1, col].axhline(0.5 * fiber.aspect_ratio, color="0.6", ls=":", label="a_r/2")
@@ -460,6 +482,8 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
         numbers[name] = {"status": run_.status, "message": run_.message,
                          "d_start": float(run_.heights[0]), "d_final": float(run_.heights[-1]),
                          "d_max": float(run_.heights.max()), "period": period,
+                         "d_half_period": float(np.interp(0.5 * unbounded, run_.strains,
+                                                          run_.heights)),
                          "periods": run_.periods.tolist(), "period_unbounded": unbounded,
                          "min_clearance": float(run_.clearances.min()),
                          "strain_end": float(run_.strains[-1]), "wall_time_s": run_.wall_time}
@@ -467,7 +491,8 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
                  zip(run_.strains, run_.times, run_.heights, run_.clearances)]
     axes[0, 0].set_ylabel("y (wall at 0)")
     fig.suptitle(f"Fig. 7: pole-vault, N = 15, kappas (0, 0.1), k_b* = 2500, C = inf, "
-                 f"d_cm(0) = {FIG7_START:g}; snapshots at phi = 120..240 deg (first flip)",
+                 f"d_cm(0) = {FIG7_START:g} (last: a_r/4); snapshots at phi = 120..240 deg "
+                 "(first flip)",
                  fontsize=9)
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig7.png"), dpi=FIGURE_DPI)
@@ -475,7 +500,8 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
               ["treatment", "strain", "time", "d_cm", "min_clearance"], rows)
     md_rows = []
     for name, n in numbers.items():
-        md_rows.append([FIG7_TREATMENTS[name]["label"], n["status"], f"{n['d_start']:.2f}",
+        md_rows.append([_fig7_label(name), n["status"], f"{n['d_start']:.2f}",
+                        f"{n['d_half_period']:.3f}",
                         f"{n['d_max']:.3f}", f"{n['d_final']:.3f}",
                         "-" if math.isnan(n["period"]) else f"{n['period']:.3f}",
                         f"{n['min_clearance']:.2g}", f"{n['strain_end']:.1f}",
@@ -485,7 +511,8 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
           "(c) pole-vaults and slows down; the centre of mass ends about half a fiber length "
           f"(a_r/2 = {0.5 * fiber.aspect_ratio:.2f}) from the wall. Unbounded period "
           f"{unbounded:.3f}.\n",
-          _md_table(["treatment", "status", "d_cm start", "d_cm max", "d_cm end",
+          _md_table(["treatment", "status", "d_cm start", "d_cm after half a period",
+                     "d_cm max", "d_cm end",
                      "period (after 1st)", "min gap", "strain run", "wall s"], md_rows)]
     md += [f"\n- {name}: {n['message']}" for name, n in numbers.items() if n["message"]]
     write_text(os.path.join(out_dir, "fig7.md"), "\n".join(md))

@@ -32,6 +32,7 @@ from fibersim.model.geometry import quat_conjugate, quat_multiply
 from fibersim.params import (
     BEAD_RADIUS,
     CHANNEL_HEIGHT_WALL,
+    DEFAULT_WALL_ROUGHNESS,
     FiberParams,
     FlowParams,
     ModelParams,
@@ -267,32 +268,37 @@ class WallRun:
         return float(np.mean(use)) if use.size else math.nan
 
 
-def wall_model(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float
-               ) -> ModelParams:
-    """The wall model of the paper's treatments: repulsion, optional wall hydrodynamics.
+def wall_model(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
+               roughness: float = DEFAULT_WALL_ROUGHNESS) -> ModelParams:
+    """The wall model of the paper's treatments: repulsion, optional wall hydrodynamics,
+    the wall's roughness (0: the paper's smooth wall).
 
-    Treatment (a) has only the soft repulsion ``F0 exp(-10 (h - a))``: the end bead
-    sinks up to ~0.45 into the wall (force ~ e^4.5 = 90). The core's guard allows that
-    without wall hydrodynamics (only a bead centre crossing the wall fails a run).
+    On a smooth wall, treatment (a) has only the soft repulsion ``F0 exp(-10 (h - a))``:
+    the end bead sinks up to ~0.45 into the wall (force ~ e^4.5 = 90). The core's guard
+    allows that on a smooth wall without wall hydrodynamics (only a bead centre crossing
+    the wall fails a run).
     """
     return ModelParams(fiber=fiber, flow=FlowParams(kind=flow,
                                                     channel_height=WALL_CHANNEL_HEIGHT),
-                       wall=WallParams(enabled=True, hydrodynamics=hydrodynamics, shift=shift))
+                       wall=WallParams(enabled=True, hydrodynamics=hydrodynamics, shift=shift,
+                                       roughness=roughness))
 
 
 def wall_run(fiber: FiberParams, flow: str, hydrodynamics: bool, shift: float,
              wall_distance: float, orbit_constant: float, periods: float,
-             rtol: float = WALL_RTOL, frames_per_period: int = 200) -> WallRun:
+             rtol: float = WALL_RTOL, frames_per_period: int = 200,
+             roughness: float = DEFAULT_WALL_ROUGHNESS) -> WallRun:
     """Integrate a fiber near the wall at ``y = -H/2`` (``H = 50``) for ``periods``.
 
     ``periods`` counts rigid unbounded Jeffery periods at the start's local shear
-    rate. The run stops early with status ``"contact"`` when the core's guard
-    reports a bead in the wall while wall hydrodynamics are on: the lubrication
-    gap has then collapsed exponentially to the resolution of double precision
-    (~1e-13 at heights ~25), which happens when the compressive load on the end
-    bead exceeds the largest repulsion ``F0 exp(10 delta_shift)`` (docs/VALIDATION.md).
+    rate. On a smooth wall (``roughness = 0``) the run stops early with status
+    ``"contact"`` when the core's guard reports a bead at the wall while wall
+    hydrodynamics are on: the lubrication gap has then collapsed exponentially to the
+    resolution of double precision, which happens when the compressive load on the end
+    bead exceeds the largest repulsion ``F0 exp(10 delta_shift)``. A rough wall (the
+    default) carries that load by asperity contact (docs/VALIDATION.md).
     """
-    model = wall_model(fiber, flow, hydrodynamics, shift)
+    model = wall_model(fiber, flow, hydrodynamics, shift, roughness)
     config = RunConfig(model=model, orbit_constant=orbit_constant, periods=periods,
                        wall_distance=wall_distance, method="seulex3", rtol=rtol,
                        atol=rtol * 1e-2)

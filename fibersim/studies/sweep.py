@@ -31,6 +31,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import socket
 import sys
 import tempfile
@@ -44,6 +45,7 @@ import numpy as np
 from fibersim._version import __version__
 from fibersim.io import atomic
 from fibersim.io.jsonsafe import from_json_safe, to_json_safe
+from fibersim.io.outpath import OutputWriteError, describe_os_error
 from fibersim.params import BOOL_PARAMETERS, INT_PARAMETERS, PARAMETERS, STR_PARAMETERS
 from fibersim.science.classify import DRIFT_THRESHOLD_DEG, drift
 
@@ -636,6 +638,14 @@ def _iter_local(pending: list[dict[str, Any]], record: str, workers: int
             for fut in as_completed(futures):
                 exc = fut.exception()
                 yield _lost(futures[fut], exc) if exc is not None else fut.result()
+        except BaseException:
+            # stopped (SIGTERM, Ctrl-C, a failed write): do not wait for the running runs,
+            # they are not stored and a rerun does them again
+            for fut in futures:
+                fut.cancel()
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
+            raise
         finally:
             for fut in futures:
                 fut.cancel()
@@ -743,8 +753,11 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
         The table. ``DIR/sweep.json`` records this invocation's counts (total,
         skipped, ran, ok, failed, interrupted) and timing.
 
-    KeyboardInterrupt is re-raised after the finished runs are stored and the
-    table (with the unfinished runs as ``pending``) is written.
+    KeyboardInterrupt (Ctrl-C, or SIGTERM, which is turned into one while the sweep runs
+    in the main thread) is re-raised after the finished runs are stored and the table (with
+    the unfinished runs as ``pending``) is written: rerunning resumes where it stopped. A
+    store that fails (disk full, read-only folder) stops the sweep with ``SweepWriteError``;
+    every write is atomic, so no partial file is left, and the runs stored before stay.
     """
     spec = _as_spec(spec)
     if backend not in ("local", "dask"):
@@ -774,6 +787,8 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
     bar = _Progress(len(runs), stats["skipped"], progress)
     start = time.perf_counter()
     interrupted = False
+    write_failure: tuple[str, OSError] | None = None
+    previous_term = _terminate_as_interrupt()
     try:
         if not pending:
             results: Iterable[dict[str, Any]] = ()
@@ -782,10 +797,15 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
         else:
             results = _iter_dask(pending, record, scheduler, workers)
         for rec in results:
-            if rec["status"] == "interrupted":  # Ctrl-C reached the worker: not finished
+            if rec["status"] == "interrupted":  # Ctrl-C/SIGTERM reached the run: stop here
                 stats["interrupted"] += 1
-                continue
-            store_record(out_dir, rec)
+                interrupted = True
+                break
+            try:
+                store_record(out_dir, rec)
+            except OSError as exc:
+                write_failure = (rec["run_id"], exc)
+                break
             stats["ran"] += 1
             stats["lost" if rec["status"] == "error" else
                   "ok" if rec["status"] == "ok" else "failed"] += 1
@@ -793,16 +813,52 @@ def run_sweep(spec: dict[str, Any] | str | os.PathLike, out_dir: str | os.PathLi
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
         bar.close()
         stats["wall_time_s"] = time.perf_counter() - start
         stats["interrupted_by_user"] = interrupted
-        table = assemble_table(spec, out_dir, table_format)
-        stats["table"] = table.name
-        _write_json_atomic(out_dir / "sweep.json",
-                           {"spec": to_json_safe(spec, nonfinite="string"), "last": stats})
+        try:
+            table = assemble_table(spec, out_dir, table_format)
+            stats["table"] = table.name
+            _write_json_atomic(out_dir / "sweep.json",
+                               {"spec": to_json_safe(spec, nonfinite="string"), "last": stats})
+        except OSError as exc:
+            if write_failure is None:
+                write_failure = ("the table", exc)
+    if write_failure is not None:
+        what, exc = write_failure
+        kept = sum(1 for p in (out_dir / "runs").glob("*.json") if not p.name.startswith("."))
+        raise SweepWriteError(
+            f"could not store {'run ' + what if what != 'the table' else what} in {out_dir}: "
+            f"{describe_os_error(exc)}; the sweep stopped, no partial file was left, and the "
+            f"{kept} finished runs stay in {out_dir / 'runs'}; free space (or make the folder "
+            "writable) and rerun the same command to resume") from exc
     if interrupted:
         raise KeyboardInterrupt
     return table
+
+
+class SweepWriteError(OutputWriteError):
+    """A sweep stopped because a run (or the table) could not be stored."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message, None)
+
+
+def _terminate_as_interrupt():
+    """While a sweep runs in the main thread, SIGTERM stops it like Ctrl-C (the finished
+    runs are stored, the table is written, a rerun resumes). Returns the previous handler
+    (None when not in the main thread, where handlers cannot be set)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, on_term)
 
 
 # --------------------------------------------------------------------------------------------
