@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/near_wall_grid.py            # the full grid (~10-20 min)
     .venv/bin/python benchmarks/near_wall_grid.py --quick    # the corners only
+    .venv/bin/python benchmarks/near_wall_grid.py --wall-roughness 0   # the smooth wall
 
 The paper's wall fiber (N = 15, kappas (0, 0.1), H = 50, C0 = inf, treatment (c) with
 delta_shift = 0.05), started straight along the flow with its centre of mass at
@@ -73,7 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the corners of the grid only")
     ap.add_argument("--periods", type=float, default=1.2)
+    ap.add_argument("--wall-roughness", type=float, default=None,
+                    help="delta_r (default: WallParams' default; 0: the smooth wall)")
     args = ap.parse_args(argv)
+    wall_kw = {} if args.wall_roughness is None else {"roughness": args.wall_roughness}
     distances = QUICK["distances"] if args.quick else DISTANCES
     stiffnesses = QUICK["stiffnesses"] if args.quick else STIFFNESSES
     print("| wall hydro | k_b* | d_cm | status | method | t reached / t end | smallest gap "
@@ -84,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     for hydro in (True, False):
         for kb in stiffnesses:
             for d in distances:
-                r = grid_run(grid_config(d, kb, hydro, periods=args.periods))
+                r = grid_run(grid_config(d, kb, hydro, periods=args.periods,
+                                         wall_kw=wall_kw))
                 failures += not r["passed"]
                 print(f"| {'on' if hydro else 'off'} | {kb:g} | {d:g} | {r['status']} | "
                       f"{r['method']} | {r['t']:.4g} / {r['t_end']:.4g} | {r['min_gap']:.2g} | "

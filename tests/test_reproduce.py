@@ -167,7 +167,7 @@ def test_cli_rejects_bad_name_and_out(tmp_path, capsys):
     not_a_dir = tmp_path / "file"
     not_a_dir.write_text("x")
     assert main(["reproduce", "fig5", "--out", str(not_a_dir), "--quick"]) == 2
-    assert "out must be a directory" in capsys.readouterr().err
+    assert "--out " in (err := capsys.readouterr().err) and "is a file, not a folder" in err
 
 
 def test_cli_writes_fig5(tmp_path):

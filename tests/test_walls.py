@@ -198,5 +198,10 @@ def test_messages_fit_the_method():
         integ = make_integrator(method, model, rtol=1e-5, atol=1e-7)
         text = _unstable_message(integ, 1.0, "a bead surface reached the wall", wall=True)
         assert "adaptive or stiff" not in text and "method auto" not in text
-        assert text.endswith("tighten rtol (try 1e-06) or give the wall a roughness "
-                             "(--wall-roughness)")
+        assert text == (f"unstable: {method} at t = 1: a bead surface reached the wall; give "
+                        "the wall a roughness (--wall-roughness 0.05): on a smooth wall the "
+                        "lubrication gap closes below what double precision resolves")
+        text = _unstable_message(integ, 1.0, "x", wall=True, roughness=0.01)
+        assert text.endswith("; raise the wall roughness (--wall-roughness)")
+        text = _unstable_message(integ, 2.0, "the state became non-finite (NaN/inf)")
+        assert text.endswith("; tighten rtol (try 1e-06)")

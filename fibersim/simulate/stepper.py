@@ -110,7 +110,8 @@ class Stepper:
         if model.params.wall.enabled and model.wall_clearance(y_new) <= self._wall_floor:
             raise UnstableError(_unstable_message(
                 integ, self.t, f"a bead surface reached the wall (gap "
-                f"{model.wall_clearance(y_new):.2g})", wall=True))
+                f"{model.wall_clearance(y_new):.2g})", wall=True,
+                roughness=model.params.wall.roughness))
         self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
         self.t, self.y = t_new, y_new
         self.observer.update(self.t, self.strain, model.end_to_end(y_new))
@@ -125,17 +126,19 @@ class Stepper:
         return True
 
 
-def _unstable_message(integ, t: float, what: str, wall: bool = False) -> str:
+def _unstable_message(integ, t: float, what: str, wall: bool = False,
+                      roughness: float = 0.0) -> str:
     """What happened and one thing that helps, for the method in use (docs/CLI.md)."""
     dt = integ.current_dt
     if not integ.adaptive:
         step = f" with dt = {dt:.3g}"
         advice = (f"reduce dt (try {0.25 * dt:.2g}), or let method auto choose an "
                   "error-controlled step")
-    elif wall:  # an adaptive method rejects steps that close the gap: only a smooth wall
+    elif wall:  # adaptive methods reject steps that close a gap: a smooth wall's round-off
         step = ""
-        advice = f"tighten rtol (try {0.1 * integ.rtol:.2g}) or give the wall a roughness " \
-                 "(--wall-roughness)"
+        advice = ("give the wall a roughness (--wall-roughness 0.05): on a smooth wall the "
+                  "lubrication gap closes below what double precision resolves"
+                  if roughness <= 0 else "raise the wall roughness (--wall-roughness)")
     else:
         step = ""
         advice = f"tighten rtol (try {0.1 * integ.rtol:.2g})"
