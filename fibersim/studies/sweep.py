@@ -16,7 +16,8 @@ skips every run whose file exists. The table (``DIR/results.parquet``, or
 
 Parameter names are those of ``RunConfig``, ``FiberParams``, ``FlowParams`` and
 ``WallParams``; the flow kind, the wall switch and the wall's fields take the
-command line's names (``flow``, ``wall``, ``wall_hydrodynamics``, ``wall_shift``).
+command line's names (``flow``, ``wall``, ``wall_hydrodynamics``, ``wall_shift``,
+``wall_roughness``).
 Angles (``theta0``, ``phi0``, ``init_bend``, ``init_twist``) are radians, as in
 ``RunConfig``.
 """
@@ -54,7 +55,7 @@ from fibersim.science.classify import DRIFT_THRESHOLD_DEG, drift
 # --------------------------------------------------------------------------------------------
 
 ALIASES: dict[str, str] = {"kind": "flow", "enabled": "wall", "hydrodynamics": "wall_hydrodynamics",
-                           "shift": "wall_shift"}
+                           "shift": "wall_shift", "roughness": "wall_roughness"}
 for _name, (_section, _field) in PARAMETERS.items():
     ALIASES[f"{_section}.{_field}"] = _name
 
