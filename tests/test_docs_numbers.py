@@ -59,7 +59,8 @@ BLOCKS = quoted_blocks()
 def test_docs_mark_the_numbers_they_quote():
     # VALIDATION.md quotes the rigid, wall and flexible reproductions
     sources = {source for _, source, _ in BLOCKS}
-    assert {"reproduce/fig4.md", "reproduce/table1.md"} <= sources
+    assert {"reproduce/fig4.md", "reproduce/table1.md", "reproduce/table2.md",
+            "reproduce/table2-equivalent.md"} <= sources
 
 
 @pytest.mark.parametrize(("doc", "source", "text"), BLOCKS,
