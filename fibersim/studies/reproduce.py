@@ -504,6 +504,8 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
                         f"{n['d_half_period']:.3f}",
                         f"{n['d_max']:.3f}", f"{n['d_final']:.3f}",
                         "-" if math.isnan(n["period"]) else f"{n['period']:.3f}",
+                        "-" if math.isnan(n["period"]) else
+                        f"{100 * (n['period'] / unbounded - 1):+.1f}",
                         f"{n['min_clearance']:.2g}", f"{n['strain_end']:.1f}",
                         f"{n['wall_time_s']:.1f}"])
     md = [f"# Fig. 7: pole-vaulting near a wall{' (quick)' if quick else ''}\n",
@@ -513,7 +515,8 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
           f"{unbounded:.3f}.\n",
           _md_table(["treatment", "status", "d_cm start", "d_cm after half a period",
                      "d_cm max", "d_cm end",
-                     "period (after 1st)", "min gap", "strain run", "wall s"], md_rows)]
+                     "period (after 1st)", "slow-down %", "min gap", "strain run", "wall s"],
+                    md_rows)]
     md += [f"\n- {name}: {n['message']}" for name, n in numbers.items() if n["message"]]
     write_text(os.path.join(out_dir, "fig7.md"), "\n".join(md))
     return numbers
@@ -666,11 +669,12 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
           f"- last full period of Fig. 7(c): {t1 - t0:.3f} (a_re = {a_wall:.4f}; unbounded "
           f"{a_free:.4f})",
           f"- mean deviation from the unbounded rate, aligned (|phi-90| < 20 deg): "
-          f"{numbers['aligned_unbounded']:.3e} (relative {numbers['aligned_relative_unbounded']:.3f})",  # noqa: E501
+          f"{numbers['aligned_unbounded']:.3e} (relative "
+          f"{100 * numbers['aligned_relative_unbounded']:.1f} %)",
           f"- ... across the flow (phi within 20 deg of 0/180): "
           f"{numbers['across_unbounded']:.3e} (relative "
-          f"{numbers['across_relative_unbounded']:.3f}; mean over the period "
-          f"{numbers['mean_relative_unbounded']:.3f})",
+          f"{100 * numbers['across_relative_unbounded']:.1f} %; mean over the period "
+          f"{100 * numbers['mean_relative_unbounded']:.1f} %)",
           f"- mean deviation from Jeffery at the same a_re, aligned: "
           f"{numbers['aligned_same']:.3e}; across: {numbers['across_same']:.3e}"]
     write_text(os.path.join(out_dir, "fig9.md"), "\n".join(md))
