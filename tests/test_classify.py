@@ -16,6 +16,7 @@ from fibersim.model.initial import rigid_period
 from fibersim.params import FiberParams, ModelParams
 from fibersim.science.classify import (
     BENT_JOINT_ANGLE,
+    S_END_TURN,
     OnlineClassifier,
     classify_run,
     classify_window,
@@ -96,18 +97,48 @@ def test_planar_arc_in_xy_is_springy():
     assert c.confidence > 0.9
 
 
+def _odd_flex(scale: float):
+    """The S of ``S_TURN`` scaled by ``scale``, growing and shrinking through a half turn."""
+    return classify_window(rotating_window(lambda u: planar_chain(scale * S_TURN
+                                                                  * math.sin(math.pi * u))))
+
+
+def _scale_for_end_turn(target_deg: float) -> float:
+    """Bisection on the S amplitude for a given largest end turn (monotone in it)."""
+    lo, hi = 0.05, 3.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if _odd_flex(mid).features["max_end_turn_deg"] < target_deg:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
 def test_s_in_xy_is_pure_s_turn():
-    c = classify_window(rotating_window(lambda u: planar_chain(S_TURN * math.sin(math.pi * u))))
+    c = _odd_flex(1.0)
     assert c.label == "3C1", c.features
     assert c.features["antisymmetric_fraction"] > 0.99
-    assert c.features["max_end_turn_deg"] > 90.0
+    assert c.features["max_end_turn_deg"] > math.degrees(S_END_TURN)
+
+
+@pytest.mark.parametrize("margin_deg", [10.0, 3.0])
+def test_odd_flex_is_s_turn_above_the_end_turn_threshold_and_springy_below(margin_deg):
+    """The 3A/3C1 line is the end-turn threshold S_END_TURN (140 deg, docs/CLASSIFY.md): the
+    same odd flex with its ends turning a few degrees more is an S-turn, less is springy."""
+    threshold = math.degrees(S_END_TURN)
+    above = _odd_flex(_scale_for_end_turn(threshold + margin_deg))
+    below = _odd_flex(_scale_for_end_turn(threshold - margin_deg))
+    assert above.features["max_end_turn_deg"] == pytest.approx(threshold + margin_deg, abs=0.1)
+    assert below.features["max_end_turn_deg"] == pytest.approx(threshold - margin_deg, abs=0.1)
+    assert above.label == "3C1", above.features
+    assert below.label == "3A", below.features
 
 
 def test_shallow_odd_flex_is_springy_not_s_turn():
-    # the same S at a quarter of the amplitude: its ends never turn past 90 degrees
-    c = classify_window(rotating_window(lambda u: planar_chain(0.25 * S_TURN
-                                                               * math.sin(math.pi * u))))
-    assert c.features["max_end_turn_deg"] < 90.0
+    # the same S at a quarter of the amplitude: its ends stay far below the threshold
+    c = _odd_flex(0.25)
+    assert c.features["max_end_turn_deg"] < math.degrees(S_END_TURN) - 30.0
     assert c.label == "3A", c.features
 
 
