@@ -205,3 +205,18 @@ def test_messages_fit_the_method():
         assert text.endswith("; raise the wall roughness (--wall-roughness)")
         text = _unstable_message(integ, 2.0, "the state became non-finite (NaN/inf)")
         assert text.endswith("; tighten rtol (try 1e-06)")
+
+
+@pytest.mark.parametrize(("h_over_a", "exact", "tolerance"), [
+    (1.1276, 9.2518, 0.005),   # lubrication range: the near-field asymptote is accurate
+    (1.5431, 3.0361, 0.04),    # around the crossover (eps = 0.94) the reconstruction is least
+    (2.3524, 1.8375, 0.04),    # accurate: 3.3 % and 2.8 % low
+    (3.7622, 1.4129, 0.005),   # method of reflections
+    (10.0677, 1.1262, 0.002),
+])
+def test_normal_resistance_against_brenners_exact_solution(h_over_a, exact, tolerance):
+    """Quantitative, not only qualitative: the normal translation resistance against Brenner's
+    exact bispherical solution (Chem. Eng. Sci. 16, 242, 1961, Table 1; an independent
+    calculation), at heights on both sides of the crossover."""
+    value = float(walls.f_t_perp(h_over_a - 1.0))
+    assert abs(value - exact) / exact < tolerance, (value, exact)
