@@ -139,6 +139,13 @@ def test_fig9_rotation_slows_when_aligned(out_dir):
     # relative to the unbounded fiber
     assert numbers["aligned_unbounded"] < 0
     assert numbers["a_re_wall"] > numbers["a_re_unbounded"]
+    # and by how much (docs/VALIDATION.md: -5.3 % aligned, -4.3 % across, quick and full runs
+    # agree to 0.1 %): the relative slow-down is that of a ~5 % longer period, not noise
+    assert -0.06 < numbers["aligned_relative_unbounded"] < -0.045
+    assert -0.05 < numbers["across_relative_unbounded"] < -0.035
+    # the period is longer by about as much (5.4 %; a mean over phi weighs time differently)
+    slow_down = numbers["period"] / jeffery.period(numbers["a_re_unbounded"]) - 1
+    assert 0.8 < -numbers["mean_relative_unbounded"] / slow_down < 1.0
 
 
 def test_contact_distance_against_dense_orbit():
