@@ -13,6 +13,11 @@ from __future__ import annotations
 import io
 import json
 import os
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +25,11 @@ from fibersim.atomic import write_bytes
 from fibersim.h5md import write_trajectory
 from fibersim.model import FiberModel
 
+from .panels import STATIC_DIR
 from .sim import Simulation, build_result
+
+EXPORT_DIR = STATIC_DIR / "exports"
+EXPORT_KINDS = ("h5", "csv", "png", "html")
 
 RECORDING_PERIODS = 2.0
 """Rigid periods of the most recent motion in an HTML recording."""
@@ -96,3 +105,81 @@ def write_recording(path: str | os.PathLike, sim: Simulation,
                     periods: float = RECORDING_PERIODS) -> None:
     """``recording_html`` written atomically to ``path``."""
     write_bytes(path, recording_html(sim, periods)[0].encode("utf-8"))
+
+
+class Exporter:
+    """The export buttons of one session: write the file atomically, hand it to the browser.
+
+    Parameters
+    ----------
+    sim : Simulation
+    export_dir : Path
+        Folder the files are written to.
+    clients : Callable[[], list]
+        The connected browsers of this session (a screenshot without a clicking
+        client is rendered by the first of them).
+    """
+
+    def __init__(self, sim: Simulation, export_dir: str | os.PathLike,
+                 clients: Callable[[], list[Any]]) -> None:
+        self.sim = sim
+        self.export_dir = Path(export_dir)
+        self.clients = clients
+        self.status: Any = None  # the status line in the Export tab (set by the session)
+        self._running = 0
+        self._closed = False
+        self._cv = threading.Condition()
+        self.remove_stale_temporaries()
+
+    def remove_stale_temporaries(self) -> None:
+        if self.export_dir.is_dir():
+            for tmp in self.export_dir.glob(".tmp-*"):
+                tmp.unlink(missing_ok=True)
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Refuse new exports, wait for running ones, remove stray temporary files."""
+        with self._cv:
+            self._closed = True
+            self._cv.wait_for(lambda: self._running == 0, timeout)
+        self.remove_stale_temporaries()
+
+    def _show(self, text: str) -> None:
+        if self.status is not None:
+            self.status.content = text
+
+    def export(self, kind: str, client: Any | None) -> Path | None:
+        """Write one export of ``kind`` and send it to ``client``; None if it failed."""
+        with self._cv:
+            if self._closed:
+                return None
+            self._running += 1
+        try:
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            name = f"fibersim-{stamp}.{kind}"
+            path = self.export_dir / name
+            if kind == "h5":
+                write_h5md(path, self.sim)
+            elif kind == "csv":
+                write_csv(path, self.sim)
+            elif kind == "html":
+                write_recording(path, self.sim)
+            elif kind == "png":
+                if client is None:
+                    clients = self.clients()
+                    if not clients:
+                        raise ValueError("a screenshot needs a connected browser")
+                    client = clients[0]
+                write_screenshot(path, client)
+            else:
+                raise ValueError(f"export kind must be one of {EXPORT_KINDS}, got {kind!r}")
+            if client is not None:
+                client.send_file_download(name, path.read_bytes())
+            self._show(f"saved `{path}`")
+            return path
+        except Exception as exc:  # an export must never take the app down
+            self._show(f"export failed: {exc}")
+            return None
+        finally:
+            with self._cv:
+                self._running -= 1
+                self._cv.notify_all()

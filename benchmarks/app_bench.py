@@ -59,14 +59,15 @@ def loop_rtf(kb: float, speed: float = 8.0, seconds: float = 5.0) -> dict[str, f
                                        speed=speed))
     app.start()
     time.sleep(1.0)
-    t0, w0, c0 = app.sim.stepper.t, time.perf_counter(), app.sim_cpu_seconds
-    f0 = app.frames_sent
+    t0, w0, c0 = app.sim.stepper.t, time.perf_counter(), app.loop.sim_cpu_seconds
+    f0 = app.loop.frames_sent
     time.sleep(seconds)
     wall = time.perf_counter() - w0
     out = {"kb": kb, "speed": speed,
            "real_time_factor": (app.sim.stepper.t - t0) / wall / BASE_RATE,
-           "keeping_up": app.keeping_up, "frames_sent_per_s": (app.frames_sent - f0) / wall,
-           "sim_thread_core_share": (app.sim_cpu_seconds - c0) / wall}
+           "keeping_up": app.loop.keeping_up,
+           "frames_sent_per_s": (app.loop.frames_sent - f0) / wall,
+           "sim_thread_core_share": (app.loop.sim_cpu_seconds - c0) / wall}
     app.stop()
     server.stop()
     return out
@@ -96,26 +97,26 @@ def browser(seconds: float = 15.0, speed: float = 1.0) -> dict[str, float]:
                 button.click()
             time.sleep(3.0)
             page.evaluate(FPS_JS)
-            f0, c0, w0 = app.frames_sent, app.sim_cpu_seconds, time.perf_counter()
+            f0, c0, w0 = app.loop.frames_sent, app.loop.sim_cpu_seconds, time.perf_counter()
             cpu0 = proc.cpu_times()
             time.sleep(seconds)
             wall = time.perf_counter() - w0
             cpu1 = proc.cpu_times()
             fps = page.evaluate("window.__fps")
             out.update({
-                "server_frames_per_s": (app.frames_sent - f0) / wall,
+                "server_frames_per_s": (app.loop.frames_sent - f0) / wall,
                 "browser_fiber_frames_per_s": fps["changes"] / wall,
                 "browser_render_fps": fps["frames"] / wall,
-                "sim_thread_core_share": (app.sim_cpu_seconds - c0) / wall,
+                "sim_thread_core_share": (app.loop.sim_cpu_seconds - c0) / wall,
                 "python_process_core_share": (cpu1.user + cpu1.system - cpu0.user
                                               - cpu0.system) / wall})
             # latency: one key press on the log k_b* slider -> the readout shows the value
-            slider = f'[id="{app.kb_slider._impl.uuid}"] [role=slider]'
+            slider = f'[id="{app.controls.kb_slider._impl.uuid}"] [role=slider]'
             latencies = []
             for i in range(10):
                 page.focus(slider)
                 key = "ArrowLeft" if i % 2 == 0 else "ArrowRight"
-                value = app.kb_slider.value + (-0.01 if key == "ArrowLeft" else 0.01)
+                value = app.controls.kb_slider.value + (-0.01 if key == "ArrowLeft" else 0.01)
                 text = f"{fmt_number(round_sig(10.0 ** round(value, 2), 3))}, 0.667"
                 start = time.perf_counter()
                 page.keyboard.press(key)

@@ -75,20 +75,20 @@ def test_stiffness_box_and_log_slider_apply_live(make_app) -> None:
     app = make_app()
     run_ticks(app, 10)
     t_before, y_before = app.sim.stepper.t, app.sim.stepper.y.copy()
-    app.kb_number.value = 70.0
+    app.controls.kb_number.value = 70.0
     app.tick(FRAME, None)
     fiber = app.sim.stepper.model.params.fiber
     assert np.all(fiber.bending_stiffness == 70.0)
     # the twist ratio is kept, so k_t follows k_b
     assert np.allclose(fiber.twisting_stiffness, 70.0 * 2.0 / 3.0, rtol=1e-12)
-    assert app.kb_slider.value == pytest.approx(math.log10(70.0), abs=0.005)
+    assert app.controls.kb_slider.value == pytest.approx(math.log10(70.0), abs=0.005)
     # live: the state was kept (no restart), time went on by one frame at x1
     assert app.sim.restarts == 1
     assert app.sim.stepper.t == pytest.approx(t_before + BASE_RATE * FRAME, rel=1e-9)
     assert not np.array_equal(app.sim.stepper.y, y_before)
-    app.kb_slider.value = 2.0  # log10 k_b* = 2
+    app.controls.kb_slider.value = 2.0  # log10 k_b* = 2
     app.tick(FRAME, None)
-    assert app.kb_number.value == 100.0
+    assert app.controls.kb_number.value == 100.0
     assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 100.0)
 
 
@@ -97,7 +97,7 @@ def test_softening_a_stiff_fiber_makes_it_bend(make_app) -> None:
     app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf))
     run_ticks(app, 150)  # 40 time units: the first flip (period ~80)
     stiff_bend = float(np.max(app.sim.frame().bead_bend))
-    app.kb_number.value = 10.0
+    app.controls.kb_number.value = 10.0
     bends = []
     for _ in range(300):  # 80 time units, at least one more flip
         app.tick(FRAME, None)
@@ -111,8 +111,8 @@ def test_softening_a_stiff_fiber_makes_it_bend(make_app) -> None:
 def test_twist_ratio_and_wall_shift_apply_live(make_app) -> None:
     app = make_app(AppSettings(wall=True, wall_distance=9.0))
     run_ticks(app, 3)
-    app.twist.value = 1.5
-    app.wall_shift.value = 0.2
+    app.controls.twist.value = 1.5
+    app.controls.wall_shift.value = 0.2
     app.tick(FRAME, None)
     params = app.sim.stepper.model.params
     assert np.allclose(params.fiber.twisting_stiffness, 1.5 * 2500.0, rtol=1e-12)
@@ -123,7 +123,7 @@ def test_twist_ratio_and_wall_shift_apply_live(make_app) -> None:
 def test_parabolic_flow_applies_live_at_unit_shear_rate(make_app) -> None:
     app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf))
     run_ticks(app, 5)
-    app.flow.value = "parabolic"
+    app.controls.flow.value = "parabolic"
     app.tick(FRAME, None)
     st = app.sim.stepper
     flow = st.model.params.flow
@@ -144,30 +144,30 @@ def test_parabolic_flow_applies_live_at_unit_shear_rate(make_app) -> None:
 def test_restart_controls_restart_with_the_new_initial_state(make_app) -> None:
     app = make_app()
     run_ticks(app, 5)
-    app.beads.value = 10
+    app.controls.beads.value = 10
     app.tick(FRAME, None)
     assert app.sim.stepper.model.n_beads == 10
     assert app.scene.beads.batched_positions.shape == (10, 3)
     assert "restart" in app.sim.notice and app.sim.restarts == 2
     # C0 = 0.5 through the text box: the fiber starts in the XZ plane at
     # tan(theta0) = C0 a_re (fibersim.initial.start_angle_for_orbit)
-    app.c0_text.value = "0.5"
+    app.controls.c0_text.value = "0.5"
     app.tick(FRAME, None)
     assert app.sim.settings.orbit_constant == 0.5
-    assert app.c0_slider.value == pytest.approx(1.0 / 3.0, abs=0.001)
+    assert app.controls.c0_slider.value == pytest.approx(1.0 / 3.0, abs=0.001)
     a_re = rigid_equivalent_aspect_ratio(app.sim.config.model.fiber)
     theta0 = math.atan(0.5 * a_re)
-    app.reset_button.value = True  # a click
+    app.controls.reset_button.value = True  # a click
     app.sim.drain()
     assert app.sim.stepper.t == 0.0
     assert end_to_end(app)[2] == pytest.approx(math.cos(theta0), abs=1e-9)
     # the C0 slider: u = C0/(1+C0), 1 is inf
-    app.c0_slider.value = 1.0
+    app.controls.c0_slider.value = 1.0
     app.tick(FRAME, None)
-    assert math.isinf(app.sim.settings.orbit_constant) and app.c0_text.value == "inf"
+    assert math.isinf(app.sim.settings.orbit_constant) and app.controls.c0_text.value == "inf"
     # the wall: on, H = 50, the centre of mass starts d_cm above y = -H/2
-    app.wall.value = True
-    app.wall_distance.value = 6.0
+    app.controls.wall.value = True
+    app.controls.wall_distance.value = 6.0
     app.tick(FRAME, None)
     params = app.sim.stepper.model.params
     assert params.wall.enabled and params.flow.channel_height == 50.0
@@ -177,38 +177,38 @@ def test_restart_controls_restart_with_the_new_initial_state(make_app) -> None:
 
 def test_play_pause_step_speed(make_app) -> None:
     app = make_app()
-    app.speed.value = "x4"
+    app.controls.speed.value = "x4"
     app.tick(FRAME, None)
     assert app.sim.settings.speed == 4.0
     t0 = app.sim.stepper.t
     app.tick(FRAME, None)
     assert app.sim.stepper.t - t0 == pytest.approx(4.0 * BASE_RATE * FRAME, rel=1e-9)
-    app.play_button.value = True  # pause
+    app.controls.play_button.value = True  # pause
     app.tick(FRAME, None)
-    assert not app.sim.playing and app.play_button.label == "Play"
+    assert not app.sim.playing and app.controls.play_button.label == "Play"
     t_paused = app.sim.stepper.t
     run_ticks(app, 5)
     assert app.sim.stepper.t == t_paused
-    app.step_button.value = True
+    app.controls.step_button.value = True
     app.tick(FRAME, None)
     assert app.sim.stepper.t - t_paused == pytest.approx(4.0 * BASE_RATE / 30.0, rel=1e-9)
-    app.play_button.value = True  # play again
+    app.controls.play_button.value = True  # play again
     app.tick(FRAME, None)
-    assert app.sim.playing and app.play_button.label == "Pause"
+    assert app.sim.playing and app.controls.play_button.label == "Pause"
     assert set(SPEEDS.values()) == {0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0}
 
 
 def test_view_toggles_skip_hidden_work(make_app) -> None:
     app = make_app()
     run_ticks(app, 3)
-    app.projection_box.value = False
-    html = app.projections.content
+    app.controls.projection_box.value = False
+    html = app.readouts.projections.content
     run_ticks(app, 10)
-    assert app.projections.content == html and not app.projections.visible
-    app.projection_box.value = True
+    assert app.readouts.projections.content == html and not app.readouts.projections.visible
+    app.controls.projection_box.value = True
     run_ticks(app, 2)
-    assert app.projections.content != html
-    app.sphere_box.value = False
+    assert app.readouts.projections.content != html
+    app.controls.sphere_box.value = False
     trail = app.scene.trail.points.copy()
     run_ticks(app, 5)
     assert not app.scene.trail.visible and np.array_equal(app.scene.trail.points, trail)
@@ -216,17 +216,17 @@ def test_view_toggles_skip_hidden_work(make_app) -> None:
 
 def test_bad_values_are_rejected_and_controls_revert(make_app) -> None:
     app = make_app()
-    app.kb_number.value = -5.0
+    app.controls.kb_number.value = -5.0
     app.tick(FRAME, None)
     assert "rejected" in app.sim.notice and "bending_stiffness" in app.sim.notice
     assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 2500.0)
-    assert app.kb_number.value == 2500.0  # reverted to what the simulation runs
-    app.c0_text.value = "lots"
+    assert app.controls.kb_number.value == 2500.0  # reverted to what the simulation runs
+    app.controls.c0_text.value = "lots"
     app.tick(FRAME, None)
-    assert "orbit_constant" in app.sim.notice and app.c0_text.value == "1"
+    assert "orbit_constant" in app.sim.notice and app.controls.c0_text.value == "1"
     # a wall distance that puts the beads (radius 0.5) into the wall
-    app.wall.value = True
-    app.wall_distance.value = 0.4
+    app.controls.wall.value = True
+    app.controls.wall_distance.value = 0.4
     app.tick(FRAME, None)
     assert "rejected" in app.sim.notice and not app.sim.settings.wall
 
@@ -236,9 +236,9 @@ def test_bad_values_are_rejected_and_controls_revert(make_app) -> None:
 @pytest.mark.parametrize("name", list(PRESETS))
 def test_presets_load_exact_parameters(make_app, name: str) -> None:
     app = make_app()
-    app.speed.value = "x2"
+    app.controls.speed.value = "x2"
     run_ticks(app, 2)
-    app.preset.value = name
+    app.controls.preset.value = name
     app.tick(FRAME, None)
     expected = PRESETS[name]
     assert app.sim.settings == expected.with_changes(speed=2.0)  # speed is the viewer's
@@ -246,10 +246,10 @@ def test_presets_load_exact_parameters(make_app, name: str) -> None:
     assert app.sim.history[0][0] == 0.0
     assert np.array_equal(app.sim.history[0][3], expected.run_config().initial_state())
     # the controls show the exact values
-    assert app.kb_number.value == expected.bending_stiffness
-    assert app.c0_text.value == ("inf" if math.isinf(expected.orbit_constant)
+    assert app.controls.kb_number.value == expected.bending_stiffness
+    assert app.controls.c0_text.value == ("inf" if math.isinf(expected.orbit_constant)
                                  else f"{expected.orbit_constant:g}")
-    assert app.wall.value == expected.wall
+    assert app.controls.wall.value == expected.wall
 
 
 def test_paper_presets_are_the_issue_cases() -> None:
@@ -305,10 +305,10 @@ def test_simulation_error_pauses_and_never_streams_nan(make_app) -> None:
     app.sim.stepper.step = blow_up
     app.tick(FRAME, None)
     assert not app.sim.playing and "test blow-up" in app.sim.error
-    assert "paused: unstable: test blow-up" in app.readout.content
+    assert "paused: unstable: test blow-up" in app.readouts.readout.content
     assert np.all(np.isfinite(app.scene.beads.batched_positions))
     assert np.array_equal(app.scene.beads.batched_positions, shown)
-    assert app.nonfinite_blocked == 0
+    assert app.loop.nonfinite_blocked == 0
     assert issubclass(UnstableError, SimulationError)
 
 
@@ -316,13 +316,13 @@ def test_cant_keep_up_flag(make_app) -> None:
     app = make_app(AppSettings(speed=8.0))
     for _ in range(10):
         app.tick(FRAME, 1e-5)  # a deadline no step can meet: at most one step per frame
-    assert not app.keeping_up
-    assert app.real_time_factor < 0.9 * 8.0
-    assert "can't keep up" in app.readout.content
+    assert not app.loop.keeping_up
+    assert app.loop.real_time_factor < 0.9 * 8.0
+    assert "can't keep up" in app.readouts.readout.content
     for _ in range(40):
         app.tick(FRAME, None)
-    assert app.keeping_up and app.real_time_factor == pytest.approx(8.0, rel=1e-6)
-    assert "can't keep up" not in app.readout.content
+    assert app.loop.keeping_up and app.loop.real_time_factor == pytest.approx(8.0, rel=1e-6)
+    assert "can't keep up" not in app.readouts.readout.content
 
 
 def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None:
@@ -359,22 +359,22 @@ def test_random_changes_from_threads(make_app) -> None:
 
     def actions(rng: random.Random) -> list:
         return [
-            lambda: setattr(app.kb_number, "value", round(10 ** rng.uniform(0.7, 4.2), 2)),
-            lambda: setattr(app.kb_slider, "value", round(rng.uniform(1.0, 4.0), 2)),
-            lambda: setattr(app.kb_number, "value", rng.choice([-1.0, 0.0])),  # rejected
-            lambda: setattr(app.twist, "value", round(rng.uniform(0.0, 2.0), 2)),
-            lambda: setattr(app.flow, "value", rng.choice(["simple shear", "parabolic"])),
-            lambda: setattr(app.wall_shift, "value", round(rng.uniform(0, 0.5), 2)),
-            lambda: setattr(app.beads, "value", rng.randint(2, 20)),
-            lambda: setattr(app.c0_slider, "value", round(rng.random(), 3)),
-            lambda: setattr(app.c0_text, "value", rng.choice(["0", "0.1", "inf", "x"])),
-            lambda: setattr(app.wall, "value", rng.random() < 0.5),
-            lambda: setattr(app.wall_distance, "value", round(rng.uniform(0.6, 24), 1)),
-            lambda: setattr(app.speed, "value", rng.choice(list(SPEEDS))),
-            lambda: setattr(app.play_button, "value", True),
-            lambda: setattr(app.step_button, "value", True),
-            lambda: setattr(app.reset_button, "value", True),
-            lambda: setattr(app.preset, "value", rng.choice(presets)),
+            lambda: setattr(app.controls.kb_number, "value", round(10 ** rng.uniform(0.7, 4.2), 2)),
+            lambda: setattr(app.controls.kb_slider, "value", round(rng.uniform(1.0, 4.0), 2)),
+            lambda: setattr(app.controls.kb_number, "value", rng.choice([-1.0, 0.0])),  # rejected
+            lambda: setattr(app.controls.twist, "value", round(rng.uniform(0.0, 2.0), 2)),
+            lambda: setattr(app.controls.flow, "value", rng.choice(["simple shear", "parabolic"])),
+            lambda: setattr(app.controls.wall_shift, "value", round(rng.uniform(0, 0.5), 2)),
+            lambda: setattr(app.controls.beads, "value", rng.randint(2, 20)),
+            lambda: setattr(app.controls.c0_slider, "value", round(rng.random(), 3)),
+            lambda: setattr(app.controls.c0_text, "value", rng.choice(["0", "0.1", "inf", "x"])),
+            lambda: setattr(app.controls.wall, "value", rng.random() < 0.5),
+            lambda: setattr(app.controls.wall_distance, "value", round(rng.uniform(0.6, 24), 1)),
+            lambda: setattr(app.controls.speed, "value", rng.choice(list(SPEEDS))),
+            lambda: setattr(app.controls.play_button, "value", True),
+            lambda: setattr(app.controls.step_button, "value", True),
+            lambda: setattr(app.controls.reset_button, "value", True),
+            lambda: setattr(app.controls.preset, "value", rng.choice(presets)),
         ]
 
     def worker(seed: int) -> None:
@@ -398,14 +398,15 @@ def test_random_changes_from_threads(make_app) -> None:
     elapsed = time.perf_counter() - start
     assert not errors, errors
     assert elapsed < 60.0
-    assert finite and app.nonfinite_blocked == 0 and app.loop_errors == 0, app.last_loop_error
+    loop = app.loop
+    assert finite and loop.nonfinite_blocked == 0 and loop.loop_errors == 0, loop.last_loop_error
     # still alive and running
     app.sim.submit(beads=15, bending_stiffness=100.0, wall=False)
     app.sim.submit_action("play")
     time.sleep(0.5)
     t0 = app.sim.stepper.t
     time.sleep(0.5)
-    assert app.sim.stepper.t > t0 and app._thread.is_alive()
+    assert app.sim.stepper.t > t0 and app.loop._thread.is_alive()
     assert np.all(np.isfinite(app.sim.stepper.y))
 
 
@@ -438,9 +439,9 @@ def test_memory_flat_over_a_long_run(make_app) -> None:
 def test_exports_h5md_csv_html(make_app, tmp_path) -> None:
     app = make_app(AppSettings(bending_stiffness=50.0, orbit_constant=0.5, speed=4.0))
     run_ticks(app, 60)  # 64 time units
-    app.kb_number.value = 60.0  # a live change, recorded in the file
+    app.controls.kb_number.value = 60.0  # a live change, recorded in the file
     run_ticks(app, 10)
-    path = app._export("h5", None)
+    path = app.exports.export("h5", None)
     data = read_trajectory(path)
     frames = list(app.sim.history)
     n_t = len(frames)
@@ -451,16 +452,16 @@ def test_exports_h5md_csv_html(make_app, tmp_path) -> None:
     assert np.allclose(data["position"]["value"][-1], expected, atol=1e-12)
     with h5py.File(path) as f:
         assert "bending_stiffness" in f["parameters"].attrs["app.parameter_changes"]
-    csv_path = app._export("csv", None)
+    csv_path = app.exports.export("csv", None)
     rows = csv_path.read_text().splitlines()
     assert rows[0] == "time,strain,bead,x,y,z" and len(rows) == 1 + 15 * n_t
     last = np.array([[float(v) for v in r.split(",")[3:]] for r in rows[-15:]])
     assert np.allclose(last, expected, rtol=1e-5, atol=1e-5)  # 6 significant digits
-    html_path = app._export("html", None)
+    html_path = app.exports.export("html", None)
     page = html_path.read_text()
     assert "__VISER_EMBED_DATA__" in page and len(page) > 100_000
-    assert app._export("png", None) is None  # no browser connected
-    assert "screenshot needs a connected browser" in app.export_status.content
+    assert app.exports.export("png", None) is None  # no browser connected
+    assert "screenshot needs a connected browser" in app.controls.export_status.content
     assert not list(html_path.parent.glob(".tmp-*"))
 
 

@@ -79,7 +79,7 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
 
                 # stiffness slider: 40 key presses left = log10 k_b* down by 0.4
                 t_before = app.sim.stepper.t
-                slider = f'[id="{app.kb_slider._impl.uuid}"] [role=slider]'
+                slider = f'[id="{app.controls.kb_slider._impl.uuid}"] [role=slider]'
                 page.focus(slider)
                 for _ in range(40):
                     page.keyboard.press("ArrowLeft")
@@ -94,7 +94,7 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
                     timeout=TIMEOUT_MS)
 
                 # flow dropdown: parabolic
-                page.click(f'input[id="{app.flow._impl.uuid}"]')
+                page.click(f'input[id="{app.controls.flow._impl.uuid}"]')
                 page.get_by_role("option", name="parabolic").click()
                 wait_until(lambda: app.sim.stepper.model.params.flow.kind == "parabolic",
                            what="parabolic flow in the model")
@@ -104,7 +104,7 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
                            what="the simulation to keep running")
                 page.wait_for_function(
                     "document.body.innerText.includes('parabolic, off')", timeout=TIMEOUT_MS)
-                assert app.loop_errors == 0 and app.nonfinite_blocked == 0
+                assert app.loop.loop_errors == 0 and app.loop.nonfinite_blocked == 0
 
                 # screenshots: the page itself, and the app's export through get_render
                 time.sleep(1.0)
@@ -112,9 +112,9 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
                 page.screenshot(path=str(shots / "app_browser.png"))
                 assert (shots / "app_browser.png").stat().st_size > 20_000
                 client = next(iter(server.get_clients().values()))
-                png = app._export("png", client)
+                png = app.exports.export("png", client)
                 assert png is not None and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", \
-                    app.export_status.content
+                    app.controls.export_status.content
             finally:
                 ctx.close()
     finally:

@@ -1,0 +1,265 @@
+"""The GUI of one session: small per-tab builders, each callback beside its widget.
+
+``Controls`` builds the panel on any viser ``GuiApi`` (the server's, shared by every
+browser, or one client's ``client.gui``). Callbacks never touch the simulation: they
+queue commands (``Simulation.submit*``); the frame loop applies them between steps.
+
+Paired controls (a log slider and the exact number box; the C0 slider and its text
+box) keep the exact value in the box; the slider is a view of it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from .panels import help_markdown, stylesheet_html
+from .presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
+from .sim import Simulation
+
+KB_SLIDER = (1.0, 4.0, 0.01)
+"""log10 k_b* slider: 10 to 10 000 (the paper's 10 to 2500 and beyond), 2.3 % per step."""
+C0_SLIDER_STEP = 0.001
+PRESET_PLACEHOLDER = "(choose a preset)"
+FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
+
+
+def round_sig(x: float, digits: int = 3) -> float:
+    """``x`` rounded to ``digits`` significant figures."""
+    if x == 0 or not math.isfinite(x):
+        return x
+    return round(x, digits - 1 - int(math.floor(math.log10(abs(x)))))
+
+
+def c0_to_slider(c0: float) -> float:
+    """Slider position ``u = C0 / (1 + C0)`` in [0, 1] (u = 1 is C0 = inf)."""
+    return 1.0 if math.isinf(c0) else c0 / (1.0 + c0)
+
+
+def slider_to_c0(u: float) -> float:
+    """Inverse of ``c0_to_slider``, rounded to 3 significant figures."""
+    return math.inf if u >= 1.0 else round_sig(u / (1.0 - u), 3)
+
+
+def parse_c0(text: str) -> float:
+    """``C0`` typed by the user: a number >= 0 or ``inf``."""
+    value = float(text.strip())
+    if math.isnan(value) or value < 0:
+        raise ValueError(f"orbit_constant must be in [0, inf], got {text!r}")
+    return value
+
+
+def c0_str(c0: float) -> str:
+    return "inf" if math.isinf(c0) else f"{c0:g}"
+
+
+def flow_label(flow: str) -> str:
+    return next(k for k, v in FLOW_LABELS.items() if v == flow)
+
+
+class Controls:
+    """Every widget of one session and its callback.
+
+    Parameters
+    ----------
+    gui : viser.GuiApi
+        ``server.gui`` (one panel for every browser) or ``client.gui`` (one browser).
+    sim : Simulation
+    view : object
+        What the *View* folder drives: ``look_along(axis, client)``,
+        ``set_sphere(visible)``, ``set_projections(visible)``.
+    readouts : object
+        Adds its panels where the layout wants them: ``add_summary(gui)`` (above the
+        tabs) and ``add_orbit_plots(gui)`` (the *Orbit plots* tab).
+    export : Callable[[str, viser.ClientHandle | None], Any]
+        Called with the export kind (``h5``, ``csv``, ``png``, ``html``) and the client.
+    export_dir : str
+        Shown in the *Export* tab.
+    """
+
+    def __init__(self, gui: viser.GuiApi, sim: Simulation, view: Any, readouts: Any,
+                 export: Callable[[str, viser.ClientHandle | None], Any],
+                 export_dir: str) -> None:
+        self.gui = gui
+        self.sim = sim
+        self.view = view
+        self.export = export
+        gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        gui.add_html(stylesheet_html())
+        gui.add_markdown("**fibersim**: one flexible fiber in shear flow (bead chain, "
+                         "Skjetne, Ross & Klingenberg 1997). See the *Help* tab.")
+        readouts.add_summary(gui)
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Controls"):
+            self._build_run()
+            with gui.add_folder("Live (applied at once)"):
+                self._build_live()
+            with gui.add_folder("Restart (starts the fiber again)"):
+                self._build_restart()
+            with gui.add_folder("View"):
+                self._build_view()
+        with tabs.add_tab("Orbit plots"):
+            readouts.add_orbit_plots(gui)
+        with tabs.add_tab("Export"):
+            self._build_export(export_dir)
+        with tabs.add_tab("Help"):
+            gui.add_markdown(help_markdown())
+
+    # Run: play/pause, step, reset, speed, presets -------------------------------
+    def _build_run(self) -> None:
+        gui, sim, s = self.gui, self.sim, self.sim.settings
+        self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+        self.play_button.on_click(lambda _: sim.submit_action("toggle"))
+        self.step_button = gui.add_button("Step (one frame)", icon=viser.Icon.PLAYER_TRACK_NEXT)
+        self.step_button.on_click(lambda _: sim.submit_action("step"))
+        self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH)
+        self.reset_button.on_click(lambda _: sim.submit_action("reset"))
+
+        speed_label = min(SPEEDS, key=lambda k: abs(SPEEDS[k] - s.speed))
+        self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=speed_label,
+                                      hint=f"x1 = {BASE_RATE:g} strain units per second")
+        self.speed.on_update(lambda _: sim.submit(speed=SPEEDS[self.speed.value]))
+
+        self.preset = gui.add_dropdown("Preset", (PRESET_PLACEHOLDER, *PRESETS),
+                                       initial_value=PRESET_PLACEHOLDER)
+
+        @self.preset.on_update
+        def _(_: Any) -> None:
+            name = self.preset.value
+            if name == PRESET_PLACEHOLDER:
+                return
+            sim.submit_preset(name)
+            self.show_settings(PRESETS[name])
+
+    # Live: applied at once (the model is swapped, the state kept) ----------------
+    def _build_live(self) -> None:
+        gui, sim, s = self.gui, self.sim, self.sim.settings
+        self.kb_slider = gui.add_slider(
+            "log10 k_b*", *KB_SLIDER, initial_value=round(math.log10(s.bending_stiffness), 2),
+            marks=((1.0, "10"), (2.0, "100"), (3.0, "1000"), (4.0, "1e4")),
+            hint="bending stiffness, log scale")
+
+        @self.kb_slider.on_update
+        def _(_: Any) -> None:  # the slider is a view of the exact value in the box
+            value = float(self.kb_slider.value)
+            k = float(self.kb_number.value)
+            if k > 0 and abs(math.log10(k) - value) <= 0.5005 * KB_SLIDER[2]:
+                return  # already consistent (the box was set, then the slider followed)
+            self.kb_number.value = round_sig(10.0 ** value, 3)
+
+        self.kb_number = gui.add_number("k_b* (bending)", s.bending_stiffness,
+                                        min=1e-3, max=1e6, step=0.1)
+
+        @self.kb_number.on_update
+        def _(_: Any) -> None:
+            k = float(self.kb_number.value)
+            sim.submit(bending_stiffness=k)
+            if k > 0:
+                u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
+                if abs(self.kb_slider.value - u) > 1e-9:
+                    self.kb_slider.value = u
+
+        self.twist = gui.add_slider("k_t*/k_b* (twist ratio)", 0.0, 2.0, 0.01,
+                                    round(s.twist_ratio, 2))
+        self.twist.on_update(lambda _: sim.submit(twist_ratio=float(self.twist.value)))
+
+        self.flow = gui.add_dropdown("Flow", tuple(FLOW_LABELS),
+                                     initial_value=flow_label(s.flow))
+        self.flow.on_update(lambda _: sim.submit(flow=FLOW_LABELS[self.flow.value]))
+
+        self.wall_shift = gui.add_slider("wall shift delta_shift", 0.0, 0.5, 0.01,
+                                         s.wall_shift, hint="range of the wall repulsion; "
+                                         "only with the wall on")
+        self.wall_shift.on_update(
+            lambda _: sim.submit(wall_shift=float(self.wall_shift.value)))
+
+    # Restart: the fiber starts again from its straight initial state -------------
+    def _build_restart(self) -> None:
+        gui, sim, s = self.gui, self.sim, self.sim.settings
+        gui.add_markdown("*Changing these restarts the fiber from its initial straight state.*")
+        self.beads = gui.add_slider("beads N (restarts)", 2, 60, 1, s.beads)
+        self.beads.on_update(lambda _: sim.submit(beads=int(self.beads.value)))
+
+        self.c0_slider = gui.add_slider(
+            "C0 slider (restarts)", 0.0, 1.0, C0_SLIDER_STEP,
+            round(c0_to_slider(s.orbit_constant), 3),
+            marks=((0.0, "0"), (1 / 11, "0.1"), (1 / 3, "0.5"), (0.5, "1"), (1.0, "inf")),
+            hint="position u = C0/(1+C0)")
+
+        @self.c0_slider.on_update
+        def _(_: Any) -> None:  # the slider is a view of the exact value in the text box
+            u = float(self.c0_slider.value)
+            try:
+                if abs(c0_to_slider(parse_c0(self.c0_text.value)) - u) <= 0.5005 * C0_SLIDER_STEP:
+                    return
+            except ValueError:
+                pass
+            self.c0_text.value = c0_str(slider_to_c0(u))
+
+        self.c0_text = gui.add_text("C0 (restarts)", c0_str(s.orbit_constant),
+                                    hint="initial orbit constant, a number or inf")
+
+        @self.c0_text.on_update
+        def _(_: Any) -> None:
+            text = self.c0_text.value
+            sim.submit(orbit_constant=text)  # the simulation validates (and may reject) it
+            try:
+                c0 = parse_c0(text)
+            except ValueError:
+                return
+            u = round(c0_to_slider(c0), 3)
+            if abs(self.c0_slider.value - u) > 1e-9:
+                self.c0_slider.value = u
+
+        self.wall = gui.add_checkbox("wall at y = -H/2 (restarts)", s.wall)
+        self.wall.on_update(lambda _: sim.submit(wall=bool(self.wall.value)))
+        self.wall_distance = gui.add_slider("wall distance d_cm (restarts)", 0.6, 24.0, 0.1,
+                                            s.wall_distance)
+        self.wall_distance.on_update(
+            lambda _: sim.submit(wall_distance=float(self.wall_distance.value)))
+
+    # View: camera and what is drawn ----------------------------------------------
+    def _build_view(self) -> None:
+        gui, view = self.gui, self.view
+        self.view_buttons = gui.add_button_group("Look along", ("X", "Y", "Z"))
+        self.view_buttons.on_click(
+            lambda event: view.look_along(event.target.value, event.client))
+        self.sphere_box = gui.add_checkbox("orientation sphere + Jeffery orbit", True)
+        self.sphere_box.on_update(lambda _: view.set_sphere(bool(self.sphere_box.value)))
+        self.projection_box = gui.add_checkbox("live projections", True)
+        self.projection_box.on_update(
+            lambda _: view.set_projections(bool(self.projection_box.value)))
+
+    # Export --------------------------------------------------------------------
+    def _build_export(self, export_dir: str) -> None:
+        gui, export = self.gui, self.export
+        gui.add_markdown(f"Files go to your browser and to `{export_dir}`.")
+        self.export_h5 = gui.add_button("Trajectory (H5MD)", icon=viser.Icon.DOWNLOAD)
+        self.export_h5.on_click(lambda event: export("h5", event.client))
+        self.export_csv = gui.add_button("Trajectory (CSV)", icon=viser.Icon.DOWNLOAD)
+        self.export_csv.on_click(lambda event: export("csv", event.client))
+        self.export_png = gui.add_button("Screenshot (PNG)", icon=viser.Icon.CAMERA)
+        self.export_png.on_click(lambda event: export("png", event.client))
+        self.export_html = gui.add_button("Recording of the last periods (HTML)",
+                                          icon=viser.Icon.MOVIE)
+        self.export_html.on_click(lambda event: export("html", event.client))
+        self.export_status = gui.add_markdown("")
+
+    # Shown state -----------------------------------------------------------------
+    def show_settings(self, s: AppSettings) -> None:
+        """Show ``s`` on the controls (their callbacks then submit the same values: no-ops)."""
+        self.kb_number.value = s.bending_stiffness
+        self.twist.value = round(s.twist_ratio, 2)
+        self.flow.value = flow_label(s.flow)
+        self.wall_shift.value = s.wall_shift
+        self.beads.value = s.beads
+        self.c0_text.value = c0_str(s.orbit_constant)
+        self.wall.value = s.wall
+        self.wall_distance.value = s.wall_distance
+
+    def show_playing(self, playing: bool) -> None:
+        self.play_button.label = "Pause" if playing else "Play"
+        self.play_button.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY

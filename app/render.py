@@ -1,0 +1,182 @@
+"""The frame loop of one session: simulated time against a render deadline.
+
+Each frame (``FrameLoop.tick``): apply the queued commands, advance the simulation by
+``speed x BASE_RATE x (wall time of the last frame)`` with at most
+``SIM_SHARE_OF_FRAME`` of the frame period (the rest of the debt is dropped, mjviser
+style), then draw the frame in one atomic block. The achieved rate over the last
+``RTF_WINDOW`` frames is the real-time factor; below ``KEEP_UP_RATIO`` of the requested
+speed the "can't keep up" flag is raised.
+
+``run_forever`` is the body of a session's thread; ``tick`` is also called by hand in
+the tests (deterministic simulated time per frame).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable
+from contextlib import AbstractContextManager as ContextManager
+from typing import Any
+
+import numpy as np
+
+from .presets import BASE_RATE
+from .scene import FiberScene
+from .sim import Simulation
+
+FPS = 30.0
+"""Target display rate (frames per second)."""
+SIM_SHARE_OF_FRAME = 0.6
+"""Fraction of a frame's wall time the simulation may use before it yields to drawing."""
+KEEP_UP_RATIO = 0.9
+"""Flag "can't keep up" when the achieved rate is below this fraction of the requested."""
+RTF_WINDOW = 30
+"""Frames averaged for the real-time factor (1 s at 30 Hz)."""
+READOUT_EVERY = 6
+"""Readout numbers are rebuilt every 6th frame (5 Hz); messages at once."""
+
+
+class FrameLoop:
+    """Advance and draw one simulation, frame by frame.
+
+    Parameters
+    ----------
+    sim : Simulation
+    scene : FiberScene
+    readouts : ReadoutPanel
+    controls : Controls
+        For the play/pause label and for showing settings after a rejected change.
+    atomic : Callable[[], ContextManager]
+        ``server.atomic`` or ``client.atomic``: one frame goes out as one message.
+    """
+
+    def __init__(self, sim: Simulation, scene: FiberScene, readouts: Any, controls: Any,
+                 atomic: Callable[[], ContextManager[None]] | None = None) -> None:
+        self.sim = sim
+        self.scene = scene
+        self.readouts = readouts
+        self.controls = controls
+        self.atomic = atomic or contextlib.nullcontext
+        self.frames_sent = 0
+        self.nonfinite_blocked = 0
+        self.real_time_factor = 0.0
+        self.keeping_up = True
+        self.sim_cpu_seconds = 0.0
+        self.loop_errors = 0
+        self.last_loop_error = ""
+        self._window: deque[tuple[float, float, float, bool]] = deque(maxlen=RTF_WINDOW)
+        self._shown_playing: bool | None = None
+        self._shown_version = -1
+        self._shown_settings_version = -1
+        self._shown_status: tuple = ()
+        self._frame_counter = 0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # Thread ------------------------------------------------------------------------
+    def start(self, name: str = "fibersim-sim") -> None:
+        """Start the frame loop in its own thread."""
+        if self._thread is not None:
+            return
+        self._stop.clear()
+        self._thread = threading.Thread(target=self.run_forever, name=name, daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    @property
+    def stopped(self) -> bool:
+        return self._stop.is_set()
+
+    def run_forever(self) -> None:
+        period = 1.0 / FPS
+        last = time.perf_counter()
+        while not self._stop.is_set():
+            start = time.perf_counter()
+            # the wall time of the last frame (capped: after a stall, do not try to catch up)
+            wall_dt = min(start - last, 2.0 * period)
+            last = start
+            self.guarded_tick(wall_dt, SIM_SHARE_OF_FRAME * period)
+            sleep = period - (time.perf_counter() - start)
+            if sleep > 0:
+                self._stop.wait(sleep)
+
+    def guarded_tick(self, wall_dt: float, max_wall: float | None) -> None:
+        """``tick``, with any unexpected exception shown, counted and the run paused."""
+        cpu0 = time.thread_time()
+        try:
+            self.tick(wall_dt, max_wall)
+        except Exception as exc:  # keep serving; show it, pause, count it (tests: 0)
+            self.loop_errors += 1
+            self.last_loop_error = traceback.format_exc()
+            self.sim.playing = False
+            self.sim.error = f"internal error: {exc!r}"
+        self.sim_cpu_seconds += time.thread_time() - cpu0
+
+    # One frame ---------------------------------------------------------------------
+    def tick(self, wall_dt: float, max_wall: float | None) -> None:
+        """One display frame: apply commands, advance, draw."""
+        sim = self.sim
+        sim.drain()
+        report = sim.advance(wall_dt, max_wall)
+        if sim.playing and sim.error is None and report.requested > 0:
+            self._window.append((wall_dt, report.requested, report.achieved, report.reached))
+        elif not sim.playing:
+            self._window.clear()
+        if self._window:
+            wall = sum(w for w, _, _, _ in self._window)
+            achieved = sum(a for _, _, a, _ in self._window)
+            requested = sum(r for _, r, _, _ in self._window)
+            self.real_time_factor = achieved / wall / BASE_RATE if wall > 0 else 0.0
+            self.keeping_up = achieved >= KEEP_UP_RATIO * requested
+        else:
+            self.real_time_factor, self.keeping_up = 0.0, True
+        if sim.resync_controls:
+            sim.resync_controls = False
+            self.controls.show_settings(sim.settings)
+        self.draw()
+
+    def draw(self, force: bool = False) -> None:
+        """Send what changed: the fiber and its surroundings, the play label, readouts."""
+        sim = self.sim
+        self._frame_counter += 1
+        if sim.settings_version != self._shown_settings_version:
+            frame = sim.frame()
+            if sim.settings.beads != self.scene.n_beads:
+                self.scene.build(sim.settings, frame.positions, frame.r_cm)
+            self._shown_settings_version = sim.settings_version
+            force = True
+        if sim.playing != self._shown_playing:
+            self._shown_playing = sim.playing
+            self.controls.show_playing(sim.playing)
+        if sim.version != self._shown_version or force:
+            frame = sim.frame()
+            if not (np.all(np.isfinite(frame.positions)) and np.all(np.isfinite(frame.r_cm))):
+                # the Stepper's guards make this unreachable; never stream it anyway
+                self.nonfinite_blocked += 1
+                return
+            with self.atomic():
+                colors = self.scene.update_fiber(frame.positions, frame.r_cm, frame.bead_bend)
+                self.scene.update_wall(sim.settings, frame.r_cm)
+                self.scene.update_flow(sim.settings, frame.r_cm)
+                c_show = sim.apparent_orbit_constant()  # NaN before the first crossing
+                if math.isnan(c_show):
+                    c_show = sim.settings.orbit_constant
+                self.scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
+                self.readouts.show_projections(frame.positions, colors,
+                                               self.scene.half_length + 1.0)
+            self._shown_version = sim.version
+            self.frames_sent += 1
+        status = (sim.error, sim.notice, sim.playing, self.keeping_up)
+        if force or status != self._shown_status or self._frame_counter % READOUT_EVERY == 0:
+            self._shown_status = status  # messages at once, numbers at 5 Hz
+            self.readouts.show(self.real_time_factor, self.keeping_up)
