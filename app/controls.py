@@ -24,6 +24,20 @@ KB_SLIDER = (1.0, 4.0, 0.01)
 """log10 k_b* slider: 10 to 10 000 (the paper's 10 to 2500 and beyond), 2.3 % per step."""
 C0_SLIDER_STEP = 0.001
 PRESET_PLACEHOLDER = "(choose a preset)"
+LABELS = {
+    "step": "Step (one frame)",
+    "kb_slider": "log10 k_b*",
+    "kb_number": "k_b* (bending)",
+    "twist": "k_t*/k_b* (twist ratio)",
+    "flow": "Flow",
+    "wall_shift": "wall shift delta_shift",
+    "beads": "beads N (restarts)",
+    "c0_slider": "C0 slider (restarts)",
+    "c0_text": "C0 (restarts)",
+    "wall": "wall at y = -H/2 (restarts)",
+    "wall_distance": "wall distance d_cm (restarts)",
+}
+"""The labels of the controls (tests and headless clients find widgets by label)."""
 FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
 
 
@@ -78,19 +92,24 @@ class Controls:
         Called with the export kind (``h5``, ``csv``, ``png``, ``html``) and the client.
     export_dir : str
         Shown in the *Export* tab.
+    read_only : bool
+        A watcher's controls: they show the values that run and do not act.
     """
 
     def __init__(self, gui: viser.GuiApi, sim: Simulation, view: Any, readouts: Any,
                  export: Callable[[str, viser.ClientHandle | None], Any],
-                 export_dir: str) -> None:
+                 export_dir: str, read_only: bool = False) -> None:
         self.gui = gui
         self.sim = sim
         self.view = view
         self.export = export
+        self.read_only = read_only
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui.add_html(stylesheet_html())
         gui.add_markdown("**fibersim**: one flexible fiber in shear flow (bead chain, "
                          "Skjetne, Ross & Klingenberg 1997). See the *Help* tab.")
+        self.banner = gui.add_markdown("")
+        """Who controls this page (presenter mode, a full server); empty otherwise."""
         readouts.add_summary(gui)
         tabs = gui.add_tab_group()
         with tabs.add_tab("Controls"):
@@ -107,21 +126,47 @@ class Controls:
             self._build_export(export_dir)
         with tabs.add_tab("Help"):
             gui.add_markdown(help_markdown())
+        self.set_read_only(read_only)
+
+    # What the callbacks do: queue a command (never for a read-only view) -------------
+    def _submit(self, **changes: Any) -> None:
+        if not self.read_only:
+            self.sim.submit(**changes)
+
+    def _action(self, action: str) -> None:
+        if not self.read_only:
+            self.sim.submit_action(action)
+
+    def _preset(self, name: str) -> None:
+        if not self.read_only:
+            self.sim.submit_preset(name)
+
+    def inputs(self) -> list[Any]:
+        """The widgets that change the simulation (disabled in a read-only view)."""
+        return [self.play_button, self.step_button, self.reset_button, self.speed,
+                self.preset, self.kb_slider, self.kb_number, self.twist, self.flow,
+                self.wall_shift, self.beads, self.c0_slider, self.c0_text, self.wall,
+                self.wall_distance, self.sphere_box]
+
+    def set_read_only(self, read_only: bool) -> None:
+        self.read_only = read_only
+        for handle in self.inputs():
+            handle.disabled = read_only
 
     # Run: play/pause, step, reset, speed, presets -------------------------------
     def _build_run(self) -> None:
-        gui, sim, s = self.gui, self.sim, self.sim.settings
+        gui, s = self.gui, self.sim.settings
         self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
-        self.play_button.on_click(lambda _: sim.submit_action("toggle"))
-        self.step_button = gui.add_button("Step (one frame)", icon=viser.Icon.PLAYER_TRACK_NEXT)
-        self.step_button.on_click(lambda _: sim.submit_action("step"))
+        self.play_button.on_click(lambda _: self._action("toggle"))
+        self.step_button = gui.add_button(LABELS["step"], icon=viser.Icon.PLAYER_TRACK_NEXT)
+        self.step_button.on_click(lambda _: self._action("step"))
         self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH)
-        self.reset_button.on_click(lambda _: sim.submit_action("reset"))
+        self.reset_button.on_click(lambda _: self._action("reset"))
 
         speed_label = min(SPEEDS, key=lambda k: abs(SPEEDS[k] - s.speed))
         self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=speed_label,
                                       hint=f"x1 = {BASE_RATE:g} strain units per second")
-        self.speed.on_update(lambda _: sim.submit(speed=SPEEDS[self.speed.value]))
+        self.speed.on_update(lambda _: self._submit(speed=SPEEDS[self.speed.value]))
 
         self.preset = gui.add_dropdown("Preset", (PRESET_PLACEHOLDER, *PRESETS),
                                        initial_value=PRESET_PLACEHOLDER)
@@ -129,16 +174,17 @@ class Controls:
         @self.preset.on_update
         def _(_: Any) -> None:
             name = self.preset.value
-            if name == PRESET_PLACEHOLDER:
+            if name == PRESET_PLACEHOLDER or self.read_only:
                 return
-            sim.submit_preset(name)
+            self._preset(name)
             self.show_settings(PRESETS[name])
 
     # Live: applied at once (the model is swapped, the state kept) ----------------
     def _build_live(self) -> None:
-        gui, sim, s = self.gui, self.sim, self.sim.settings
+        gui, s = self.gui, self.sim.settings
         self.kb_slider = gui.add_slider(
-            "log10 k_b*", *KB_SLIDER, initial_value=round(math.log10(s.bending_stiffness), 2),
+            LABELS["kb_slider"], *KB_SLIDER,
+            initial_value=round(math.log10(s.bending_stiffness), 2),
             marks=((1.0, "10"), (2.0, "100"), (3.0, "1000"), (4.0, "1e4")),
             hint="bending stiffness, log scale")
 
@@ -150,41 +196,41 @@ class Controls:
                 return  # already consistent (the box was set, then the slider followed)
             self.kb_number.value = round_sig(10.0 ** value, 3)
 
-        self.kb_number = gui.add_number("k_b* (bending)", s.bending_stiffness,
+        self.kb_number = gui.add_number(LABELS["kb_number"], s.bending_stiffness,
                                         min=1e-3, max=1e6, step=0.1)
 
         @self.kb_number.on_update
         def _(_: Any) -> None:
             k = float(self.kb_number.value)
-            sim.submit(bending_stiffness=k)
+            self._submit(bending_stiffness=k)
             if k > 0:
                 u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
                 if abs(self.kb_slider.value - u) > 1e-9:
                     self.kb_slider.value = u
 
-        self.twist = gui.add_slider("k_t*/k_b* (twist ratio)", 0.0, 2.0, 0.01,
+        self.twist = gui.add_slider(LABELS["twist"], 0.0, 2.0, 0.01,
                                     round(s.twist_ratio, 2))
-        self.twist.on_update(lambda _: sim.submit(twist_ratio=float(self.twist.value)))
+        self.twist.on_update(lambda _: self._submit(twist_ratio=float(self.twist.value)))
 
-        self.flow = gui.add_dropdown("Flow", tuple(FLOW_LABELS),
+        self.flow = gui.add_dropdown(LABELS["flow"], tuple(FLOW_LABELS),
                                      initial_value=flow_label(s.flow))
-        self.flow.on_update(lambda _: sim.submit(flow=FLOW_LABELS[self.flow.value]))
+        self.flow.on_update(lambda _: self._submit(flow=FLOW_LABELS[self.flow.value]))
 
-        self.wall_shift = gui.add_slider("wall shift delta_shift", 0.0, 0.5, 0.01,
+        self.wall_shift = gui.add_slider(LABELS["wall_shift"], 0.0, 0.5, 0.01,
                                          s.wall_shift, hint="range of the wall repulsion; "
                                          "only with the wall on")
         self.wall_shift.on_update(
-            lambda _: sim.submit(wall_shift=float(self.wall_shift.value)))
+            lambda _: self._submit(wall_shift=float(self.wall_shift.value)))
 
     # Restart: the fiber starts again from its straight initial state -------------
     def _build_restart(self) -> None:
-        gui, sim, s = self.gui, self.sim, self.sim.settings
+        gui, s = self.gui, self.sim.settings
         gui.add_markdown("*Changing these restarts the fiber from its initial straight state.*")
-        self.beads = gui.add_slider("beads N (restarts)", 2, 60, 1, s.beads)
-        self.beads.on_update(lambda _: sim.submit(beads=int(self.beads.value)))
+        self.beads = gui.add_slider(LABELS["beads"], 2, 60, 1, s.beads)
+        self.beads.on_update(lambda _: self._submit(beads=int(self.beads.value)))
 
         self.c0_slider = gui.add_slider(
-            "C0 slider (restarts)", 0.0, 1.0, C0_SLIDER_STEP,
+            LABELS["c0_slider"], 0.0, 1.0, C0_SLIDER_STEP,
             round(c0_to_slider(s.orbit_constant), 3),
             marks=((0.0, "0"), (1 / 11, "0.1"), (1 / 3, "0.5"), (0.5, "1"), (1.0, "inf")),
             hint="position u = C0/(1+C0)")
@@ -199,13 +245,13 @@ class Controls:
                 pass
             self.c0_text.value = c0_str(slider_to_c0(u))
 
-        self.c0_text = gui.add_text("C0 (restarts)", c0_str(s.orbit_constant),
+        self.c0_text = gui.add_text(LABELS["c0_text"], c0_str(s.orbit_constant),
                                     hint="initial orbit constant, a number or inf")
 
         @self.c0_text.on_update
         def _(_: Any) -> None:
             text = self.c0_text.value
-            sim.submit(orbit_constant=text)  # the simulation validates (and may reject) it
+            self._submit(orbit_constant=text)  # the simulation validates (and may reject) it
             try:
                 c0 = parse_c0(text)
             except ValueError:
@@ -214,12 +260,12 @@ class Controls:
             if abs(self.c0_slider.value - u) > 1e-9:
                 self.c0_slider.value = u
 
-        self.wall = gui.add_checkbox("wall at y = -H/2 (restarts)", s.wall)
-        self.wall.on_update(lambda _: sim.submit(wall=bool(self.wall.value)))
-        self.wall_distance = gui.add_slider("wall distance d_cm (restarts)", 0.6, 24.0, 0.1,
+        self.wall = gui.add_checkbox(LABELS["wall"], s.wall)
+        self.wall.on_update(lambda _: self._submit(wall=bool(self.wall.value)))
+        self.wall_distance = gui.add_slider(LABELS["wall_distance"], 0.6, 24.0, 0.1,
                                             s.wall_distance)
         self.wall_distance.on_update(
-            lambda _: sim.submit(wall_distance=float(self.wall_distance.value)))
+            lambda _: self._submit(wall_distance=float(self.wall_distance.value)))
 
     # View: camera and what is drawn ----------------------------------------------
     def _build_view(self) -> None:
@@ -228,7 +274,8 @@ class Controls:
         self.view_buttons.on_click(
             lambda event: view.look_along(event.target.value, event.client))
         self.sphere_box = gui.add_checkbox("orientation sphere + Jeffery orbit", True)
-        self.sphere_box.on_update(lambda _: view.set_sphere(bool(self.sphere_box.value)))
+        self.sphere_box.on_update(
+            lambda _: None if self.read_only else view.set_sphere(bool(self.sphere_box.value)))
         self.projection_box = gui.add_checkbox("live projections", True)
         self.projection_box.on_update(
             lambda _: view.set_projections(bool(self.projection_box.value)))

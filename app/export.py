@@ -118,14 +118,17 @@ class Exporter:
     clients : Callable[[], list]
         The connected browsers of this session (a screenshot without a clicking
         client is rendered by the first of them).
+    status_lines : Callable[[client or None], list]
+        The status lines (markdown handles) that report an export for this client.
     """
 
     def __init__(self, sim: Simulation, export_dir: str | os.PathLike,
-                 clients: Callable[[], list[Any]]) -> None:
+                 clients: Callable[[], list[Any]],
+                 status_lines: Callable[[Any], list[Any]] = lambda client: []) -> None:
         self.sim = sim
         self.export_dir = Path(export_dir)
         self.clients = clients
-        self.status: Any = None  # the status line in the Export tab (set by the session)
+        self.status_lines = status_lines
         self._running = 0
         self._closed = False
         self._cv = threading.Condition()
@@ -143,9 +146,9 @@ class Exporter:
             self._cv.wait_for(lambda: self._running == 0, timeout)
         self.remove_stale_temporaries()
 
-    def _show(self, text: str) -> None:
-        if self.status is not None:
-            self.status.content = text
+    def _show(self, client: Any, text: str) -> None:
+        for line in self.status_lines(client):
+            line.content = text
 
     def export(self, kind: str, client: Any | None) -> Path | None:
         """Write one export of ``kind`` and send it to ``client``; None if it failed."""
@@ -174,10 +177,10 @@ class Exporter:
                 raise ValueError(f"export kind must be one of {EXPORT_KINDS}, got {kind!r}")
             if client is not None:
                 client.send_file_download(name, path.read_bytes())
-            self._show(f"saved `{path}`")
+            self._show(client, f"saved `{path}`")
             return path
         except Exception as exc:  # an export must never take the app down
-            self._show(f"export failed: {exc}")
+            self._show(client, f"export failed: {exc}")
             return None
         finally:
             with self._cv:

@@ -13,19 +13,19 @@ the tests (deterministic simulated time per frame).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import threading
 import time
 import traceback
+import weakref
 from collections import deque
-from collections.abc import Callable
-from contextlib import AbstractContextManager as ContextManager
 from typing import Any
 
 import numpy as np
 
+from .panels import projection_svg
 from .presets import BASE_RATE
+from .readouts import orbit_plots, readout_content
 from .scene import FiberScene
 from .sim import Simulation
 
@@ -42,26 +42,21 @@ READOUT_EVERY = 6
 
 
 class FrameLoop:
-    """Advance and draw one simulation, frame by frame.
+    """Advance one simulation and draw it on every scene and view of its session.
 
     Parameters
     ----------
     sim : Simulation
-    scene : FiberScene
-    readouts : ReadoutPanel
-    controls : Controls
-        For the play/pause label and for showing settings after a rejected change.
-    atomic : Callable[[], ContextManager]
-        ``server.atomic`` or ``client.atomic``: one frame goes out as one message.
+    session : object
+        ``session.draw_targets()`` returns ``(scenes, views)``: the ``(FiberScene,
+        atomic)`` pairs to draw the fiber into (``atomic`` is ``server.atomic`` or
+        ``client.atomic``: one frame goes out as one message) and the views (each with
+        ``controls``, ``readouts``, ``read_only`` and a ``shown`` dict for its state).
     """
 
-    def __init__(self, sim: Simulation, scene: FiberScene, readouts: Any, controls: Any,
-                 atomic: Callable[[], ContextManager[None]] | None = None) -> None:
+    def __init__(self, sim: Simulation, session: Any) -> None:
         self.sim = sim
-        self.scene = scene
-        self.readouts = readouts
-        self.controls = controls
-        self.atomic = atomic or contextlib.nullcontext
+        self.session = session
         self.frames_sent = 0
         self.nonfinite_blocked = 0
         self.real_time_factor = 0.0
@@ -70,11 +65,15 @@ class FrameLoop:
         self.loop_errors = 0
         self.last_loop_error = ""
         self._window: deque[tuple[float, float, float, bool]] = deque(maxlen=RTF_WINDOW)
-        self._shown_playing: bool | None = None
-        self._shown_version = -1
-        self._shown_settings_version = -1
+        self._scene_version: weakref.WeakKeyDictionary[FiberScene, tuple[int, int]] = \
+            weakref.WeakKeyDictionary()
         self._shown_status: tuple = ()
+        self._readout = ""
+        self._plots = ("", "")
+        self._plots_at = -1
         self._frame_counter = 0
+        self.idle_seconds: float | None = None
+        """Pause when no command arrived for this long (None: never)."""
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -92,10 +91,6 @@ class FrameLoop:
         if self._thread is not None:
             self._thread.join(timeout)
             self._thread = None
-
-    @property
-    def stopped(self) -> bool:
-        return self._stop.is_set()
 
     def run_forever(self) -> None:
         period = 1.0 / FPS
@@ -127,6 +122,11 @@ class FrameLoop:
         """One display frame: apply commands, advance, draw."""
         sim = self.sim
         sim.drain()
+        if (self.idle_seconds is not None and sim.playing
+                and time.monotonic() - sim.last_command > self.idle_seconds):
+            sim.playing = False  # an idle tab costs nothing
+            sim.notice = (f"paused: nobody used this page for {self.idle_seconds / 60:g} "
+                          "minutes (press Play to go on)")
         report = sim.advance(wall_dt, max_wall)
         if sim.playing and sim.error is None and report.requested > 0:
             self._window.append((wall_dt, report.requested, report.achieved, report.reached))
@@ -140,43 +140,60 @@ class FrameLoop:
             self.keeping_up = achieved >= KEEP_UP_RATIO * requested
         else:
             self.real_time_factor, self.keeping_up = 0.0, True
-        if sim.resync_controls:
-            sim.resync_controls = False
-            self.controls.show_settings(sim.settings)
         self.draw()
 
     def draw(self, force: bool = False) -> None:
-        """Send what changed: the fiber and its surroundings, the play label, readouts."""
+        """Send what changed to every scene and view."""
         sim = self.sim
         self._frame_counter += 1
-        if sim.settings_version != self._shown_settings_version:
-            frame = sim.frame()
-            if sim.settings.beads != self.scene.n_beads:
-                self.scene.build(sim.settings, frame.positions, frame.r_cm)
-            self._shown_settings_version = sim.settings_version
-            force = True
-        if sim.playing != self._shown_playing:
-            self._shown_playing = sim.playing
-            self.controls.show_playing(sim.playing)
-        if sim.version != self._shown_version or force:
-            frame = sim.frame()
+        scenes, views = self.session.draw_targets()
+        resync = sim.resync_controls
+        sim.resync_controls = False
+        for view in views:
+            shown = view.shown
+            if resync or (view.read_only and shown.get("settings") != sim.settings_version):
+                # a rejected change: every view shows what runs; watchers follow always
+                view.controls.show_settings(sim.settings)
+            shown["settings"] = sim.settings_version
+            if shown.get("playing") != sim.playing:
+                shown["playing"] = sim.playing
+                view.controls.show_playing(sim.playing)
+        frame = None
+        for scene, atomic in scenes:
+            key = (sim.version, sim.settings_version)
+            if not force and self._scene_version.get(scene) == key:
+                continue
+            frame = frame or sim.frame()
             if not (np.all(np.isfinite(frame.positions)) and np.all(np.isfinite(frame.r_cm))):
                 # the Stepper's guards make this unreachable; never stream it anyway
                 self.nonfinite_blocked += 1
                 return
-            with self.atomic():
-                colors = self.scene.update_fiber(frame.positions, frame.r_cm, frame.bead_bend)
-                self.scene.update_wall(sim.settings, frame.r_cm)
-                self.scene.update_flow(sim.settings, frame.r_cm)
+            if sim.settings.beads != scene.n_beads:
+                scene.build(sim.settings, frame.positions, frame.r_cm)
+            with atomic():
+                colors = scene.update_fiber(frame.positions, frame.r_cm, frame.bead_bend)
+                scene.update_wall(sim.settings, frame.r_cm)
+                scene.update_flow(sim.settings, frame.r_cm)
                 c_show = sim.apparent_orbit_constant()  # NaN before the first crossing
                 if math.isnan(c_show):
                     c_show = sim.settings.orbit_constant
-                self.scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
-                self.readouts.show_projections(frame.positions, colors,
-                                               self.scene.half_length + 1.0)
-            self._shown_version = sim.version
+                scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
+            self._scene_version[scene] = key
             self.frames_sent += 1
-        status = (sim.error, sim.notice, sim.playing, self.keeping_up)
-        if force or status != self._shown_status or self._frame_counter % READOUT_EVERY == 0:
+        if frame is not None:
+            panels = [v.readouts for v in views if v.readouts.show_projection_panels]
+            if panels:
+                svg = projection_svg(frame.positions, colors, scenes[0][0].half_length + 1.0)
+                for panel in panels:
+                    panel.show_projections(svg)
+        status = (sim.error, sim.notice, sim.playing, self.keeping_up, sim.settings_version)
+        if (force or status != self._shown_status
+                or self._frame_counter % READOUT_EVERY == 0 and frame is not None):
             self._shown_status = status  # messages at once, numbers at 5 Hz
-            self.readouts.show(self.real_time_factor, self.keeping_up)
+            self._readout = readout_content(sim, self.real_time_factor, self.keeping_up)
+            if sim.crossing_count != self._plots_at:
+                self._plots_at = sim.crossing_count
+                self._plots = orbit_plots(sim)
+        for view in views:  # unchanged contents are not sent again (viser compares)
+            view.readouts.show(self._readout)
+            view.readouts.show_plots(*self._plots)

@@ -2,8 +2,10 @@
 
 Run ``fibersim-app`` (or ``python -m app``) and open http://127.0.0.1:8080.
 
-``FiberApp`` is one session (``app.session.Session``) on the server's own GUI and scene:
-every connected browser shows and drives the same fiber. The session's parts live in
+``fibersim-app`` gives every browser tab a session of its own (``app.visitors``);
+``--shared`` runs one presenter session. ``FiberApp`` is one session
+(``app.session.Session``) on the server's own GUI and scene, every connected browser
+showing and driving the same fiber (tests, benchmarks, embedding). The session's parts live in
 ``app.controls`` (the GUI and its callbacks), ``app.render`` (the frame loop),
 ``app.readouts`` (numbers, projections, orbit plots) and ``app.export`` (files).
 """
@@ -22,6 +24,7 @@ from .controls import c0_to_slider, round_sig, slider_to_c0
 from .export import EXPORT_DIR
 from .presets import PRESETS, AppSettings
 from .session import CAMERA_LOOK_AT, CAMERA_POSITION, Session
+from .visitors import IDLE_SECONDS, PresenterSession, VisitorSessions, default_max_sessions
 
 DEFAULT_PRESET = "S-turn (k_b*=20, C0=inf)"
 """What ``fibersim-app`` shows first: a flexible fiber that visibly bends as it flips."""
@@ -46,9 +49,11 @@ class FiberApp(Session):
         self.server = server
         server.initial_camera.position = CAMERA_POSITION
         server.initial_camera.look_at = CAMERA_LOOK_AT
-        super().__init__(server.gui, server.scene,
-                         lambda: list(server.get_clients().values()), server.atomic,
-                         settings, export_dir, history_frames)
+        super().__init__(lambda: list(server.get_clients().values()), settings, export_dir,
+                         history_frames)
+        self.add_scene(server.scene, server.atomic)
+        self.add_view(server.gui)
+        self.loop.draw(force=True)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -63,9 +68,29 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="bind every interface (same as --host 0.0.0.0)")
     parser.add_argument("--preset", choices=sorted(PRESETS), default=DEFAULT_PRESET,
                         help=f"the paper's case to start with (default: {DEFAULT_PRESET})")
+    parser.add_argument("--shared", action="store_true",
+                        help="presenter mode: one fiber for everyone; the presenter (the "
+                             "first visitor, or whoever types --presenter-key) controls it, "
+                             "everyone else watches read-only")
+    parser.add_argument("--presenter-key", default=None, metavar="KEY",
+                        help="with --shared: only a visitor who types KEY in the page "
+                             "presents")
+    parser.add_argument("--max-sessions", type=int, default=None, metavar="N",
+                        help="one fiber per browser tab, at most N at once; further "
+                             "visitors are told why and watch the first one "
+                             f"(default: {default_max_sessions()}, from the cores)")
+    parser.add_argument("--idle-minutes", type=float, default=IDLE_SECONDS / 60,
+                        help="a tab nobody used for this long pauses (default "
+                             f"{IDLE_SECONDS / 60:g}; 0: never)")
     args = parser.parse_args(argv)
     if not 0 <= args.port <= 65535:
         parser.error(f"--port must be in [0, 65535], got {args.port}")
+    if args.max_sessions is not None and args.max_sessions < 1:
+        parser.error(f"--max-sessions must be >= 1, got {args.max_sessions}")
+    if args.idle_minutes < 0:
+        parser.error(f"--idle-minutes must be >= 0, got {args.idle_minutes}")
+    if args.presenter_key is not None and not args.shared:
+        parser.error("--presenter-key needs --shared (presenter mode)")
     if args.share:
         args.host = "0.0.0.0"
     return args
@@ -84,11 +109,19 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
-    app = FiberApp(server, PRESETS[args.preset])
-    try:
+    settings = PRESETS[args.preset]
+    app: PresenterSession | VisitorSessions
+    if args.shared:
+        app = PresenterSession(server, settings, args.presenter_key)
         app.start()
-        print(f"fibersim app at http://{args.host}:{server.get_port()}  (Ctrl-C to stop)",
-              flush=True)
+        mode = "presenter mode (one shared fiber)"
+    else:
+        app = VisitorSessions(server, settings, args.max_sessions,
+                              60.0 * args.idle_minutes or None)
+        mode = f"one fiber per browser tab, at most {app.max_sessions}"
+    try:
+        print(f"fibersim app at http://{args.host}:{server.get_port()}  ({mode}; Ctrl-C "
+              "to stop)", flush=True)
         while not stop.wait(0.5):
             pass
     finally:

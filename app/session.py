@@ -1,8 +1,12 @@
-"""One session: a simulation with its scene, controls, readouts, exports and frame loop.
+"""One session: a simulation, its frame loop and exports, and the views that show it.
 
-A session is built on a pair of viser handles, ``gui`` and ``scene``: the server's
-(every browser sees and drives the same session) or one client's ``client.gui`` and
-``client.scene`` (a session of its own for each browser tab).
+A *view* is what one panel shows: a ``Controls`` GUI and a ``ReadoutPanel`` on a viser
+``GuiApi`` (the server's, seen by every browser, or one client's ``client.gui``), and,
+if it has a scene of its own, a ``FiberScene`` on a ``SceneApi``. A session draws into
+its scenes and its views; a per-visitor session has one view on one browser's
+``client.gui``/``client.scene``; a presenter session draws one fiber into the
+server's scene and has a view per browser, the presenter's active and every other one
+read-only.
 
 Threads: viser's callback pool runs the widget callbacks (they only queue commands);
 the session's frame loop (``app.render.FrameLoop``) is the only code that steps the
@@ -11,9 +15,11 @@ simulation and draws; exports run in the callback pool on a copy of the saved fr
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from contextlib import AbstractContextManager as ContextManager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import viser
@@ -30,17 +36,60 @@ CAMERA_POSITION = (6.0, 8.0, 36.0)
 CAMERA_LOOK_AT = (2.0, 0.0, 0.0)
 
 
-class Session:
-    """Everything one viewer (or one shared panel) sees and drives.
+def prepare_scene(scene: viser.SceneApi) -> FiberScene:
+    scene.configure_environment_map(None)  # the default map stalls software GL
+    scene.set_up_direction("+y")
+    return FiberScene(scene)
+
+
+class View:
+    """What one panel shows of a session: controls and readouts (and maybe a scene).
 
     Parameters
     ----------
+    session : Session
     gui : viser.GuiApi
-    scene : viser.SceneApi
+    client : viser.ClientHandle or None
+        The browser of this panel (None: the server's panel, every browser).
+    read_only : bool
+        A watcher's view: the controls show the session's values but do not act.
+    """
+
+    def __init__(self, session: Session, gui: viser.GuiApi, client: viser.ClientHandle | None,
+                 read_only: bool = False) -> None:
+        self.session = session
+        self.client = client
+        self.read_only = read_only
+        self.shown: dict[str, Any] = {}
+        self.readouts = ReadoutPanel()
+        self.controls = Controls(
+            gui, session.sim, self, self.readouts,
+            lambda kind, c: session.exports.export(kind, c if c is not None else client),
+            str(session.exports.export_dir), read_only=read_only)
+
+    def set_read_only(self, read_only: bool) -> None:
+        self.read_only = read_only
+        self.controls.set_read_only(read_only)
+        self.shown.clear()  # show the session's state again
+
+    # View folder -------------------------------------------------------------------
+    def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
+        self.session.look_along(axis, client or self.client)
+
+    def set_sphere(self, visible: bool) -> None:
+        self.session.set_sphere(visible)
+
+    def set_projections(self, visible: bool) -> None:
+        self.readouts.set_projections_visible(visible)
+
+
+class Session:
+    """A simulation with its frame loop, exports, scenes and views.
+
+    Parameters
+    ----------
     clients : Callable[[], list[viser.ClientHandle]]
         The browsers showing this session (camera buttons, screenshots).
-    atomic : Callable[[], ContextManager] or None
-        ``server.atomic`` / ``client.atomic``: a frame goes out as one message.
     settings : AppSettings or None
         Initial settings (default: the rigid Jeffery orbit).
     export_dir : Path
@@ -49,26 +98,72 @@ class Session:
         Saved frames kept for export (None: ``app.sim.HISTORY_FRAMES``).
     """
 
-    def __init__(self, gui: viser.GuiApi, scene: viser.SceneApi,
-                 clients: Callable[[], list[viser.ClientHandle]],
-                 atomic: Callable[[], ContextManager[None]] | None = None,
+    def __init__(self, clients: Callable[[], list[viser.ClientHandle]],
                  settings: AppSettings | None = None, export_dir: Path = EXPORT_DIR,
                  history_frames: int | None = None) -> None:
         kwargs = {} if history_frames is None else {"history_frames": history_frames}
         self.sim = Simulation(settings, **kwargs)
         self.clients = clients
-        self.exports = Exporter(self.sim, export_dir, clients)
-        scene.configure_environment_map(None)  # the default map stalls software GL
-        scene.set_up_direction("+y")
-        self.scene = FiberScene(scene)
-        self.readouts = ReadoutPanel(self.sim)
-        self.controls = Controls(gui, self.sim, self, self.readouts, self.exports.export,
-                                 str(self.exports.export_dir))
-        self.exports.status = self.controls.export_status
-        self.loop = FrameLoop(self.sim, self.scene, self.readouts, self.controls, atomic)
+        self.exports = Exporter(self.sim, export_dir, clients, self._status_lines)
+        self._lock = threading.Lock()
+        self._scenes: list[tuple[FiberScene, Callable[[], ContextManager[None]]]] = []
+        self._views: list[View] = []
+        self.loop = FrameLoop(self.sim, self)
+
+    # Scenes and views --------------------------------------------------------------
+    def add_scene(self, scene: viser.SceneApi,
+                  atomic: Callable[[], ContextManager[None]]) -> FiberScene:
+        """Draw the fiber into ``scene`` too (built on the next frame)."""
+        fiber_scene = prepare_scene(scene)
         frame = self.sim.frame()
-        self.scene.build(self.sim.settings, frame.positions, frame.r_cm)
-        self.loop.draw(force=True)
+        fiber_scene.build(self.sim.settings, frame.positions, frame.r_cm)
+        with self._lock:
+            self._scenes.append((fiber_scene, atomic))
+        return fiber_scene
+
+    def remove_scene(self, fiber_scene: FiberScene) -> None:
+        with self._lock:
+            self._scenes = [(s, a) for s, a in self._scenes if s is not fiber_scene]
+
+    def add_view(self, gui: viser.GuiApi, client: viser.ClientHandle | None = None,
+                 read_only: bool = False) -> View:
+        view = View(self, gui, client, read_only)
+        with self._lock:
+            self._views.append(view)
+        return view
+
+    def remove_view(self, view: View) -> None:
+        with self._lock:
+            self._views = [v for v in self._views if v is not view]
+
+    def _status_lines(self, client: viser.ClientHandle | None) -> list[Any]:
+        return [v.controls.export_status for v in self.views
+                if client is None or v.client is None or v.client is client]
+
+    def draw_targets(self) -> tuple[list[tuple[FiberScene, Callable[[], ContextManager[None]]]],
+                                    list[View]]:
+        with self._lock:
+            return list(self._scenes), list(self._views)
+
+    @property
+    def views(self) -> list[View]:
+        with self._lock:
+            return list(self._views)
+
+    @property
+    def scene(self) -> FiberScene:
+        """The first scene the fiber is drawn into."""
+        return self._scenes[0][0]
+
+    @property
+    def controls(self) -> Controls:
+        """The first view's controls."""
+        return self._views[0].controls
+
+    @property
+    def readouts(self) -> ReadoutPanel:
+        """The first view's readouts."""
+        return self._views[0].readouts
 
     # Running -----------------------------------------------------------------------
     def start(self) -> None:
@@ -84,7 +179,7 @@ class Session:
         """One display frame by hand (tests, benchmarks)."""
         self.loop.tick(wall_dt, max_wall)
 
-    # View folder -------------------------------------------------------------------
+    # Camera and scene options ------------------------------------------------------
     def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
         distance = 4.0 * self.scene.half_length + 10.0
         direction = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}[axis]
@@ -96,7 +191,5 @@ class Session:
                 c.camera.position = tuple(distance * np.array(direction))
 
     def set_sphere(self, visible: bool) -> None:
-        self.scene.set_sphere_visible(bool(visible))
-
-    def set_projections(self, visible: bool) -> None:
-        self.readouts.set_projections_visible(visible)
+        for scene, _ in self.draw_targets()[0]:
+            scene.set_sphere_visible(bool(visible))

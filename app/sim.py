@@ -130,6 +130,8 @@ class Simulation:
         self.lock = threading.Lock()
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
         self.playing = True
+        self.last_command = time.monotonic()
+        """When a command last arrived (``time.monotonic``): idle sessions pause."""
         self.error: str | None = None
         self.notice = ""
         self.version = 0
@@ -146,18 +148,21 @@ class Simulation:
     # Commands (any thread) -------------------------------------------------
     def submit(self, **changes: Any) -> None:
         """Queue a settings change (applied by the simulation thread between steps)."""
+        self.last_command = time.monotonic()
         self._commands.put(("settings", changes))
 
     def submit_action(self, action: str) -> None:
         """Queue ``play``, ``pause``, ``toggle``, ``step`` or ``reset``."""
         if action not in ACTIONS:
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
+        self.last_command = time.monotonic()
         self._commands.put(("action", action))
 
     def submit_preset(self, name: str) -> None:
         """Queue loading one of ``PRESETS`` (a restart with its exact parameters)."""
         if name not in PRESETS:
             raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {name!r}")
+        self.last_command = time.monotonic()
         self._commands.put(("preset", name))
 
     # Simulation thread -----------------------------------------------------

@@ -1,0 +1,311 @@
+"""Sessions without a browser: one per tab, cleanup, the cap, idle pause, presenter mode.
+
+Visitors are ``app.wsclient.HeadlessClient``: real websocket connections speaking
+viser's protocol to a real server on a free local port, so ``on_client_connect``,
+``client.gui``/``client.scene`` and the disconnect path are viser's own. A control
+change is the same ``GuiUpdateMessage`` a browser sends.
+"""
+
+from __future__ import annotations
+
+import gc
+import random
+import threading
+import time
+import tracemalloc
+
+import numpy as np
+import pytest
+import viser
+
+from app.controls import LABELS
+from app.presets import AppSettings
+from app.visitors import PresenterSession, VisitorSessions
+from app.wsclient import HeadlessClient
+
+
+@pytest.fixture
+def server():
+    srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield srv
+    srv.stop()
+
+
+@pytest.fixture
+def visitors(server, tmp_path):
+    made = []
+
+    def factory(**kwargs) -> VisitorSessions:
+        kwargs.setdefault("history_frames", 200)
+        manager = VisitorSessions(server, AppSettings(beads=8), export_dir=tmp_path, **kwargs)
+        made.append(manager)
+        return manager
+
+    yield factory
+    for manager in made:
+        manager.stop()
+
+
+@pytest.fixture
+def clients(server):
+    opened: list[HeadlessClient] = []
+
+    def connect() -> HeadlessClient:
+        client = HeadlessClient(server.get_port())
+        opened.append(client)
+        return client
+
+    yield connect
+    for client in opened:
+        client.close()
+
+
+def wait(condition, timeout: float = 20.0, what: str = "") -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.02)
+    pytest.fail(f"timed out after {timeout} s waiting for {what}")
+
+
+def ready(manager: VisitorSessions, n: int) -> bool:
+    sessions = list(manager.sessions.values())
+    return len(sessions) == n and None not in sessions
+
+
+def session_of(manager: VisitorSessions, index: int):
+    return list(manager.sessions.values())[index]
+
+
+def test_each_tab_gets_its_own_session(visitors, clients) -> None:
+    manager = visitors()
+    a = clients()
+    wait(lambda: ready(manager, 1), what="the first session")
+    b = clients()
+    wait(lambda: ready(manager, 2), what="the second session")
+    sa, sb = session_of(manager, 0), session_of(manager, 1)
+    assert sa is not sb and sa.sim is not sb.sim
+    wait(lambda: "Pause" in a.gui_by_label and "Pause" in b.gui_by_label, what="both panels")
+    assert a.uuid("Pause") != b.uuid("Pause")  # two panels, not one shared
+    # a change in tab A acts on A only
+    a.set_value(LABELS["kb_number"], 70.0)
+    wait(lambda: sa.sim.settings.bending_stiffness == 70.0, what="A's stiffness")
+    a.click("Pause")
+    wait(lambda: not sa.sim.playing, what="A paused")
+    time.sleep(0.3)
+    assert sb.sim.settings.bending_stiffness == AppSettings().bending_stiffness
+    assert sb.sim.playing
+    t_b = sb.sim.stepper.t
+    wait(lambda: sb.sim.stepper.t > t_b + 1.0, what="B keeps running")
+    # each tab's scene holds its own fiber
+    wait(lambda: a.fiber_positions() is not None and b.fiber_positions() is not None,
+         what="both scenes")
+    assert a.fiber_positions().shape == b.fiber_positions().shape == (8, 3)
+    b.set_value(LABELS["beads"], 12)
+    wait(lambda: b.fiber_positions() is not None and b.fiber_positions().shape == (12, 3),
+         what="B's 12 beads")
+    assert a.fiber_positions().shape == (8, 3)
+
+
+def test_closed_tab_frees_its_session(visitors, clients) -> None:
+    manager = visitors()
+    a = clients()
+    wait(lambda: ready(manager, 1), what="a session")
+    session = session_of(manager, 0)
+    thread = session.loop._thread
+    assert thread is not None and thread.is_alive()
+    a.close()
+    wait(lambda: not manager.sessions, what="the session to be freed")
+    thread.join(5.0)
+    assert not thread.is_alive() and session.loop._thread is None
+
+
+def test_cap_tells_the_extra_visitor_and_lets_them_watch(visitors, clients) -> None:
+    manager = visitors(max_sessions=1)
+    first = clients()
+    wait(lambda: ready(manager, 1), what="the first session")
+    extra = clients()
+    wait(lambda: "This server is full" in extra.texts() and "Pause" in extra.gui_by_label,
+         what="the plain message")
+    assert "at most 1 fibers" in extra.texts() and "watching" in extra.texts()
+    assert len(manager.sessions) == 1 and manager.refused == 1
+    session = session_of(manager, 0)
+    # the extra visitor watches the first session: frames arrive, controls are disabled
+    wait(lambda: extra.fiber_positions() is not None, what="the watched fiber")
+    t0 = time.perf_counter()
+    time.sleep(1.0)
+    assert extra.frames_per_second(t0) > 5
+    pause = extra.uuid("Pause")
+    assert extra.gui_value(pause, "disabled") is True
+    extra.click("Pause")  # a forged click from a watcher does nothing
+    time.sleep(0.5)
+    assert session.sim.playing
+    first.click("Pause")
+    wait(lambda: not session.sim.playing, what="the owner's pause")
+    # the watcher leaving frees nothing of the owner's
+    extra.close()
+    wait(lambda: not manager.watchers, what="the watcher to go")
+    assert len(session.views) == 1 and len(session.draw_targets()[0]) == 1
+
+
+def test_idle_session_pauses(visitors, clients) -> None:
+    manager = visitors(idle_seconds=0.5)
+    a = clients()
+    wait(lambda: ready(manager, 1), what="a session")
+    session = session_of(manager, 0)
+    wait(lambda: not session.sim.playing, timeout=10, what="the idle pause")
+    assert "nobody used this page" in session.sim.notice
+    t = session.sim.stepper.t
+    frames = session.loop.frames_sent
+    time.sleep(0.5)
+    assert session.sim.stepper.t == t and session.loop.frames_sent == frames  # costs nothing
+    a.click("Play")
+    wait(lambda: session.sim.playing, what="play again")
+
+
+def test_many_sessions_change_at_once_from_threads(visitors, clients) -> None:
+    """6 tabs, 4 threads sending random changes through the websockets for ~4 s: no
+    exception in any frame loop, no non-finite frame sent, every session still runs;
+    then memory is flat over rounds of tabs opening and closing."""
+    manager = visitors(max_sessions=10)
+    tabs = [clients() for _ in range(6)]
+    wait(lambda: ready(manager, 6), what="6 sessions")
+    for tab in tabs:
+        wait(lambda tab=tab: "Pause" in tab.gui_by_label, what="every panel")
+    errors: list[BaseException] = []
+
+    def worker(seed: int) -> None:
+        rng = random.Random(seed)
+        try:
+            for _ in range(120):
+                tab = rng.choice(tabs)
+                choice = rng.random()
+                if choice < 0.3:
+                    tab.set_value(LABELS["kb_number"],
+                                  rng.choice([round(10 ** rng.uniform(0.7, 4.0), 2), -1.0]))
+                elif choice < 0.5:
+                    tab.set_value(LABELS["beads"], rng.randint(2, 20))
+                elif choice < 0.7:
+                    tab.click(rng.choice(["Reset", LABELS["step"]]))
+                elif choice < 0.85:
+                    tab.set_value(LABELS["c0_text"], rng.choice(["0", "0.3", "inf", "x"]))
+                else:
+                    tab.set_value(LABELS["wall"], rng.random() < 0.5)
+                time.sleep(rng.uniform(0.0, 0.03))
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=worker, args=(seed,)) for seed in range(4)]
+    for th in threads:
+        th.start()
+    finite = True
+    while any(th.is_alive() for th in threads):
+        for tab in tabs:
+            pos = tab.fiber_positions()
+            finite &= pos is None or bool(np.all(np.isfinite(pos)))
+        time.sleep(0.02)
+    assert not errors, errors
+    sessions = list(manager.sessions.values())
+    for s in sessions:
+        assert s.loop.loop_errors == 0, s.loop.last_loop_error
+        assert s.loop.nonfinite_blocked == 0
+    assert finite
+    for s in sessions:
+        s.sim.submit_action("play")
+    time.sleep(0.3)
+    times = [s.sim.stepper.t for s in sessions]
+    time.sleep(0.6)
+    assert all(s.sim.stepper.t > t for s, t in zip(sessions, times))
+    for tab in tabs:
+        tab.close()
+    wait(lambda: not manager.sessions, what="all sessions freed")
+
+    # memory: rounds of 4 tabs opening and closing leave nothing behind
+    port = tabs[0].port
+
+    def round_trip() -> None:
+        opened = [HeadlessClient(port) for _ in range(4)]
+        wait(lambda: ready(manager, 4), what="4 sessions")
+        time.sleep(0.3)
+        for tab in opened:
+            tab.close()
+        wait(lambda: not manager.sessions, what="4 sessions freed")
+        gc.collect()
+
+    round_trip()  # warm-up: caches, compiled kernels, the first warning's source lines
+    round_trip()
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    for _ in range(3):
+        round_trip()
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    # the server side only (not the test's own websocket clients)
+    server_side = [tracemalloc.Filter(False, "*wsclient.py"),
+                   tracemalloc.Filter(False, "*websockets*"),
+                   tracemalloc.Filter(False, "*linecache.py"),
+                   tracemalloc.Filter(False, "*tracemalloc.py")]
+    after, before = after.filter_traces(server_side), before.filter_traces(server_side)
+    growth = sum(stat.size_diff for stat in after.compare_to(before, "filename"))
+    # measured: ~10-30 kB; one session with 200 saved frames holds ~275 kB (leaking them
+    # on purpose, 12 leaked sessions added 3.3 MB); the bound allows about one
+    assert growth < 300_000, growth
+
+
+def test_presenter_mode_watchers_follow_and_cannot_act(server, clients, tmp_path) -> None:
+    shared = PresenterSession(server, AppSettings(beads=8), export_dir=tmp_path,
+                              history_frames=200)
+    shared.start()
+    try:
+        presenter = clients()
+        wait(lambda: len(shared.views) == 1, what="the presenter")
+        watcher = clients()
+        wait(lambda: len(shared.views) == 2, what="the watcher")
+        wait(lambda: "You are presenting" in presenter.texts(), what="presenter banner")
+        wait(lambda: "watching the presenter" in watcher.texts(), what="watcher banner")
+        wait(lambda: LABELS["kb_number"] in watcher.gui_by_label
+             and LABELS["kb_number"] in presenter.gui_by_label, what="both panels")
+        stiffness = LABELS["kb_number"]
+        box = watcher.uuid(stiffness)
+        assert watcher.gui_value(box, "disabled") is True
+        assert presenter.gui_value(presenter.uuid(stiffness), "disabled") is False
+        # the watcher's clicks and edits do nothing
+        watcher.click("Pause")
+        watcher.set_value(stiffness, 33.0)
+        time.sleep(0.5)
+        assert shared.session.sim.playing
+        assert shared.session.sim.settings.bending_stiffness == 2500.0
+        # the presenter's change shows on the watcher's controls
+        presenter.set_value(stiffness, 70.0)
+        wait(lambda: watcher.gui_value(box, "value") == 70.0, what="the watcher to follow")
+        # one fiber for everyone: both see the same frames
+        presenter.click("Pause")
+        wait(lambda: not shared.session.sim.playing, what="pause")
+        time.sleep(0.5)
+        assert np.array_equal(presenter.fiber_positions(), watcher.fiber_positions())
+        # the presenter leaves: the watcher presents
+        presenter.close()
+        wait(lambda: "You are presenting" in watcher.texts(), what="handover")
+        wait(lambda: watcher.gui_value(box, "disabled") is False, what="enabled controls")
+    finally:
+        shared.stop()
+
+
+def test_presenter_key(server, clients, tmp_path) -> None:
+    shared = PresenterSession(server, AppSettings(beads=8), presenter_key="sesame",
+                              export_dir=tmp_path, history_frames=200)
+    shared.start()
+    try:
+        first = clients()
+        wait(lambda: "watching the presenter" in first.texts()
+             and "presenter key" in first.gui_by_label, what="no key: watcher")
+        first.set_value("presenter key", "wrong")
+        time.sleep(0.3)
+        assert shared.presenter is None
+        first.set_value("presenter key", "sesame")
+        wait(lambda: "You are presenting" in first.texts(), what="the key holder presents")
+        first.click("Pause")
+        wait(lambda: not shared.session.sim.playing, what="the presenter's pause")
+    finally:
+        shared.stop()
