@@ -47,13 +47,14 @@ def projection_svg(positions: np.ndarray, colors: np.ndarray, half_width: float,
     rel = np.asarray(positions, float) - np.mean(positions, axis=0)
     scale = 0.5 * size / half_width
     radius = max(1.5, 0.5 * scale)
+    fills = [_hex(c) for c in colors]  # once for the three panels
     panels = []
     for name, i, j, xlabel, ylabel in PROJECTIONS:
         u = 0.5 * size + scale * rel[:, i]
         v = 0.5 * size - scale * rel[:, j]  # SVG y grows downwards
         line = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(u, v))
-        dots = "".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{radius:.1f}" fill="{_hex(c)}"/>'
-                       for a, b, c in zip(u, v, colors))
+        dots = "".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{radius:.1f}" fill="{c}"/>'
+                       for a, b, c in zip(u, v, fills))
         panels.append(
             f'<svg class="proj" data-plane="{name}" width="{size}" height="{size}" '
             f'viewBox="0 0 {size} {size}" style="background:#f7f7f7;border:1px solid #ccc">'

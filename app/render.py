@@ -39,6 +39,10 @@ RTF_WINDOW = 30
 """Frames averaged for the real-time factor (1 s at 30 Hz)."""
 READOUT_EVERY = 6
 """Readout numbers are rebuilt every 6th frame (5 Hz); messages at once."""
+SCHEDULER_CPU_SHARE = 0.6
+"""Share of one core the scheduler's thread may keep busy: the rest of the interpreter
+(viser's event loop encoding and sending every visitor's messages, the callbacks) needs
+the GIL too. Over it, every session's frame rate drops alike."""
 
 
 class FrameLoop:
@@ -76,6 +80,14 @@ class FrameLoop:
         """Pause when no command arrived for this long (None: never)."""
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self.scheduler: Scheduler | None = None
+        self.last_tick: float | None = None
+
+    @property
+    def running(self) -> bool:
+        """Stepped by its own thread or by a scheduler."""
+        return (self._thread is not None and self._thread.is_alive()) or (
+            self.scheduler is not None and self.scheduler.has(self))
 
     # Thread ------------------------------------------------------------------------
     def start(self, name: str = "fibersim-sim") -> None:
@@ -197,3 +209,86 @@ class FrameLoop:
         for view in views:  # unchanged contents are not sent again (viser compares)
             view.readouts.show(self._readout)
             view.readouts.show_plots(*self._plots)
+
+
+class Scheduler:
+    """One thread that steps and draws many sessions in turn, fairly.
+
+    Every round ticks each frame loop once (the wall time since its last tick, capped at
+    two periods, is its simulated-time budget). The period adapts to the load: at least
+    ``1/fps``, and long enough that the round uses at most ``cpu_share`` of the period, so
+    with many sessions every one of them gets the same, lower frame rate while simulated
+    time keeps up (each sim may use ``SIM_SHARE_OF_FRAME`` of its fair share of a round).
+    Measured against one thread per session in docs/APP.md.
+    """
+
+    def __init__(self, fps: float = FPS, cpu_share: float = SCHEDULER_CPU_SHARE) -> None:
+        if not 0 < cpu_share <= 1:
+            raise ValueError(f"cpu_share must be in (0, 1], got {cpu_share}")
+        self.min_period = 1.0 / fps
+        self.cpu_share = cpu_share
+        self.period = self.min_period
+        self.rounds = 0
+        self._loops: list[FrameLoop] = []
+        self._lock = threading.Lock()
+        self._tick_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def add(self, loop: FrameLoop) -> None:
+        with self._lock:
+            loop.scheduler = self
+            loop.last_tick = None
+            self._loops.append(loop)
+
+    def remove(self, loop: FrameLoop) -> None:
+        """Stop ticking ``loop``; returns after any tick of it in progress."""
+        with self._tick_lock, self._lock:
+            self._loops = [x for x in self._loops if x is not loop]
+
+    def has(self, loop: FrameLoop) -> bool:
+        with self._lock:
+            return any(x is loop for x in self._loops)
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._loops)
+
+    def start(self) -> None:
+        if self._thread is None:
+            self._stop.clear()
+            self._thread = threading.Thread(target=self.run_forever, name="fibersim-scheduler",
+                                            daemon=True)
+            self._thread.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def run_forever(self) -> None:
+        while not self._stop.is_set():
+            start = time.perf_counter()
+            self.run_round()
+            elapsed = time.perf_counter() - start
+            self.period = max(self.min_period, elapsed / self.cpu_share)
+            self._stop.wait(max(0.0, self.period - elapsed))
+
+    def run_round(self) -> None:
+        with self._lock:
+            loops = list(self._loops)
+        if not loops:
+            return
+        # each session's simulation may use its fair share of the round's busy time
+        max_wall = SIM_SHARE_OF_FRAME * self.period / len(loops)
+        for loop in loops:
+            with self._tick_lock:
+                if not any(x is loop for x in self._loops):
+                    continue  # removed meanwhile
+                now = time.perf_counter()
+                wall_dt = (self.period if loop.last_tick is None
+                           else min(now - loop.last_tick, 2.0 * self.period))
+                loop.last_tick = now
+                loop.guarded_tick(wall_dt, max_wall)
+        self.rounds += 1

@@ -28,7 +28,7 @@ from .controls import Controls
 from .export import EXPORT_DIR, Exporter
 from .presets import AppSettings
 from .readouts import ReadoutPanel
-from .render import FrameLoop
+from .render import FrameLoop, Scheduler
 from .scene import FiberScene
 from .sim import Simulation
 
@@ -166,12 +166,17 @@ class Session:
         return self._views[0].readouts
 
     # Running -----------------------------------------------------------------------
-    def start(self) -> None:
-        """Start the session's frame loop thread."""
-        self.loop.start()
+    def start(self, scheduler: Scheduler | None = None) -> None:
+        """Run the frame loop: in a thread of its own, or on ``scheduler``."""
+        if scheduler is not None:
+            scheduler.add(self.loop)
+        else:
+            self.loop.start()
 
     def stop(self, timeout: float = 10.0) -> None:
         """Stop the frame loop and wait for running exports to finish."""
+        if self.loop.scheduler is not None:
+            self.loop.scheduler.remove(self.loop)
         self.loop.stop(timeout)
         self.exports.close(timeout)
 

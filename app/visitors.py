@@ -2,7 +2,8 @@
 
 ``VisitorSessions``: every browser tab that connects gets a ``Session`` of its own on
 its ``client.gui``/``client.scene`` (own simulation, controls, scene and panels), with
-its own frame-loop thread. A closed tab stops and frees its session; a tab nobody used
+one scheduler thread stepping and drawing every session in turn (or, with
+``threads=True``, a thread per session). A closed tab stops and frees its session; a tab nobody used
 for ``idle_seconds`` pauses (a paused session steps and draws nothing). Beyond
 ``max_sessions`` a visitor is told plainly why and watches the oldest session,
 read-only.
@@ -23,6 +24,7 @@ import viser
 
 from .export import EXPORT_DIR
 from .presets import AppSettings
+from .render import Scheduler
 from .session import CAMERA_LOOK_AT, CAMERA_POSITION, Session, View
 
 IDLE_SECONDS = 600.0
@@ -66,12 +68,19 @@ class VisitorSessions:
         Pause a session nobody used for this long (None: never).
     export_dir : Path
     history_frames : int or None
+    threads : bool
+        One thread per session instead of one scheduler for all (measured in
+        docs/APP.md: the scheduler is the default).
     """
 
     def __init__(self, server: viser.ViserServer, settings: AppSettings | None = None,
                  max_sessions: int | None = None, idle_seconds: float | None = IDLE_SECONDS,
-                 export_dir: Path = EXPORT_DIR, history_frames: int | None = None) -> None:
+                 export_dir: Path = EXPORT_DIR, history_frames: int | None = None,
+                 threads: bool = False) -> None:
         self.server = server
+        self.scheduler = None if threads else Scheduler()
+        if self.scheduler is not None:
+            self.scheduler.start()
         self.settings = settings
         self.max_sessions = default_max_sessions() if max_sessions is None else max_sessions
         if self.max_sessions < 1:
@@ -115,7 +124,7 @@ class VisitorSessions:
                 return None
             self.sessions[client.client_id] = session
         session.loop.draw(force=True)
-        session.start()
+        session.start(self.scheduler)
         return session
 
     def _watch_oldest(self, client: viser.ClientHandle) -> None:
@@ -156,6 +165,8 @@ class VisitorSessions:
             self.watchers.clear()
         for session in sessions:
             session.stop()
+        if self.scheduler is not None:
+            self.scheduler.stop()
 
 
 class PresenterSession:

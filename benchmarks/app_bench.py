@@ -12,6 +12,13 @@
    over wall time; the thread also builds the frame messages).
 3. Latency from one slider key press in the browser to the new value shown in
    the page's readout.
+4. ``--visitors 1,5,10,30``: N visitors, each with a session of its own (the app's
+   default), connected through viser's real websocket protocol by headless clients
+   (``app.wsclient``) running in a separate process, so the server process's CPU is the
+   server's alone. Per session: server CPU (share of one core), frames per second
+   delivered to each visitor (min and median), real-time factor, memory (RSS growth
+   over the idle server, divided by N). Only 127.0.0.1; at most 60 clients; each run
+   lasts ``--seconds`` and stops by itself.
 """
 
 from __future__ import annotations
@@ -20,16 +27,21 @@ import argparse
 import json
 import math
 import statistics
+import sys
 import tempfile
 import time
+from pathlib import Path
 
 import psutil
 import viser
 
-from app.panels import fmt_number
-from app.presets import BASE_RATE, AppSettings
-from app.server import FiberApp, round_sig
-from app.sim import Simulation
+# this checkout's app (not an installed one): the script's folder comes first on sys.path
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from app.panels import fmt_number  # noqa: E402
+from app.presets import BASE_RATE, AppSettings  # noqa: E402
+from app.server import FiberApp, round_sig  # noqa: E402
+from app.sim import Simulation  # noqa: E402
 
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                  "--no-first-run", "--disable-background-networking",
@@ -133,11 +145,112 @@ def browser(seconds: float = 15.0, speed: float = 1.0) -> dict[str, float]:
     return out
 
 
+MAX_VISITORS = 60
+
+
+def _visitor_process(port: int, n: int, seconds: float, out) -> None:
+    """Child process: ``n`` headless visitors; report each one's frames per second."""
+    from app.wsclient import HeadlessClient
+
+    clients = [HeadlessClient(port) for _ in range(n)]
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not all(
+                c.fiber_positions() is not None for c in clients):
+            time.sleep(0.05)
+        out.send("ready")
+        out.recv()  # the server's warm-up is over: measure
+        t0 = time.perf_counter()
+        time.sleep(seconds)
+        out.send([c.frames_per_second(t0) for c in clients])
+    finally:
+        for c in clients:
+            c.close()
+
+
+def visitors(n: int, seconds: float = 10.0, speed: float = 1.0, threads: bool = False
+             ) -> dict[str, float]:
+    """``n`` visitors of the standard fiber (the default rigid orbit, N = 15) at ``speed``."""
+    import multiprocessing as mp
+
+    from app.visitors import VisitorSessions
+
+    if not 1 <= n <= MAX_VISITORS:
+        raise ValueError(f"visitors must be in [1, {MAX_VISITORS}], got {n}")
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    manager = VisitorSessions(server, AppSettings(speed=speed), max_sessions=n,
+                              idle_seconds=None, threads=threads)
+    proc = psutil.Process()
+    rss0 = proc.memory_info().rss
+    here, there = mp.Pipe()
+    child = mp.get_context("spawn").Process(target=_visitor_process,
+                                            args=(server.get_port(), n, seconds, there))
+    child.start()
+    try:
+        if not here.poll(120):
+            raise TimeoutError("the visitors did not connect")
+        here.recv()
+        time.sleep(2.0)  # every session running
+        sessions = list(manager.sessions.values())
+        t_sim0 = [s.sim.stepper.t for s in sessions]
+        cpu0, w0 = proc.cpu_times(), time.perf_counter()
+        here.send("go")
+        fps = here.recv() if here.poll(seconds + 60) else []
+        wall = time.perf_counter() - w0
+        cpu1 = proc.cpu_times()
+        rss1 = proc.memory_info().rss
+        rtf = [(s.sim.stepper.t - t0) / wall / BASE_RATE / speed
+               for s, t0 in zip(sessions, t_sim0)]
+        cpu = (cpu1.user + cpu1.system - cpu0.user - cpu0.system) / wall
+        return {"visitors": n, "sessions": len(sessions),
+                "stepping": "thread per session" if threads else "one scheduler",
+                "server_cpu_cores": cpu, "server_cpu_per_session": cpu / n,
+                "fps_min": min(fps) if fps else math.nan,
+                "fps_median": statistics.median(fps) if fps else math.nan,
+                "rtf_min": min(rtf), "rtf_median": statistics.median(rtf),
+                "memory_per_session_mb": (rss1 - rss0) / n / 1e6,
+                "loop_errors": sum(s.loop.loop_errors for s in sessions)}
+    finally:
+        child.join(seconds + 60)
+        if child.is_alive():
+            child.terminate()
+        manager.stop()
+        server.stop()
+
+
+def visitor_table(rows: list[dict[str, float]]) -> str:
+    lines = ["| visitors | stepping | server CPU (cores) | CPU per session | frames/s per visitor, "
+             "min (median) | real-time factor, min (median) | memory per session |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['visitors']} | {r['stepping']} | {r['server_cpu_cores']:.2f} | "
+            f"{100 * r['server_cpu_per_session']:.1f} % | {r['fps_min']:.1f} "
+            f"({r['fps_median']:.1f}) | {r['rtf_min']:.2f} ({r['rtf_median']:.2f}) | "
+            f"{r['memory_per_session_mb']:.1f} MB |")
+    return "\n".join(lines)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--no-browser", action="store_true")
+    parser.add_argument("--visitors", default=None, metavar="N,N,...",
+                        help="only the N-visitor load test, e.g. 1,5,10,30")
+    parser.add_argument("--threads", action="store_true",
+                        help="with --visitors: also measure one thread per session")
+    parser.add_argument("--seconds", type=float, default=10.0,
+                        help="measured seconds per visitor count (default 10)")
     args = parser.parse_args()
+    if args.visitors:
+        visitors(1, 2.0)  # warm-up (imports, compiled kernels): not reported
+        counts = [int(n) for n in args.visitors.split(",")]
+        rows = [visitors(n, args.seconds) for n in counts]
+        if args.threads:
+            rows += [visitors(n, args.seconds, threads=True) for n in counts]
+        print(json.dumps(rows, indent=1))
+        print(visitor_table(rows))
+        return 0
     results: dict[str, object] = {
         "max_speed": [max_speed(kb) for kb in (10.0, 100.0, 2500.0)],
         "loop_x8": [loop_rtf(kb) for kb in (10.0, 100.0, 2500.0)],

@@ -113,12 +113,26 @@ def test_closed_tab_frees_its_session(visitors, clients) -> None:
     a = clients()
     wait(lambda: ready(manager, 1), what="a session")
     session = session_of(manager, 0)
+    assert session.loop.running and len(manager.scheduler) == 1
+    a.close()
+    wait(lambda: not manager.sessions, what="the session to be freed")
+    assert not session.loop.running and len(manager.scheduler) == 0
+    t = session.sim.stepper.t
+    time.sleep(0.3)
+    assert session.sim.stepper.t == t  # nothing steps it any more
+
+
+def test_closed_tab_frees_its_thread(visitors, clients) -> None:
+    manager = visitors(threads=True)
+    a = clients()
+    wait(lambda: ready(manager, 1), what="a session")
+    session = session_of(manager, 0)
     thread = session.loop._thread
     assert thread is not None and thread.is_alive()
     a.close()
     wait(lambda: not manager.sessions, what="the session to be freed")
     thread.join(5.0)
-    assert not thread.is_alive() and session.loop._thread is None
+    assert not thread.is_alive() and not session.loop.running
 
 
 def test_cap_tells_the_extra_visitor_and_lets_them_watch(visitors, clients) -> None:
