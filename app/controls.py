@@ -273,6 +273,10 @@ class Controls:
         self.view_buttons = gui.add_button_group("Look along", ("X", "Y", "Z"))
         self.view_buttons.on_click(
             lambda event: view.look_along(event.target.value, event.client))
+        self.reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED,
+                                         hint="back to the start view, the whole scene "
+                                              "in the picture")
+        self.reset_view.on_click(lambda event: view.look_along("reset", event.client))
         self.sphere_box = gui.add_checkbox("orientation sphere + Jeffery orbit", True)
         self.sphere_box.on_update(
             lambda _: None if self.read_only else view.set_sphere(bool(self.sphere_box.value)))

@@ -181,7 +181,10 @@ class FrameLoop:
                 self.nonfinite_blocked += 1
                 return
             if sim.settings.beads != scene.n_beads:
+                refit = scene.n_beads > 0
                 scene.build(sim.settings, frame.positions, frame.r_cm)
+                if refit:  # a longer or shorter fiber: frame it again
+                    self.session.refit()
             with atomic():
                 colors = scene.update_fiber(frame.positions, frame.r_cm, frame.bead_bend)
                 scene.update_wall(sim.settings, frame.r_cm)

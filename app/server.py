@@ -23,7 +23,7 @@ import viser
 from .controls import c0_to_slider, round_sig, slider_to_c0
 from .export import EXPORT_DIR
 from .presets import PRESETS, AppSettings
-from .session import CAMERA_LOOK_AT, CAMERA_POSITION, Session
+from .session import Session, initial_camera
 from .visitors import IDLE_SECONDS, PresenterSession, VisitorSessions, default_max_sessions
 
 DEFAULT_PRESET = "S-turn (k_b*=20, C0=inf)"
@@ -47,8 +47,8 @@ class FiberApp(Session):
     def __init__(self, server: viser.ViserServer, settings: AppSettings | None = None,
                  export_dir: Path = EXPORT_DIR, history_frames: int | None = None) -> None:
         self.server = server
-        server.initial_camera.position = CAMERA_POSITION
-        server.initial_camera.look_at = CAMERA_LOOK_AT
+        half = 0.5 * (settings or AppSettings()).model_params().fiber.length
+        server.initial_camera.position, server.initial_camera.look_at = initial_camera(half)
         super().__init__(lambda: list(server.get_clients().values()), settings, export_dir,
                          history_frames)
         self.add_scene(server.scene, server.atomic)

@@ -21,9 +21,9 @@ from contextlib import AbstractContextManager as ContextManager
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import viser
 
+from .camera import apply_pose, client_lens, view_pose
 from .controls import Controls
 from .export import EXPORT_DIR, Exporter
 from .presets import AppSettings
@@ -32,8 +32,11 @@ from .render import FrameLoop, Scheduler
 from .scene import FiberScene
 from .sim import Simulation
 
-CAMERA_POSITION = (6.0, 8.0, 36.0)
-CAMERA_LOOK_AT = (2.0, 0.0, 0.0)
+
+def initial_camera(half_length: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Position and look-at point of the start view (``app.camera``, ``reset``)."""
+    position, look_at, _ = view_pose("reset", half_length)
+    return tuple(position), tuple(look_at)
 
 
 def prepare_scene(scene: viser.SceneApi) -> FiberScene:
@@ -108,6 +111,7 @@ class Session:
         self._lock = threading.Lock()
         self._scenes: list[tuple[FiberScene, Callable[[], ContextManager[None]]]] = []
         self._views: list[View] = []
+        self._view_axis: dict[int, str] = {}
         self.loop = FrameLoop(self.sim, self)
 
     # Scenes and views --------------------------------------------------------------
@@ -186,14 +190,18 @@ class Session:
 
     # Camera and scene options ------------------------------------------------------
     def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
-        distance = 4.0 * self.scene.half_length + 10.0
-        direction = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}[axis]
-        up = (0.0, 0.0, -1.0) if axis == "Y" else (0.0, 1.0, 0.0)
+        """Point ``client``'s camera (None: every client's) along ``axis`` (``X``, ``Y``,
+        ``Z``, or ``reset``), framing the whole scene; remembered for ``refit``."""
         for c in [client] if client is not None else self.clients():
-            with c.atomic():
-                c.camera.up_direction = up
-                c.camera.look_at = (0.0, 0.0, 0.0)
-                c.camera.position = tuple(distance * np.array(direction))
+            self._view_axis[c.client_id] = axis
+            fov, aspect = client_lens(c)
+            apply_pose(c, *view_pose(axis, self.scene.half_length, fov, aspect))
+
+    def refit(self) -> None:
+        """Frame the scene again in every client's current view (the fiber's length
+        changed)."""
+        for c in self.clients():
+            self.look_along(self._view_axis.get(c.client_id, "reset"), c)
 
     def set_sphere(self, visible: bool) -> None:
         for scene, _ in self.draw_targets()[0]:

@@ -25,7 +25,7 @@ import viser
 from .export import EXPORT_DIR
 from .presets import AppSettings
 from .render import Scheduler
-from .session import CAMERA_LOOK_AT, CAMERA_POSITION, Session, View
+from .session import Session, View, initial_camera
 
 IDLE_SECONDS = 600.0
 """A session nobody used for 10 minutes pauses."""
@@ -46,12 +46,6 @@ def full_message(max_sessions: int) -> str:
             "per open page, and all are in use, so you cannot start your own right now. "
             "You are **watching the first visitor's fiber** (the controls are read-only). "
             "Reload the page when someone closes theirs, or ask the teacher.")
-
-
-def place_camera(client: viser.ClientHandle) -> None:
-    with client.atomic():
-        client.camera.position = CAMERA_POSITION
-        client.camera.look_at = CAMERA_LOOK_AT
 
 
 class VisitorSessions:
@@ -95,8 +89,8 @@ class VisitorSessions:
         self.refused = 0
         self._lock = threading.Lock()
         self._closed = False
-        server.initial_camera.position = CAMERA_POSITION
-        server.initial_camera.look_at = CAMERA_LOOK_AT
+        half = 0.5 * (settings or AppSettings()).model_params().fiber.length
+        server.initial_camera.position, server.initial_camera.look_at = initial_camera(half)
         server.on_client_connect(self.connect)
         server.on_client_disconnect(self.disconnect)
 
@@ -108,7 +102,6 @@ class VisitorSessions:
             full = len(self.sessions) >= self.max_sessions
             if not full:
                 self.sessions[client.client_id] = None  # reserved while it is built
-        place_camera(client)
         if full:
             self.refused += 1
             self._watch_oldest(client)
@@ -123,6 +116,7 @@ class VisitorSessions:
                 self.sessions.pop(client.client_id, None)
                 return None
             self.sessions[client.client_id] = session
+        session.look_along("reset", client)
         session.loop.draw(force=True)
         session.start(self.scheduler)
         return session
@@ -190,8 +184,8 @@ class PresenterSession:
         self.presenter_key = presenter_key or None
         self.session = Session(lambda: list(server.get_clients().values()), settings,
                                export_dir, history_frames)
-        server.initial_camera.position = CAMERA_POSITION
-        server.initial_camera.look_at = CAMERA_LOOK_AT
+        half = 0.5 * (settings or AppSettings()).model_params().fiber.length
+        server.initial_camera.position, server.initial_camera.look_at = initial_camera(half)
         self.session.add_scene(server.scene, server.atomic)
         self.views: dict[int, View] = {}
         self.presenter: int | None = None
