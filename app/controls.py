@@ -17,25 +17,32 @@ from typing import Any
 import viser
 
 from .panels import help_markdown, stylesheet_html
-from .presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
+from .presets import BASE_RATE, GUI_RANGES, PRESETS, SPEEDS, AppSettings, matching_preset
 from .sim import Simulation
 
 KB_SLIDER = (1.0, 4.0, 0.01)
 """log10 k_b* slider: 10 to 10 000 (the paper's 10 to 2500 and beyond), 2.3 % per step."""
 C0_SLIDER_STEP = 0.001
-PRESET_PLACEHOLDER = "(choose a preset)"
+CUSTOM = "custom (your own settings)"
+"""What the example dropdown shows when the settings are no preset's."""
+PRESET_PLACEHOLDER = CUSTOM
+RELOAD_PREFIX = "reload: "
+"""A dropdown value the page's script sends when the example already shown is chosen
+again (the browser's own dropdown ignores that choice): load it again."""
 LABELS = {
-    "step": "Step (one frame)",
-    "kb_slider": "log10 k_b*",
-    "kb_number": "k_b* (bending)",
-    "twist": "k_t*/k_b* (twist ratio)",
-    "flow": "Flow",
-    "wall_shift": "wall shift delta_shift",
-    "beads": "beads N (restarts)",
-    "c0_slider": "C0 slider (restarts)",
-    "c0_text": "C0 (restarts)",
-    "wall": "wall at y = -H/2 (restarts)",
-    "wall_distance": "wall distance d_cm (restarts)",
+    "step": "Step (1/40 of a turn)",
+    "preset": "example case (preset)",
+    "speed": "speed",
+    "kb_slider": "bending stiffness (k_b*)",
+    "kb_number": "exact bending stiffness (k_b*)",
+    "twist": "twisting / bending stiffness (k_t*/k_b*)",
+    "flow": "flow",
+    "wall_shift": "wall push range (delta_shift)",
+    "beads": "number of beads (N)",
+    "c0_slider": "how far the fiber tilts out of the shear plane (orbit constant C0)",
+    "c0_text": "exact orbit constant (C0)",
+    "wall": "wall below the fiber",
+    "wall_distance": "start distance from the wall (d_cm)",
 }
 """The labels of the controls (tests and headless clients find widgets by label)."""
 FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
@@ -68,6 +75,14 @@ def parse_c0(text: str) -> float:
 
 def c0_str(c0: float) -> str:
     return "inf" if math.isinf(c0) else f"{c0:g}"
+
+
+KEYS_TEXT = "Keys: **Space** play/pause, **right arrow** one step, **R** reset."
+
+
+def preset_name(s: AppSettings) -> str:
+    """The preset whose values ``s`` has (the speed is the viewer's), else ``CUSTOM``."""
+    return matching_preset(s) or CUSTOM
 
 
 def flow_label(flow: str) -> str:
@@ -114,9 +129,9 @@ class Controls:
         tabs = gui.add_tab_group()
         with tabs.add_tab("Controls"):
             self._build_run()
-            with gui.add_folder("Live (applied at once)"):
+            with gui.add_folder("Change while it runs"):
                 self._build_live()
-            with gui.add_folder("Restart (starts the fiber again)"):
+            with gui.add_folder("Start again with (restarts the fiber)"):
                 self._build_restart()
             with gui.add_folder("View"):
                 self._build_view()
@@ -156,28 +171,42 @@ class Controls:
     # Run: play/pause, step, reset, speed, presets -------------------------------
     def _build_run(self) -> None:
         gui, s = self.gui, self.sim.settings
-        self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+        self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE,
+                                          hint="stop or go on (key: Space)")
         self.play_button.on_click(lambda _: self._action("toggle"))
-        self.step_button = gui.add_button(LABELS["step"], icon=viser.Icon.PLAYER_TRACK_NEXT)
+        self.step_button = gui.add_button(LABELS["step"], icon=viser.Icon.PLAYER_TRACK_NEXT,
+                                          hint="move on a little, then stop (key: right "
+                                               "arrow)")
         self.step_button.on_click(lambda _: self._action("step"))
-        self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH)
+        self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH,
+                                           hint="start the fiber again, straight (key: R)")
         self.reset_button.on_click(lambda _: self._action("reset"))
+        self.keys_help = gui.add_markdown(KEYS_TEXT)
 
         speed_label = min(SPEEDS, key=lambda k: abs(SPEEDS[k] - s.speed))
-        self.speed = gui.add_dropdown("Speed", tuple(SPEEDS), initial_value=speed_label,
-                                      hint=f"x1 = {BASE_RATE:g} strain units per second")
+        self.speed = gui.add_dropdown(LABELS["speed"], tuple(SPEEDS), initial_value=speed_label,
+                                      hint=f"how fast time runs: x1 = {BASE_RATE:g} time "
+                                           "units (strain) per second, one turn in ~10 s")
         self.speed.on_update(lambda _: self._submit(speed=SPEEDS[self.speed.value]))
 
-        self.preset = gui.add_dropdown("Preset", (PRESET_PLACEHOLDER, *PRESETS),
-                                       initial_value=PRESET_PLACEHOLDER)
+        self._showing_preset = False
+        self.preset = gui.add_dropdown(LABELS["preset"], (CUSTOM, *PRESETS),
+                                       initial_value=preset_name(s),
+                                       hint="load one of the paper's cases with its exact "
+                                            "values; choose it again to start it again")
 
         @self.preset.on_update
         def _(_: Any) -> None:
             name = self.preset.value
-            if name == PRESET_PLACEHOLDER or self.read_only:
+            if self._showing_preset or self.read_only:
+                return
+            if name.startswith(RELOAD_PREFIX):
+                name = name[len(RELOAD_PREFIX):]
+            if name not in PRESETS:
                 return
             self._preset(name)
             self.show_settings(PRESETS[name])
+            self.show_preset(PRESETS[name])
 
     # Live: applied at once (the model is swapped, the state kept) ----------------
     def _build_live(self) -> None:
@@ -185,8 +214,9 @@ class Controls:
         self.kb_slider = gui.add_slider(
             LABELS["kb_slider"], *KB_SLIDER,
             initial_value=round(math.log10(s.bending_stiffness), 2),
-            marks=((1.0, "10"), (2.0, "100"), (3.0, "1000"), (4.0, "1e4")),
-            hint="bending stiffness, log scale")
+            marks=((1.0, "10"), (2.0, "100"), (3.0, "1000"), (4.0, "10000")),
+            hint="how hard the fiber is to bend: 10 is floppy, 2500 practically rigid; "
+                 "applied at once")
 
         @self.kb_slider.on_update
         def _(_: Any) -> None:  # the slider is a view of the exact value in the box
@@ -196,44 +226,53 @@ class Controls:
                 return  # already consistent (the box was set, then the slider followed)
             self.kb_number.value = round_sig(10.0 ** value, 3)
 
-        self.kb_number = gui.add_number(LABELS["kb_number"], s.bending_stiffness,
-                                        min=1e-3, max=1e6, step=0.1)
+        self.kb_number = gui.add_number(LABELS["kb_number"], s.bending_stiffness, step=0.1,
+                                        hint="type a value from 10 to 10000; others are "
+                                             "refused with a message")
 
         @self.kb_number.on_update
         def _(_: Any) -> None:
             k = float(self.kb_number.value)
             self._submit(bending_stiffness=k)
-            if k > 0:
+            lo, hi = GUI_RANGES["bending_stiffness"]
+            if lo <= k <= hi:  # else refused: the box goes back to what runs
                 u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
                 if abs(self.kb_slider.value - u) > 1e-9:
                     self.kb_slider.value = u
 
         self.twist = gui.add_slider(LABELS["twist"], 0.0, 2.0, 0.01,
-                                    round(s.twist_ratio, 2))
+                                    round(s.twist_ratio, 2),
+                                    hint="how hard it is to twist the fiber, compared "
+                                         "with bending it; applied at once")
         self.twist.on_update(lambda _: self._submit(twist_ratio=float(self.twist.value)))
 
         self.flow = gui.add_dropdown(LABELS["flow"], tuple(FLOW_LABELS),
-                                     initial_value=flow_label(s.flow))
+                                     initial_value=flow_label(s.flow),
+                                     hint="simple shear: the liquid's speed grows evenly "
+                                          "with height; parabolic: a channel flow, fastest "
+                                          "in the middle")
         self.flow.on_update(lambda _: self._submit(flow=FLOW_LABELS[self.flow.value]))
 
         self.wall_shift = gui.add_slider(LABELS["wall_shift"], 0.0, 0.5, 0.01,
-                                         s.wall_shift, hint="range of the wall repulsion; "
-                                         "only with the wall on")
+                                         s.wall_shift, hint="how far from the wall its push "
+                                         "reaches (only with the wall on)")
         self.wall_shift.on_update(
             lambda _: self._submit(wall_shift=float(self.wall_shift.value)))
 
     # Restart: the fiber starts again from its straight initial state -------------
     def _build_restart(self) -> None:
         gui, s = self.gui, self.sim.settings
-        gui.add_markdown("*Changing these restarts the fiber from its initial straight state.*")
-        self.beads = gui.add_slider(LABELS["beads"], 2, 60, 1, s.beads)
+        gui.add_markdown("*Changing these starts the fiber again, straight.*")
+        self.beads = gui.add_slider(LABELS["beads"], 2, 60, 1, s.beads,
+                                    hint="more beads: a longer, thinner fiber (restarts)")
         self.beads.on_update(lambda _: self._submit(beads=int(self.beads.value)))
 
         self.c0_slider = gui.add_slider(
             LABELS["c0_slider"], 0.0, 1.0, C0_SLIDER_STEP,
             round(c0_to_slider(s.orbit_constant), 3),
             marks=((0.0, "0"), (1 / 11, "0.1"), (1 / 3, "0.5"), (0.5, "1"), (1.0, "inf")),
-            hint="position u = C0/(1+C0)")
+            hint="0: the fiber starts along the vorticity axis Z and spins; inf: it starts "
+                 "in the flow plane and tumbles end over end (restarts)")
 
         @self.c0_slider.on_update
         def _(_: Any) -> None:  # the slider is a view of the exact value in the text box
@@ -246,7 +285,7 @@ class Controls:
             self.c0_text.value = c0_str(slider_to_c0(u))
 
         self.c0_text = gui.add_text(LABELS["c0_text"], c0_str(s.orbit_constant),
-                                    hint="initial orbit constant, a number or inf")
+                                    hint="a number from 0 up, or inf (restarts)")
 
         @self.c0_text.on_update
         def _(_: Any) -> None:
@@ -260,27 +299,42 @@ class Controls:
             if abs(self.c0_slider.value - u) > 1e-9:
                 self.c0_slider.value = u
 
-        self.wall = gui.add_checkbox(LABELS["wall"], s.wall)
+        self.wall = gui.add_checkbox(LABELS["wall"], s.wall,
+                                     hint="a flat wall at the bottom of the channel; the "
+                                          "fiber can hit it and vault over (restarts)")
         self.wall.on_update(lambda _: self._submit(wall=bool(self.wall.value)))
         self.wall_distance = gui.add_slider(LABELS["wall_distance"], 0.6, 24.0, 0.1,
-                                            s.wall_distance)
+                                            s.wall_distance,
+                                            hint="how far the fiber's centre starts from "
+                                                 "the wall, in bead diameters (restarts)")
+        # the sliders' own number boxes would show u = C0/(1+C0) and log10 k_b*: hide
+        # them, the exact boxes beside show what the sliders control
+        self.slider_css = gui.add_html("<style>" + "".join(
+            f'[id="{h._impl.uuid}"] ~ div {{ display: none; }}'
+            for h in (self.kb_slider, self.c0_slider)) + "</style>")
         self.wall_distance.on_update(
             lambda _: self._submit(wall_distance=float(self.wall_distance.value)))
 
     # View: camera and what is drawn ----------------------------------------------
     def _build_view(self) -> None:
         gui, view = self.gui, self.view
-        self.view_buttons = gui.add_button_group("Look along", ("X", "Y", "Z"))
+        self.view_buttons = gui.add_button_group("Look along", ("X", "Y", "Z"),
+                                                 hint="look along the flow (X), the "
+                                                      "gradient (Y) or the vorticity axis (Z)")
         self.view_buttons.on_click(
             lambda event: view.look_along(event.target.value, event.client))
         self.reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED,
                                          hint="back to the start view, the whole scene "
                                               "in the picture")
         self.reset_view.on_click(lambda event: view.look_along("reset", event.client))
-        self.sphere_box = gui.add_checkbox("orientation sphere + Jeffery orbit", True)
+        self.sphere_box = gui.add_checkbox("orientation sphere + Jeffery orbit", True,
+                                           hint="where the fiber points (red) and where a "
+                                                "rigid rod would (blue)")
         self.sphere_box.on_update(
             lambda _: None if self.read_only else view.set_sphere(bool(self.sphere_box.value)))
-        self.projection_box = gui.add_checkbox("live projections", True)
+        self.projection_box = gui.add_checkbox("live projections", True,
+                                               hint="the fiber's shadows on the XY, XZ "
+                                                    "and YZ planes")
         self.projection_box.on_update(
             lambda _: view.set_projections(bool(self.projection_box.value)))
 
@@ -310,6 +364,16 @@ class Controls:
         self.c0_text.value = c0_str(s.orbit_constant)
         self.wall.value = s.wall
         self.wall_distance.value = s.wall_distance
+
+    def show_preset(self, s: AppSettings) -> None:
+        """The example dropdown names the preset that runs, or ``custom`` after an edit."""
+        name = preset_name(s)
+        if self.preset.value != name:
+            self._showing_preset = True
+            try:
+                self.preset.value = name
+            finally:
+                self._showing_preset = False
 
     def show_playing(self, playing: bool) -> None:
         self.play_button.label = "Pause" if playing else "Play"

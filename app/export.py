@@ -13,6 +13,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import threading
 import time
 from collections.abc import Callable
@@ -26,6 +27,7 @@ from fibersim.h5md import write_trajectory
 from fibersim.model import FiberModel
 
 from .panels import STATIC_DIR
+from .presets import AppSettings, describe_settings, matching_preset
 from .sim import Simulation, build_result
 
 EXPORT_DIR = STATIC_DIR / "exports"
@@ -81,12 +83,24 @@ def write_screenshot(path: str | os.PathLike, client, height: int = 720,
     write_bytes(path, buf.getvalue())
 
 
-def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
-                   stride: int | None = None) -> tuple[str, int]:
-    """A standalone HTML page replaying the last ``periods`` rigid periods (no Python
-    needed), and its number of frames.
+def recording_title(sim: Simulation, settings: AppSettings | None = None
+                    ) -> tuple[str, tuple[str, ...]]:
+    """Title (the case) and caption lines (parameters, class of motion) of a recording."""
+    s = settings or sim.settings
+    case = matching_preset(s) or "custom settings"
+    return (f"fibersim: {case}",
+            (describe_settings(s), f"class of motion (classifier): {sim.class_label()}"))
 
-    ``stride`` keeps every k-th saved frame (default: at most ``RECORDING_MAX_FRAMES``).
+
+def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
+                   stride: int | None = None, camera: tuple | None = None
+                   ) -> tuple[str, int]:
+    """A standalone HTML page replaying the last ``periods`` rigid periods (no Python
+    needed), with a title naming the case, its parameters and class, and its number of
+    frames.
+
+    ``stride`` keeps every k-th saved frame (default: at most ``RECORDING_MAX_FRAMES``);
+    ``camera`` is the ``(position, look_at, up)`` the page opens with.
     """
     from .recording import record_html
 
@@ -96,15 +110,33 @@ def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
     t_end = frames[-1][0]
     keep = [f for f in frames if f[0] >= t_end - periods * sim.rigid_period]
     keep = keep[::stride or max(1, len(keep) // RECORDING_MAX_FRAMES)]
+    title, details = recording_title(sim, settings)
     page = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
-                       RECORDING_SECONDS_PER_PERIOD / sim.rigid_period)
+                       RECORDING_SECONDS_PER_PERIOD / sim.rigid_period, title, details,
+                       camera)
     return page, len(keep)
 
 
 def write_recording(path: str | os.PathLike, sim: Simulation,
-                    periods: float = RECORDING_PERIODS) -> None:
+                    periods: float = RECORDING_PERIODS, camera: tuple | None = None) -> None:
     """``recording_html`` written atomically to ``path``."""
-    write_bytes(path, recording_html(sim, periods)[0].encode("utf-8"))
+    write_bytes(path, recording_html(sim, periods, camera=camera)[0].encode("utf-8"))
+
+
+def client_camera(client: Any) -> tuple | None:
+    """``(position, look_at, up)`` of a browser's camera, None before it reported."""
+    try:
+        cam = client.camera
+        return (tuple(cam.position), tuple(cam.look_at), tuple(cam.up_direction))
+    except Exception:  # no camera message yet, or not a viser client
+        return None
+
+
+def export_name(sim: Simulation, kind: str) -> str:
+    """``fibersim-<case>-<time>.<kind>``: the whole name the browser saves."""
+    case = matching_preset(sim.settings) or "custom"
+    slug = re.sub(r"[^a-z0-9]+", "-", case.split("(")[0].lower()).strip("-")
+    return f"fibersim-{slug}-{time.strftime('%Y%m%d-%H%M%S')}.{kind}"
 
 
 class Exporter:
@@ -157,15 +189,15 @@ class Exporter:
                 return None
             self._running += 1
         try:
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            name = f"fibersim-{stamp}.{kind}"
+            name = export_name(self.sim, kind)
             path = self.export_dir / name
             if kind == "h5":
                 write_h5md(path, self.sim)
             elif kind == "csv":
                 write_csv(path, self.sim)
             elif kind == "html":
-                write_recording(path, self.sim)
+                write_recording(path, self.sim,
+                                camera=None if client is None else client_camera(client))
             elif kind == "png":
                 if client is None:
                     clients = self.clients()
@@ -175,9 +207,9 @@ class Exporter:
                 write_screenshot(path, client)
             else:
                 raise ValueError(f"export kind must be one of {EXPORT_KINDS}, got {kind!r}")
-            if client is not None:
-                client.send_file_download(name, path.read_bytes())
-            self._show(client, f"saved `{path}`")
+            if client is not None:  # straight to the browser's downloads, no pop-up
+                client.send_file_download(name, path.read_bytes(), save_immediately=True)
+            self._show(client, f"downloaded **{name}** (also saved in `{self.export_dir}`)")
             return path
         except Exception as exc:  # an export must never take the app down
             self._show(client, f"export failed: {exc}")

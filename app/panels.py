@@ -71,13 +71,14 @@ def projection_svg(positions: np.ndarray, colors: np.ndarray, half_width: float,
 
 def scatter_svg(x: np.ndarray, y: np.ndarray, x_label: str, y_label: str,
                 y_range: tuple[float, float] | None = None, width: int = 300,
-                height: int = 130, title: str = "") -> str:
+                height: int = 130, title: str = "",
+                x_range: tuple[float, float] | None = None) -> str:
     """A small scatter plot with axes (live Figs. 11-12 of the paper)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
     x, y = x[ok], y[ok]
     left, bottom, top, right = 34, 18, 14, 8
-    x_lo, x_hi = (0.0, max(1.0, float(x.max()) if x.size else 1.0))
+    x_lo, x_hi = x_range or (0.0, max(1.0, float(x.max()) if x.size else 1.0))
     if y_range is None:
         if y.size:
             lo, hi = float(y.min()), float(y.max())

@@ -27,6 +27,21 @@ x1 shows one period in about 10 s and x8 in about 1.25 s."""
 
 FLOW_KINDS = ("shear", "parabolic")
 
+GUI_RANGES: dict[str, tuple[float, float]] = {
+    "bending_stiffness": (10.0, 10000.0),
+    "twist_ratio": (0.0, 2.0),
+    "wall_shift": (0.0, 0.5),
+    "beads": (2, 60),
+    "orbit_constant": (0.0, math.inf),
+    "wall_distance": (0.6, 24.0),
+}
+"""What the app offers (the controls' ranges). A typed value outside is refused with a
+message, never clamped in silence; fibersim's own checks apply on top."""
+
+CHANNEL_MARGIN = 1.2
+"""With the wall, the channel is at least this many fiber lengths high (it grows for long
+fibers: fibersim needs ``H`` above the fiber length)."""
+
 RESTART_FIELDS = ("beads", "orbit_constant", "wall", "wall_distance")
 """Changing any of these restarts the fiber from its initial condition."""
 LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift")
@@ -89,7 +104,32 @@ class AppSettings:
         self.run_config()
 
     def channel_height(self) -> float:
-        return default_channel_height(self.wall)
+        """The paper's ``H`` (25, 50 with the wall); with the wall it grows in steps of 10
+        to ``CHANNEL_MARGIN`` fiber lengths, so a long fiber fits between the walls."""
+        height = default_channel_height(self.wall)
+        if self.wall:
+            length = FiberParams(beads=self.beads).length
+            height = max(height, 10.0 * math.ceil(CHANNEL_MARGIN * length / 10.0))
+        return height
+
+    def channel_grown(self) -> bool:
+        return self.channel_height() > default_channel_height(self.wall)
+
+    def out_of_range(self, names: list[str] | None = None) -> str | None:
+        """A plain message if a field (of ``names``, default all) is outside
+        ``GUI_RANGES``, else None."""
+        for name in names or list(GUI_RANGES):
+            lo, hi = GUI_RANGES[name]
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                words = {"bending_stiffness": "bending stiffness (k_b*)",
+                         "twist_ratio": "twist ratio (k_t*/k_b*)",
+                         "wall_shift": "wall shift (delta_shift)", "beads": "beads (N)",
+                         "orbit_constant": "orbit constant (C0)",
+                         "wall_distance": "wall distance (d_cm)"}[name]
+                return (f"{words} must be between {lo:g} and {hi:g} in this app; "
+                        f"{value:g} was refused")
+        return None
 
     def model_params(self) -> ModelParams:
         fiber = FiberParams(beads=self.beads, bending_stiffness=self.bending_stiffness,
@@ -146,6 +186,25 @@ Group 2 from period 8. No start makes a U-turn in this model (docs/VALIDATION.md
 paper's U-turn case it shows an out-of-plane S that the classifier leaves undecided. The
 pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall with ``H = 50`` and
 ``delta_shift = 0.05`` (the paper's third wall treatment)."""
+
+
+
+def matching_preset(s: AppSettings) -> str | None:
+    """The name of the preset whose values ``s`` has (the speed is the viewer's)."""
+    for name, preset in PRESETS.items():
+        if preset.with_changes(speed=s.speed) == s:
+            return name
+    return None
+
+
+def describe_settings(s: AppSettings) -> str:
+    """The parameters in one line, for titles and file headers."""
+    c0 = "inf" if math.isinf(s.orbit_constant) else f"{s.orbit_constant:g}"
+    wall = (f"wall on (d_cm = {s.wall_distance:g}, H = {s.channel_height():g})" if s.wall
+            else "no wall")
+    return (f"k_b* = {s.bending_stiffness:g}, C0 = {c0}, N = {s.beads}, "
+            f"k_t*/k_b* = {s.twist_ratio:.3g}, {s.flow} flow, {wall}")
+
 
 GALLERY_PRESETS: dict[str, str] = {
     "springy_rotation": "springy rotation (k_b*=70, C0=inf)",

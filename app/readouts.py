@@ -9,11 +9,20 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import viser
 
 from .panels import fmt_number, readout_html, scatter_svg
 from .sim import Simulation
+
+APPARENT_INF = 100.0
+"""Apparent orbit constants above this are shown as ``inf``: the rock angle is then within
+0.05 degrees of 90 (the fiber turns in the flow plane) and ``tan`` of it is noise."""
+
+
+def fmt_orbit_constant(c: float) -> str:
+    if c is not None and not math.isnan(c) and c > APPARENT_INF:
+        return "inf (turning in the flow plane)"
+    return fmt_number(c, 3)
 
 
 def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) -> str:
@@ -38,7 +47,7 @@ def readout_rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, st
         ("last period (strain)", fmt_number(r.last_period)),
         ("rigid Jeffery period", f"{r.rigid_period:.1f} (a_re = "
                                  f"{r.equivalent_aspect_ratio:.2f})"),
-        ("apparent orbit constant", fmt_number(r.apparent_orbit_constant, 3)),
+        ("apparent orbit constant", fmt_orbit_constant(r.apparent_orbit_constant)),
         ("class of motion", r.class_label),
         ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
         ("real-time factor", f"x{real_time_factor:.2f} of x{s.speed:g} requested"
@@ -49,10 +58,16 @@ def readout_rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, st
 def orbit_plots(sim: Simulation) -> tuple[str, str]:
     """The live rock-angle and period plots (the paper's Figs. 11-12) as SVG."""
     r = sim.readouts()
-    rock = scatter_svg(r.period_index, r.rock_angles_deg, "periods", "rock angle (deg)",
-                       y_range=(0.0, 90.0), title="rock angle lambda_xz at each XZ crossing")
-    period = scatter_svg(np.arange(1, r.periods.size + 1, dtype=float), r.periods, "periods",
-                         "period (strain)", title="period of each full turn")
+    # both against the turns completed at the crossing (two XZ crossings per turn); a
+    # period is measured from the crossing two before, so it starts at the third crossing
+    x_hi = max(1.0, float(r.period_index[-1]) if r.period_index.size else 1.0)
+    rock = scatter_svg(r.period_index, r.rock_angles_deg, "turns completed",
+                       "rock angle (deg)", y_range=(0.0, 90.0), x_range=(0.0, x_hi),
+                       title="rock angle lambda_xz at each XZ crossing")
+    period = scatter_svg(r.period_index[-r.periods.size:] if r.periods.size else r.periods,
+                         r.periods, "turns completed", "period (strain)",
+                         x_range=(0.0, x_hi), title="length of the last full turn, "
+                                                    "at each XZ crossing")
     return rock, period
 
 

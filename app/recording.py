@@ -8,18 +8,22 @@ server is not involved, so a recording never disturbs connected browsers.
 
 from __future__ import annotations
 
+import html
+
 import numpy as np
 import viser
 
 from fibersim.elastic import bend_angles
 from fibersim.model import FiberModel
 
+from .camera import view_pose
 from .presets import AppSettings
 from .scene import FiberScene
 
 
 def record_html(settings: AppSettings, times: np.ndarray, states: list[np.ndarray],
-                wall_seconds_per_time: float) -> str:
+                wall_seconds_per_time: float, title: str = "", details: tuple[str, ...] = (),
+                camera: tuple | None = None) -> str:
     """HTML page replaying ``states`` (fibersim state vectors at ``times``).
 
     Parameters
@@ -30,6 +34,11 @@ def record_html(settings: AppSettings, times: np.ndarray, states: list[np.ndarra
     states : T state vectors.
     wall_seconds_per_time : float
         Playback seconds per unit of simulated time.
+    title : str
+        The page's title, also shown over the scene with ``details`` (lines: the
+        parameters, the class of motion).
+    camera : (position, look_at, up) or None
+        The view the page opens with (the visitor's camera); None: the start view.
     """
     if len(states) < 2:
         raise ValueError(f"a recording needs at least 2 frames, got {len(states)}")
@@ -38,8 +47,12 @@ def record_html(settings: AppSettings, times: np.ndarray, states: list[np.ndarra
     try:
         server.scene.configure_environment_map(None)
         server.scene.set_up_direction("+y")
-        server.initial_camera.position = (6.0, 8.0, 30.0)
-        server.initial_camera.look_at = (2.0, 0.0, 0.0)
+        if camera is None:
+            camera = view_pose("reset", 0.5 * settings.model_params().fiber.length)
+        position, look_at, up = (tuple(float(v) for v in c) for c in camera)
+        server.initial_camera.position = position
+        server.initial_camera.look_at = look_at
+        server.initial_camera.up = up
         scene = FiberScene(server.scene)
         confs = [model.configuration(y) for y in states]
         scene.build(settings, confs[0].positions, confs[0].r_cm)
@@ -56,6 +69,24 @@ def record_html(settings: AppSettings, times: np.ndarray, states: list[np.ndarra
             scene.update_orientation(d / np.linalg.norm(d), np.nan, np.nan)
             if k + 1 < len(confs):
                 serializer.insert_sleep(float(times[k + 1] - times[k]) * wall_seconds_per_time)
-        return serializer.as_html()
+        return titled(serializer.as_html(), title, details)
     finally:
         server.stop()
+
+
+def titled(page: str, title: str, details: tuple[str, ...] = ()) -> str:
+    """``page`` with ``<title>`` set and a caption (title and detail lines) over the scene."""
+    if not title:
+        return page
+    esc = html.escape
+    if "<title>" in page:
+        start, end = page.index("<title>"), page.index("</title>") + len("</title>")
+        page = page[:start] + f"<title>{esc(title)}</title>" + page[end:]
+    caption = (
+        '<div id="fibersim-caption" style="position:fixed;top:8px;left:8px;z-index:10000;'
+        "background:rgba(255,255,255,0.92);padding:6px 10px;border-radius:6px;"
+        'font:13px sans-serif;max-width:60vw;pointer-events:none">'
+        f"<b>{esc(title)}</b>" + "".join(f"<br>{esc(line)}" for line in details) + "</div>")
+    body = page.index("<body")
+    body_end = page.index(">", body) + 1
+    return page[:body_end] + caption + page[body_end:]

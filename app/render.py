@@ -166,6 +166,8 @@ class FrameLoop:
             if resync or (view.read_only and shown.get("settings") != sim.settings_version):
                 # a rejected change: every view shows what runs; watchers follow always
                 view.controls.show_settings(sim.settings)
+            if shown.get("settings") != sim.settings_version:
+                view.controls.show_preset(sim.settings)  # its name, or "custom"
             shown["settings"] = sim.settings_version
             if shown.get("playing") != sim.playing:
                 shown["playing"] = sim.playing

@@ -30,14 +30,14 @@ import numpy as np
 
 from fibersim import flows, jeffery
 from fibersim.analysis import Crossing, OrbitSummary, summarize_orbit
-from fibersim.classify import describe as describe_label
+from fibersim.classify import CLASS_NAMES
 from fibersim.elastic import bend_angles
 from fibersim.initial import rigid_equivalent_aspect_ratio
 from fibersim.integrators import SimulationError
 from fibersim.model import FiberModel
 from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
-from .presets import BASE_RATE, PRESETS, AppSettings
+from .presets import BASE_RATE, GUI_RANGES, PRESETS, AppSettings
 
 DISPLAY_RTOL = 1e-4
 """Relative tolerance of the display integrator: the error per step is far below a
@@ -56,6 +56,18 @@ FRAMES_PER_PERIOD = 100
 CROSSINGS_KEPT = 400
 """XZ-plane crossings kept (200 periods) for the live rock-angle and period plots."""
 ACTIONS = ("play", "pause", "toggle", "step", "reset")
+STEP_FRACTION = 1.0 / 40.0
+"""One Step advances 1/40 of the rigid Jeffery period (about 2 time units for the
+standard fiber, up to ~40 degrees of a flip): a change a student can see."""
+MIN_CLASSIFY_BEADS = 3
+"""The classifier needs at least three beads (one joint between two bonds)."""
+
+
+def label_in_words(code: str | None) -> str:
+    """The class of motion for people: ``"pure S-turn (3C1)"``; ``"undecided"``."""
+    if code is None:
+        return "undecided (the classifier is not sure)"
+    return f"{CLASS_NAMES[code]} ({code})" if code in CLASS_NAMES else str(code)
 
 
 def display_method(settings: AppSettings) -> tuple[str, float, float]:
@@ -142,6 +154,8 @@ class Simulation:
         self.changes: deque[tuple[float, dict[str, Any]]] = deque(maxlen=200)
         self.restarts = 0
         self._class_label = ""
+        self.class_code: str | None = None
+        self.class_reason = ""
         self._class_at_crossing = -1
         self._restart(self.settings)
 
@@ -152,10 +166,19 @@ class Simulation:
         self._commands.put(("settings", changes))
 
     def submit_action(self, action: str) -> None:
-        """Queue ``play``, ``pause``, ``toggle``, ``step`` or ``reset``."""
+        """Queue ``play``, ``pause``, ``toggle``, ``step`` or ``reset``.
+
+        A pause (or a toggle while playing) acts at once, from the calling thread: the
+        running ``advance`` stops before its next integrator step, so a flip can be
+        frozen where it is seen."""
         if action not in ACTIONS:
             raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         self.last_command = time.monotonic()
+        if action == "pause" or (action == "toggle" and self.playing):
+            self.playing = False
+            action = "pause"
+        elif action == "toggle":
+            action = "play"
         self._commands.put(("action", action))
 
     def submit_preset(self, name: str) -> None:
@@ -197,7 +220,7 @@ class Simulation:
         for action in actions:
             self._act(action)
 
-    def _reject(self, exc: Exception) -> None:
+    def _reject(self, exc: Exception | str) -> None:
         self.notice = f"change rejected: {exc}"
         self.resync_controls = True
 
@@ -209,11 +232,20 @@ class Simulation:
             self._reject(exc)
             return
         changed = new.changed_fields(old)
+        refused = new.out_of_range([k for k in changed if k in GUI_RANGES])
+        if refused is not None:
+            self._reject(refused)
+            return
+        if self.notice.startswith("change rejected"):
+            self.notice = ""  # a valid change clears the last refusal
         if not changed:
             return
         if new.needs_restart(old):
             self._restart(new)
             self.notice = f"restarted: {', '.join(changed)} changed (needs a restart)"
+            if new.channel_grown() and new.channel_height() != old.channel_height():
+                self.notice += (f"; the channel grew to H = {new.channel_height():g} so the "
+                                f"{new.beads}-bead fiber fits between the walls")
             return
         self.settings = new
         self.settings_version += 1
@@ -258,12 +290,15 @@ class Simulation:
             self._save()
             self.error = None
             self._class_label = ""
+            self.class_code, self.class_reason = None, ""
             self._class_at_crossing = -1
         self.restarts += 1
         self.version += 1
         self.settings_version += 1
 
     def _act(self, action: str) -> None:
+        if self.notice.startswith("change rejected"):
+            self.notice = ""  # a valid command clears the last refusal
         if action == "play":
             self.playing, self.error = True, None
         elif action == "pause":
@@ -278,22 +313,27 @@ class Simulation:
         elif action == "step":
             self.playing = False
             self.error = None
-            self.advance_time(self.settings.speed * BASE_RATE / 30.0)
+            self.advance_time(STEP_FRACTION * self.rigid_period)
 
     def _save(self) -> None:
         st = self.stepper
         self.history.append((st.t, st.strain, st.stats.steps, st.y.copy()))
         self._next_save = st.t + self.save_every
 
-    def advance_time(self, sim_dt: float, max_wall: float | None = None) -> bool:
-        """Advance by ``sim_dt``, saving frames on the way; False if out of wall time
-        or stopped by a ``SimulationError`` (then ``error`` is set and the run paused)."""
+    def advance_time(self, sim_dt: float, max_wall: float | None = None,
+                     stepping: bool = True) -> bool:
+        """Advance by ``sim_dt``, saving frames on the way; False if out of wall time,
+        stopped by a ``SimulationError`` (then ``error`` is set and the run paused) or,
+        unless ``stepping``, paused meanwhile."""
         st = self.stepper
         t_target = st.t + sim_dt
         start = time.perf_counter()
         reached = True
         try:
             while st.t < t_target * (1 - 1e-12):
+                if not self.playing and not stepping:
+                    reached = False  # paused meanwhile (immediate pause)
+                    break
                 remaining = None if max_wall is None else max_wall - (time.perf_counter()
                                                                       - start)
                 if remaining is not None and remaining <= 0:
@@ -324,7 +364,7 @@ class Simulation:
             return AdvanceReport(0.0, 0.0, True, 0.0)
         requested = self.settings.speed * BASE_RATE * wall_dt
         t0, w0 = self.stepper.t, time.perf_counter()
-        reached = self.advance_time(requested, max_wall)
+        reached = self.advance_time(requested, max_wall, stepping=False)
         return AdvanceReport(requested, self.stepper.t - t0, reached,
                              time.perf_counter() - w0)
 
@@ -386,6 +426,8 @@ class Simulation:
     def class_label(self, crossing_total: int | None = None) -> str:
         """The class of motion from ``fibersim.classify``, recomputed once per period."""
         total = self.crossing_count if crossing_total is None else crossing_total
+        if self.settings.beads < MIN_CLASSIFY_BEADS:
+            return "rigid rotation (a 2-bead fiber has no joint that could bend)"
         if total < 2:
             return "(after the first period)"
         if total // 2 != self._class_at_crossing:
@@ -393,7 +435,10 @@ class Simulation:
             try:  # the window and the classifier: show any failure in the label, never crash
                 window = self.positions_window()
                 classify = importlib.import_module("fibersim.classify")
-                self._class_label = describe_label(classify.classify_window(window).label)
+                result = classify.classify_window(window)
+                self.class_code = result.label
+                self.class_reason = str(getattr(result, "features", {}).get("reason", ""))
+                self._class_label = label_in_words(result.label)
             except Exception as exc:  # the classifier is another module: show, never crash
                 self._class_label = f"classifier error: {exc}"
         return self._class_label

@@ -111,14 +111,18 @@ class VisitorSessions:
         session.loop.idle_seconds = self.idle_seconds
         session.add_scene(client.scene, client.atomic)
         session.add_view(client.gui, client)
-        with self._lock:
-            if self._closed or client.client_id not in self.sessions:  # gone meanwhile
-                self.sessions.pop(client.client_id, None)
-                return None
-            self.sessions[client.client_id] = session
         session.look_along("reset", client)
         session.loop.draw(force=True)
         session.start(self.scheduler)
+        with self._lock:
+            gone = self._closed or client.client_id not in self.sessions
+            if gone:  # the tab closed (or the server stopped) meanwhile
+                self.sessions.pop(client.client_id, None)
+            else:
+                self.sessions[client.client_id] = session
+        if gone:
+            session.stop()
+            return None
         return session
 
     def _watch_oldest(self, client: viser.ClientHandle) -> None:

@@ -31,7 +31,7 @@ import viser
 from app.panels import bend_colors, projection_svg
 from app.presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
 from app.server import FiberApp, c0_to_slider, parse_args, round_sig, slider_to_c0
-from app.sim import DISPLAY_DT_MAX, Simulation, display_method
+from app.sim import DISPLAY_DT_MAX, STEP_FRACTION, Simulation, display_method
 from fibersim import flows, jeffery
 from fibersim.atomic import write_bytes
 from fibersim.h5md import read_trajectory
@@ -191,7 +191,9 @@ def test_play_pause_step_speed(make_app) -> None:
     assert app.sim.stepper.t == t_paused
     app.controls.step_button.value = True
     app.tick(FRAME, None)
-    assert app.sim.stepper.t - t_paused == pytest.approx(4.0 * BASE_RATE / 30.0, rel=1e-9)
+    # one Step is 1/40 of the rigid period whatever the speed (a change one can see)
+    assert app.sim.stepper.t - t_paused == pytest.approx(STEP_FRACTION * app.sim.rigid_period,
+                                                         rel=1e-9)
     app.controls.play_button.value = True  # play again
     app.tick(FRAME, None)
     assert app.sim.playing and app.controls.play_button.label == "Pause"
@@ -331,7 +333,7 @@ def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None
     while app.sim.crossing_count < 2:
         app.tick(FRAME, None)
     # the real classifier on the default k_b* = 2500 fiber
-    assert app.sim.readouts().class_label == "rigid (rigid rotation)"  # label and its name
+    assert app.sim.readouts().class_label == "rigid rotation (rigid)"  # its name and label
     fake = types.ModuleType("fibersim.classify")
     fake.__spec__ = ModuleSpec("fibersim.classify", None)
     seen = []

@@ -115,8 +115,9 @@ def test_closed_tab_frees_its_session(visitors, clients) -> None:
     session = session_of(manager, 0)
     assert session.loop.running and len(manager.scheduler) == 1
     a.close()
-    wait(lambda: not manager.sessions, what="the session to be freed")
-    assert not session.loop.running and len(manager.scheduler) == 0
+    wait(lambda: not manager.sessions and not session.loop.running,
+         what="the session to be freed")
+    assert len(manager.scheduler) == 0
     t = session.sim.stepper.t
     time.sleep(0.3)
     assert session.sim.stepper.t == t  # nothing steps it any more
@@ -130,9 +131,10 @@ def test_closed_tab_frees_its_thread(visitors, clients) -> None:
     thread = session.loop._thread
     assert thread is not None and thread.is_alive()
     a.close()
-    wait(lambda: not manager.sessions, what="the session to be freed")
+    wait(lambda: not manager.sessions and not session.loop.running,
+         what="the session to be freed")
     thread.join(5.0)
-    assert not thread.is_alive() and not session.loop.running
+    assert not thread.is_alive()
 
 
 def test_cap_tells_the_extra_visitor_and_lets_them_watch(visitors, clients) -> None:
@@ -244,7 +246,9 @@ def test_many_sessions_change_at_once_from_threads(visitors, clients) -> None:
         time.sleep(0.3)
         for tab in opened:
             tab.close()
-        wait(lambda: not manager.sessions, what="4 sessions freed")
+        wait(lambda: not manager.sessions and len(manager.scheduler) == 0,
+             what="4 sessions freed")
+        time.sleep(0.2)
         gc.collect()
 
     round_trip()  # warm-up: caches, compiled kernels, the first warning's source lines
