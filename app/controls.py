@@ -10,11 +10,13 @@ box) keep the exact value in the box; the slider is a view of it.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from typing import Any
 
 import viser
+from viser._messages import RunJavascriptMessage
 
 from .panels import help_markdown, stylesheet_html
 from .presets import BASE_RATE, GUI_RANGES, PRESETS, SPEEDS, AppSettings, matching_preset
@@ -78,6 +80,43 @@ def c0_str(c0: float) -> str:
 
 
 KEYS_TEXT = "Keys: **Space** play/pause, **right arrow** one step, **R** reset."
+PANEL_WIDTH = 340
+"""Pixels of the docked control panel: a 768-pixel tablet keeps 428 for the 3-D view."""
+KEYS_JS = """(() => {
+  window.__fibersimKeys = __TARGETS__;
+  if (window.__fibersimKeysInstalled) return;
+  window.__fibersimKeysInstalled = true;
+  const send = (uuid, value) => window.__viserMutable && window.__viserMutable.sendMessage(
+    {type: "GuiUpdateMessage", uuid: uuid, updates: {value: value}});
+  window.addEventListener("keydown", (e) => {
+    if (e.ctrlKey || e.metaKey || e.altKey || e.repeat) return;
+    const t = e.target;
+    const tag = t && t.tagName ? t.tagName.toUpperCase() : "";
+    if (tag === "INPUT" || tag === "TEXTAREA" || tag === "SELECT" || (t && t.isContentEditable))
+      return;
+    if (t && t.getAttribute && t.getAttribute("role") === "slider") return;
+    const k = window.__fibersimKeys;
+    let uuid = null;
+    if (e.key === " " || e.code === "Space") uuid = k.PLAY;
+    else if (e.key === "ArrowRight") uuid = k.STEP;
+    else if (e.key === "r" || e.key === "R") uuid = k.RESET;
+    if (!uuid) return;
+    e.preventDefault();
+    e.stopPropagation();
+    if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
+    send(uuid, true);
+  }, true);
+  window.addEventListener("click", (e) => {
+    const opt = e.target.closest && e.target.closest('[role="option"]');
+    if (!opt) return;
+    const box = opt.closest('[role="listbox"]');
+    const input = box && document.querySelector('[aria-controls="' + box.id + '"]');
+    if (!input || input.id !== window.__fibersimKeys.PRESET) return;
+    const selected = opt.getAttribute("aria-selected") === "true" ||
+      opt.hasAttribute("data-checked");
+    if (selected) send(input.id, __RELOAD__ + (opt.getAttribute("value") || opt.textContent));
+  }, true);
+})();"""
 
 
 def preset_name(s: AppSettings) -> str:
@@ -119,16 +158,21 @@ class Controls:
         self.view = view
         self.export = export
         self.read_only = read_only
-        gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        gui.configure_theme(control_width="medium", dark_mode=False, show_logo=False,
+                            show_share_button=False)
+        # docked at the right edge: the panel never covers the 3-D view (small screens)
+        gui.main_panel.dock_right()
+        gui.main_panel.set_width(PANEL_WIDTH)
         gui.add_html(stylesheet_html())
         gui.add_markdown("**fibersim**: one flexible fiber in shear flow (bead chain, "
                          "Skjetne, Ross & Klingenberg 1997). See the *Help* tab.")
         self.banner = gui.add_markdown("")
         """Who controls this page (presenter mode, a full server); empty otherwise."""
+        self._build_run()  # first: run controls and examples, before the readouts
         readouts.add_summary(gui)
         tabs = gui.add_tab_group()
+        self.tabs = tabs
         with tabs.add_tab("Controls"):
-            self._build_run()
             with gui.add_folder("Change while it runs"):
                 self._build_live()
             with gui.add_folder("Start again with (restarts the fiber)"):
@@ -139,9 +183,23 @@ class Controls:
             readouts.add_orbit_plots(gui)
         with tabs.add_tab("Export"):
             self._build_export(export_dir)
+        self.exercise_tab = tabs.add_tab("Exercise")
         with tabs.add_tab("Help"):
             gui.add_markdown(help_markdown())
         self.set_read_only(read_only)
+        self.install_keys()
+
+    # Keys: a small script in the page sends the same messages as the buttons -----------
+    def install_keys(self) -> None:
+        """Space play/pause, right arrow one step, R reset; the example already shown,
+        chosen again, reloads. (viser has no key bindings: the script runs in the page,
+        via viser's ``RunJavascriptMessage``, and sends ``GuiUpdateMessage``s as the
+        buttons do.)"""
+        targets = {"PLAY": self.play_button._impl.uuid, "STEP": self.step_button._impl.uuid,
+                   "RESET": self.reset_button._impl.uuid, "PRESET": self.preset._impl.uuid}
+        source = KEYS_JS.replace("__TARGETS__", json.dumps(targets)).replace(
+            "__RELOAD__", json.dumps(RELOAD_PREFIX))
+        self.gui._websock_interface.queue_message(RunJavascriptMessage(source=source))
 
     # What the callbacks do: queue a command (never for a read-only view) -------------
     def _submit(self, **changes: Any) -> None:
