@@ -173,9 +173,14 @@ class Controls:
         tabs = gui.add_tab_group()
         self.tabs = tabs
         with tabs.add_tab("Controls"):
-            with gui.add_folder("Change while it runs"):
+            self.hidden_note = gui.add_markdown("*The values are hidden while an exercise "
+                                                "case plays (see the Exercise tab).*",
+                                                visible=False)
+            self.live_folder = gui.add_folder("Change while it runs")
+            with self.live_folder:
                 self._build_live()
-            with gui.add_folder("Start again with (restarts the fiber)"):
+            self.restart_folder = gui.add_folder("Start again with (restarts the fiber)")
+            with self.restart_folder:
                 self._build_restart()
             with gui.add_folder("View"):
                 self._build_view()
@@ -422,6 +427,13 @@ class Controls:
         self.c0_text.value = c0_str(s.orbit_constant)
         self.wall.value = s.wall
         self.wall_distance.value = s.wall_distance
+
+    def set_exercise_mode(self, hidden: bool) -> None:
+        """Hide what would give an exercise case away: the values and the example name."""
+        self.live_folder.visible = not hidden
+        self.restart_folder.visible = not hidden
+        self.preset.visible = not hidden
+        self.hidden_note.visible = hidden
 
     def show_preset(self, s: AppSettings) -> None:
         """The example dropdown names the preset that runs, or ``custom`` after an edit."""

@@ -219,3 +219,52 @@ the spin-rotation, the cases where this model shows them)."""
 GALLERY_PERIODS: dict[str, float] = {"s_loop_turn": 4.0, "flexible_spin_rotation": 10.0}
 """Rigid periods simulated before the recorded last two, where the class needs time to show
 (the S-loop while it drifts, periods 2-5; the spin-rotation from period 8); others 3."""
+
+
+@dataclass(frozen=True)
+class ExerciseCase:
+    """One case of the "Name that motion" exercise.
+
+    Parameters
+    ----------
+    answer : str
+        The class this case shows, as ``fibersim.classify`` labels it (``rigid``, ``2``,
+        ``3A``, ``3B``, ``3C1``, ``3C2``).
+    settings : AppSettings
+        Its parameters (hidden until the answer is revealed).
+    warmup_periods : float
+        Rigid periods run before the student sees it, where the class needs time to show.
+    look_for : str
+        What gives the class away, shown with the answer.
+    """
+
+    answer: str
+    settings: AppSettings
+    warmup_periods: float
+    look_for: str
+
+
+EXERCISE_POOL: tuple[ExerciseCase, ...] = (
+    ExerciseCase("rigid", AppSettings(bending_stiffness=2500.0, orbit_constant=1.0), 0.0,
+                 "the fiber stays straight; its tip traces Jeffery's closed loop"),
+    ExerciseCase("rigid", AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf),
+                 0.0, "straight all the time, tumbling end over end in the flow plane"),
+    ExerciseCase("3A", AppSettings(bending_stiffness=70.0, orbit_constant=math.inf), 0.0,
+                 "it bows only a little while it flips, like a leaf spring"),
+    ExerciseCase("3C1", AppSettings(bending_stiffness=20.0, orbit_constant=math.inf), 0.0,
+                 "a clear S while it flips, in the flow plane, straight again afterwards"),
+    ExerciseCase("3C2", AppSettings(bending_stiffness=10.0, orbit_constant=0.2), 2.0,
+                 "an S that leaves the flow plane and curls into a loop"),
+    ExerciseCase("2", AppSettings(bending_stiffness=20.0, orbit_constant=0.1), 8.0,
+                 "it stays near the Z axis, bent, spinning and wobbling about itself"),
+)
+"""The exercise's cases, one class each at least (checked by the tests with the app's own
+classifier). A case of another class is one more entry: e.g. a slightly curved fiber for
+3B (the U-turn) once the model has intrinsic curvature; its class then becomes a choice."""
+
+
+def exercise_choices(pool: tuple[ExerciseCase, ...] = EXERCISE_POOL) -> tuple[str, ...]:
+    """The classes a student chooses from: those the pool has, in the paper's order."""
+    order = ("rigid", "1", "2", "3A", "3B", "3C1", "3C2")
+    codes = {case.answer for case in pool}
+    return tuple(c for c in order if c in codes) + tuple(sorted(codes - set(order)))

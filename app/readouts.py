@@ -34,7 +34,18 @@ def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) 
     return readout_html(readout_rows(sim, real_time_factor), flag, sim.error, sim.notice)
 
 
+HIDDEN = "hidden (exercise)"
+HIDDEN_ROWS = ("k_b*, k_t*/k_b*", "beads N, C0", "apparent orbit constant", "class of motion")
+
+
 def readout_rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
+    rows = _rows(sim, real_time_factor)
+    if sim.hidden:
+        rows = [(k, HIDDEN if k in HIDDEN_ROWS else v) for k, v in rows]
+    return rows
+
+
+def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     r = sim.readouts()
     s = sim.settings
     wall = f"on, d_cm start {s.wall_distance:g}" if s.wall else "off"

@@ -169,6 +169,9 @@ class FrameLoop:
             if shown.get("settings") != sim.settings_version:
                 view.controls.show_preset(sim.settings)  # its name, or "custom"
             shown["settings"] = sim.settings_version
+            if shown.get("hidden") != sim.hidden:  # an exercise case hides the values
+                shown["hidden"] = sim.hidden
+                view.controls.set_exercise_mode(sim.hidden)
             if shown.get("playing") != sim.playing:
                 shown["playing"] = sim.playing
                 view.controls.show_playing(sim.playing)

@@ -25,6 +25,7 @@ import viser
 
 from .camera import apply_pose, client_lens, view_pose
 from .controls import Controls
+from .exercise import Exercise
 from .export import EXPORT_DIR, Exporter
 from .presets import AppSettings
 from .readouts import ReadoutPanel
@@ -69,10 +70,15 @@ class View:
             gui, session.sim, self, self.readouts,
             lambda kind, c: session.exports.export(kind, c if c is not None else client),
             str(session.exports.export_dir), read_only=read_only)
+        with self.controls.exercise_tab:
+            self.exercise = Exercise(gui, session.sim, self.controls)
+        self.set_read_only(read_only)
 
     def set_read_only(self, read_only: bool) -> None:
         self.read_only = read_only
         self.controls.set_read_only(read_only)
+        for handle in self.exercise.inputs():
+            handle.disabled = read_only
         self.shown.clear()  # show the session's state again
 
     # View folder -------------------------------------------------------------------
@@ -163,6 +169,11 @@ class Session:
     def controls(self) -> Controls:
         """The first view's controls."""
         return self._views[0].controls
+
+    @property
+    def exercise(self) -> Exercise:
+        """The first view's exercise."""
+        return self._views[0].exercise
 
     @property
     def readouts(self) -> ReadoutPanel:

@@ -142,6 +142,8 @@ class Simulation:
         self.lock = threading.Lock()
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
         self.playing = True
+        self.hidden = False
+        """The exercise hides the parameters and the class from the readouts."""
         self.last_command = time.monotonic()
         """When a command last arrived (``time.monotonic``): idle sessions pause."""
         self.error: str | None = None
@@ -181,6 +183,13 @@ class Simulation:
             action = "play"
         self._commands.put(("action", action))
 
+    def submit_case(self, settings: AppSettings, state: np.ndarray | None = None,
+                    hidden: bool = True) -> None:
+        """Queue a restart with ``settings`` from ``state`` (None: the straight start),
+        with its parameters and class ``hidden`` from the readouts (the exercise)."""
+        self.last_command = time.monotonic()
+        self._commands.put(("case", (settings, state, hidden)))
+
     def submit_preset(self, name: str) -> None:
         """Queue loading one of ``PRESETS`` (a restart with its exact parameters)."""
         if name not in PRESETS:
@@ -201,6 +210,12 @@ class Simulation:
                 break
             if kind == "settings":
                 changes.update(payload)
+            elif kind == "case":
+                settings, state, hidden = payload
+                self._restart(settings, state)
+                self.hidden = hidden
+                self.notice = "a new case: watch it for a full turn, then name it"
+                self.playing, self.resync_controls = True, True
             elif kind == "preset":
                 preset, changes, actions = payload, {}, [a for a in actions if a != "reset"]
             else:
@@ -213,6 +228,7 @@ class Simulation:
                 self._reject(exc)
                 new = PRESETS[preset].with_changes(speed=self.settings.speed)
             self._restart(new)
+            self.hidden = False
             self.notice = f"loaded preset: {preset}"
             self.playing = True
         elif changes:
@@ -269,12 +285,12 @@ class Simulation:
         st.replace_model(model, method=method, dt=st.integrator.current_dt)
         self.version += 1
 
-    def _restart(self, settings: AppSettings) -> None:
+    def _restart(self, settings: AppSettings, state: np.ndarray | None = None) -> None:
         config = settings.run_config()
         method, rtol, atol = display_method(settings)
         model = FiberModel(config.model)
-        stepper = Stepper(model, method, config.initial_state(), rtol=rtol, atol=atol,
-                          dt_max=DISPLAY_DT_MAX)
+        y0 = config.initial_state() if state is None else np.array(state, dtype=float)
+        stepper = Stepper(model, method, y0, rtol=rtol, atol=atol, dt_max=DISPLAY_DT_MAX)
         with self.lock:
             self.settings = settings
             self.config = config

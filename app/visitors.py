@@ -22,6 +22,7 @@ from pathlib import Path
 
 import viser
 
+from .exercise import prepare_in_background
 from .export import EXPORT_DIR
 from .presets import AppSettings
 from .render import Scheduler
@@ -93,6 +94,7 @@ class VisitorSessions:
         server.initial_camera.position, server.initial_camera.look_at = initial_camera(half)
         server.on_client_connect(self.connect)
         server.on_client_disconnect(self.disconnect)
+        prepare_in_background()  # the exercise's start states
 
     def connect(self, client: viser.ClientHandle) -> Session | None:
         """A new tab: its own session, or (beyond the cap) a read-only view of the oldest."""
@@ -197,6 +199,7 @@ class PresenterSession:
         self.session.loop.draw(force=True)
         server.on_client_connect(self.connect)
         server.on_client_disconnect(self.disconnect)
+        prepare_in_background()  # the exercise's start states
 
     def start(self) -> None:
         self.session.start()

@@ -252,3 +252,50 @@ def test_classes_are_named_in_words_and_explained_in_the_help() -> None:
     for code in ("rigid", "2", "3A", "3B", "3C1", "3C2"):
         assert f"**{code}**" in text, code
     assert "docs/" not in text  # nothing a student cannot open
+
+
+# "Name that motion" ------------------------------------------------------------------
+
+def test_exercise_round_hides_reveals_and_scores(make_app) -> None:
+    from app.presets import EXERCISE_POOL
+
+    app = make_app(AppSettings(speed=8.0))
+    ex = app.exercise
+    s_turn = next(c for c in EXERCISE_POOL if c.answer == "3C1")
+    ex.new_case(s_turn)
+    ticks(app, 2)
+    readout = app.readouts.readout.content
+    assert readout.count("hidden (exercise)") == 4 and "20, 0.667" not in readout
+    assert not app.controls.live_folder.visible and not app.controls.preset.visible
+    while app.sim.crossing_count < 3:  # a full turn and a half at x8
+        app.tick(FRAME, None)
+    ex.answer.value = "pure S-turn (3C1)"
+    ex.check_button.value = True  # click
+    assert ex.score == 1 and ex.rounds == 1
+    assert "**Right!**" in ex.result.content and "k_b* = 20, C0 = inf" in ex.result.content
+    assert "The classifier says: **pure S-turn (3C1)**" in ex.result.content
+    assert "1 of 1" in ex.score_text.content
+    ticks(app, 1)
+    assert "hidden" not in app.readouts.readout.content and app.controls.live_folder.visible
+    # a second round, answered wrongly
+    ex.new_case(next(c for c in EXERCISE_POOL if c.answer == "rigid"))
+    ticks(app, 2)
+    ex.answer.value = "S-loop turn (3C2)"
+    ex.check_button.value = True
+    assert ex.score == 1 and ex.rounds == 2 and "**Not quite**" in ex.result.content
+    assert "rigid rotation (rigid)" in ex.result.content
+
+
+def test_exercise_pool_covers_the_classes_and_grows_by_one_entry() -> None:
+    from app.exercise import warm_state
+    from app.presets import EXERCISE_POOL, ExerciseCase, exercise_choices
+    from fibersim.classify import classify_window
+
+    assert set(exercise_choices()) == {"rigid", "2", "3A", "3C1", "3C2"}
+    curved = ExerciseCase("3B", AppSettings(bending_stiffness=50.0), 1.0, "a U")
+    assert "3B" in exercise_choices((*EXERCISE_POOL, curved))
+    for case in EXERCISE_POOL:  # what the student is told is what the classifier sees
+        sim = Simulation(case.settings)
+        sim._restart(case.settings, warm_state(case))
+        assert sim.advance_time(1.05 * sim.rigid_period), sim.error
+        assert classify_window(sim.positions_window(1.0)).label == case.answer, case
