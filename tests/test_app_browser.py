@@ -120,3 +120,184 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
     finally:
         app.stop()
         server.stop()
+
+
+# Classroom: sessions per tab, keys, presenter mode, the exercise ---------------------
+
+def open_page(ctx, port: int, width: int = 1280, height: int = 720):
+    page = ctx.new_page()
+    page.set_viewport_size({"width": width, "height": height})
+    page.goto(f"http://127.0.0.1:{port}")
+    page.wait_for_function("!document.body.innerText.includes('Connecting')",
+                           timeout=TIMEOUT_MS)
+    page.wait_for_function("window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
+                           timeout=TIMEOUT_MS)
+    page.wait_for_function("document.body.innerText.includes('Keys:')", timeout=TIMEOUT_MS)
+    for button in page.locator(".mantine-Notification-closeButton").all():
+        button.click()
+    return page
+
+
+def newest_session(manager, known: set):
+    wait_until(lambda: any(s is not None and id(s) not in known
+                           for s in manager.sessions.values()), what="a new session")
+    session = next(s for s in manager.sessions.values() if s is not None and id(s) not in known)
+    known.add(id(session))
+    return session
+
+
+def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
+    """Two tabs, two sessions: keys and clicks in one leave the other alone. A tablet-size
+    screenshot is saved (``FIBERSIM_SCREENSHOT_DIR``: docs/app_tablet.png)."""
+    from app.presets import PRESETS
+    from app.visitors import VisitorSessions
+
+    shots = Path(os.environ.get("FIBERSIM_SCREENSHOT_DIR", tmp_path))
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    manager = VisitorSessions(server, PRESETS["S-turn (k_b*=20, C0=inf)"],
+                              export_dir=tmp_path / "exports")
+    known: set = set()
+    try:
+        with sync_playwright() as pw:
+            ctx = pw.chromium.launch_persistent_context(
+                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
+                args=CHROMIUM_ARGS)
+            try:
+                a = open_page(ctx, server.get_port(), 768, 1024)
+                sa = newest_session(manager, known)
+                b = open_page(ctx, server.get_port())
+                sb = newest_session(manager, known)
+                assert sa is not sb and len(manager.sessions) == 2
+                # tablet: the run controls come before the readouts, the panel is docked
+                play = a.locator(f'[id="{sa.controls.play_button._impl.uuid}"]')
+                readout = a.locator("table.fs-readout")
+                assert play.bounding_box()["y"] < readout.bounding_box()["y"]
+                canvas = a.locator("canvas").first.bounding_box()
+                panel_x = play.bounding_box()["x"]
+                assert canvas["x"] + canvas["width"] <= panel_x + 2  # the view is not covered
+                time.sleep(1.0)
+                shots.mkdir(parents=True, exist_ok=True)
+                a.screenshot(path=str(shots / "app_tablet.png"))
+
+                # keys in tab A: Space pauses A only, right arrow steps, R resets
+                a.bring_to_front()
+                a.mouse.click(150, 300)  # the 3-D view has the focus, not a text box
+                a.keyboard.press("Space")
+                wait_until(lambda: not sa.sim.playing, what="Space pauses tab A")
+                assert sb.sim.playing
+                t = sa.sim.stepper.t
+                a.keyboard.press("ArrowRight")
+                wait_until(lambda: sa.sim.stepper.t > t + 1.5, what="a visible step")
+                assert not sa.sim.playing
+                a.keyboard.press("r")
+                wait_until(lambda: sa.sim.stepper.t == 0.0, what="R resets tab A")
+                assert sb.sim.stepper.t > 1.0 and sb.sim.playing
+                # a control in tab B acts on B only
+                b.bring_to_front()
+                box = f'[id="{sb.controls.kb_number._impl.uuid}"]'
+                b.fill(box, "70")
+                b.press(box, "Enter")
+                wait_until(lambda: sb.sim.settings.bending_stiffness == 70.0,
+                           what="tab B's stiffness")
+                assert sa.sim.settings.bending_stiffness == 20.0
+                assert sa.loop.loop_errors == sb.loop.loop_errors == 0
+            finally:
+                ctx.close()
+    finally:
+        manager.stop()
+        server.stop()
+
+
+def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) -> None:
+    from app.presets import AppSettings as Settings
+    from app.visitors import PresenterSession
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    shared = PresenterSession(server, Settings(speed=4.0), export_dir=tmp_path / "exports")
+    shared.start()
+    try:
+        with sync_playwright() as pw:
+            ctx = pw.chromium.launch_persistent_context(
+                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
+                args=CHROMIUM_ARGS)
+            try:
+                presenter = open_page(ctx, server.get_port())
+                wait_until(lambda: len(shared.views) == 1, what="the presenter")
+                watcher = open_page(ctx, server.get_port())
+                wait_until(lambda: len(shared.views) == 2, what="the watcher")
+                views = list(shared.views.values())
+                p_view, w_view = views[0], views[1]
+                watcher.wait_for_function(
+                    "document.body.innerText.includes('watching the presenter')",
+                    timeout=TIMEOUT_MS)
+                w_pause = watcher.locator(f'[id="{w_view.controls.play_button._impl.uuid}"]')
+                assert w_pause.is_disabled()
+                watcher.mouse.click(150, 300)
+                watcher.keyboard.press("Space")  # a watcher's key does nothing either
+                time.sleep(1.0)
+                assert shared.session.sim.playing
+                # the presenter changes the stiffness: the watcher's box follows
+                presenter.bring_to_front()
+                box = f'[id="{p_view.controls.kb_number._impl.uuid}"]'
+                presenter.fill(box, "70")
+                presenter.press(box, "Enter")
+                wait_until(lambda: shared.session.sim.settings.bending_stiffness == 70.0,
+                           what="the presenter's change")
+                w_box = f'[id="{w_view.controls.kb_number._impl.uuid}"]'
+                watcher.wait_for_function(
+                    f"document.querySelector('{w_box}').value === '70'", timeout=TIMEOUT_MS)
+                # the watcher's view follows the same fiber (one scene for everyone)
+                get = ("window.__viserSceneTree.getState()['/fiber/beads']"
+                       ".message.props.batched_positions")
+                first = watcher.evaluate(f"Array.from({get}).slice(0, 3)")
+                watcher.wait_for_function(
+                    f"Array.from({get}).slice(0, 3).join() !== {','.join(map(str, first))!r}",
+                    timeout=TIMEOUT_MS)
+                presenter.mouse.click(150, 300)
+                presenter.keyboard.press("Space")
+                wait_until(lambda: not shared.session.sim.playing, what="the presenter pauses")
+            finally:
+                ctx.close()
+    finally:
+        shared.stop()
+        server.stop()
+
+
+def test_one_round_of_the_exercise(tmp_path) -> None:
+    from app.controls import LABELS
+    from app.sim import label_in_words
+    from app.visitors import VisitorSessions
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    manager = VisitorSessions(server, AppSettings(speed=8.0), export_dir=tmp_path / "exports")
+    try:
+        with sync_playwright() as pw:
+            ctx = pw.chromium.launch_persistent_context(
+                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
+                args=CHROMIUM_ARGS)
+            try:
+                page = open_page(ctx, server.get_port())
+                session = newest_session(manager, set())
+                page.get_by_role("tab", name="Exercise").click()
+                page.get_by_role("button", name="New case").click()
+                wait_until(lambda: session.exercise.case is not None and session.sim.hidden,
+                           what="a hidden case")
+                page.wait_for_function(
+                    "document.body.innerText.includes('hidden (exercise)')",
+                    timeout=TIMEOUT_MS)
+                assert page.get_by_text(LABELS["kb_slider"]).count() == 0  # values hidden
+                answer = label_in_words(session.exercise.case.answer)
+                page.click(f'input[id="{session.exercise.answer._impl.uuid}"]')
+                page.get_by_role("option", name=answer).click()
+                wait_until(lambda: session.exercise.answer.value == answer, what="the pick")
+                page.get_by_role("button", name="Check my answer").click()
+                page.wait_for_function(
+                    "document.body.innerText.includes('Score this session: 1 of 1')",
+                    timeout=TIMEOUT_MS)
+                assert "Right!" in page.inner_text("body")
+                assert "Values: k_b* =" in page.inner_text("body")
+            finally:
+                ctx.close()
+    finally:
+        manager.stop()
+        server.stop()
