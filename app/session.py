@@ -33,6 +33,9 @@ from .render import FrameLoop, Scheduler
 from .scene import FiberScene
 from .sim import Simulation
 
+ASPECT_REFIT = 0.1
+"""Re-frame when the 3-D view's aspect changed by more than 10 %."""
+
 
 def initial_camera(half_length: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Position and look-at point of the start view (``app.camera``, ``reset``)."""
@@ -118,6 +121,7 @@ class Session:
         self._scenes: list[tuple[FiberScene, Callable[[], ContextManager[None]]]] = []
         self._views: list[View] = []
         self._view_axis: dict[int, str] = {}
+        self._fit_aspect: dict[int, float] = {}
         self.loop = FrameLoop(self.sim, self)
 
     # Scenes and views --------------------------------------------------------------
@@ -206,7 +210,20 @@ class Session:
         for c in [client] if client is not None else self.clients():
             self._view_axis[c.client_id] = axis
             fov, aspect = client_lens(c)
+            self._fit_aspect[c.client_id] = aspect
             apply_pose(c, *view_pose(axis, self.scene.half_length, fov, aspect))
+
+    def follow_viewport(self, client: viser.ClientHandle) -> None:
+        """Frame the view again when the browser's 3-D view changed shape (the panel
+        docked, the window resized, a tablet turned); the user's own orbiting changes
+        no shape and is left alone."""
+        client.camera.on_update(lambda camera: self._viewport_changed(camera.client))
+
+    def _viewport_changed(self, client: viser.ClientHandle) -> None:
+        fitted = self._fit_aspect.get(client.client_id)
+        _, aspect = client_lens(client)
+        if fitted is not None and abs(aspect / fitted - 1.0) > ASPECT_REFIT:
+            self.look_along(self._view_axis.get(client.client_id, "reset"), client)
 
     def refit(self) -> None:
         """Frame the scene again in every client's current view (the fiber's length

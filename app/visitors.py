@@ -114,6 +114,7 @@ class VisitorSessions:
         session.add_scene(client.scene, client.atomic)
         session.add_view(client.gui, client)
         session.look_along("reset", client)
+        session.follow_viewport(client)
         session.loop.draw(force=True)
         session.start(self.scheduler)
         with self._lock:
@@ -135,6 +136,7 @@ class VisitorSessions:
             return
         scene = oldest.add_scene(client.scene, client.atomic)
         view = oldest.add_view(client.gui, client, read_only=True)
+        oldest.look_along("reset", client)
         view.controls.banner.content = full_message(self.max_sessions)
         with self._lock:
             self.watchers[client.client_id] = (oldest, view, scene)
@@ -210,6 +212,8 @@ class PresenterSession:
             if present:
                 self.presenter = client.client_id
         view = self.session.add_view(client.gui, client, read_only=not present)
+        self.session.look_along("reset", client)
+        self.session.follow_viewport(client)
         with self._lock:
             self.views[client.client_id] = view
         if self.presenter_key is not None:

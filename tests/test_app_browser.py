@@ -165,19 +165,26 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
             try:
                 a = open_page(ctx, server.get_port(), 768, 1024)
                 sa = newest_session(manager, known)
-                b = open_page(ctx, server.get_port())
-                sb = newest_session(manager, known)
-                assert sa is not sb and len(manager.sessions) == 2
                 # tablet: the run controls come before the readouts, the panel is docked
-                play = a.locator(f'[id="{sa.controls.play_button._impl.uuid}"]')
-                readout = a.locator("table.fs-readout")
-                assert play.bounding_box()["y"] < readout.bounding_box()["y"]
-                canvas = a.locator("canvas").first.bounding_box()
-                panel_x = play.bounding_box()["x"]
-                assert canvas["x"] + canvas["width"] <= panel_x + 2  # the view is not covered
+                a.get_by_role("button", name="Pause").wait_for(timeout=TIMEOUT_MS)
+                a.locator("table.fs-readout").wait_for(timeout=TIMEOUT_MS)
+                # one read of the layout (the readout's HTML is replaced 5 times a second)
+                box = a.evaluate("""() => {
+                  const r = (el) => el.getBoundingClientRect();
+                  const play = [...document.querySelectorAll('button')]
+                    .find((b) => b.innerText.includes('Pause'));
+                  return {play: r(play).top, playLeft: r(play).left,
+                          readout: r(document.querySelector('table.fs-readout')).top,
+                          canvasRight: r(document.querySelector('canvas')).right};
+                }""")
+                assert box["play"] < box["readout"]
+                assert box["canvasRight"] <= box["playLeft"] + 2  # the view is not covered
                 time.sleep(1.0)
                 shots.mkdir(parents=True, exist_ok=True)
                 a.screenshot(path=str(shots / "app_tablet.png"))
+                b = open_page(ctx, server.get_port())
+                sb = newest_session(manager, known)
+                assert sa is not sb and len(manager.sessions) == 2
 
                 # keys in tab A: Space pauses A only, right arrow steps, R resets
                 a.bring_to_front()
@@ -230,7 +237,8 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
                 watcher.wait_for_function(
                     "document.body.innerText.includes('watching the presenter')",
                     timeout=TIMEOUT_MS)
-                w_pause = watcher.locator(f'[id="{w_view.controls.play_button._impl.uuid}"]')
+                w_pause = watcher.get_by_role("button", name="Pause")
+                w_pause.wait_for(timeout=TIMEOUT_MS)
                 assert w_pause.is_disabled()
                 watcher.mouse.click(150, 300)
                 watcher.keyboard.press("Space")  # a watcher's key does nothing either
