@@ -39,6 +39,8 @@ RTF_WINDOW = 30
 """Frames averaged for the real-time factor (1 s at 30 Hz)."""
 READOUT_EVERY = 6
 """Readout numbers are rebuilt every 6th frame (5 Hz); messages at once."""
+PROJECTION_EVERY = 2
+"""The 2-D projections are redrawn every 2nd frame (15 Hz): a third of a frame's cost."""
 SCHEDULER_CPU_SHARE = 0.6
 """Share of one core the scheduler's thread may keep busy: the rest of the interpreter
 (viser's event loop encoding and sending every visitor's messages, the callbacks) needs
@@ -200,7 +202,7 @@ class FrameLoop:
                 scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
             self._scene_version[scene] = key
             self.frames_sent += 1
-        if frame is not None:
+        if frame is not None and (force or self.frames_sent % PROJECTION_EVERY == 0):
             panels = [v.readouts for v in views if v.readouts.show_projection_panels]
             if panels:
                 svg = projection_svg(frame.positions, colors, scenes[0][0].half_length + 1.0)

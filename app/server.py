@@ -79,6 +79,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="one fiber per browser tab, at most N at once; further "
                              "visitors are told why and watch the first one "
                              f"(default: {default_max_sessions()}, from the cores)")
+    parser.add_argument("--scheduler", action="store_true",
+                        help="step every visitor's session from one scheduler thread "
+                             "instead of one thread per session (docs/APP.md compares them)")
     parser.add_argument("--idle-minutes", type=float, default=IDLE_SECONDS / 60,
                         help="a tab nobody used for this long pauses (default "
                              f"{IDLE_SECONDS / 60:g}; 0: never)")
@@ -117,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         mode = "presenter mode (one shared fiber)"
     else:
         app = VisitorSessions(server, settings, args.max_sessions,
-                              60.0 * args.idle_minutes or None)
+                              60.0 * args.idle_minutes or None, threads=not args.scheduler)
         mode = f"one fiber per browser tab, at most {app.max_sessions}"
     try:
         print(f"fibersim app at http://{args.host}:{server.get_port()}  ({mode}; Ctrl-C "

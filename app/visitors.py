@@ -1,10 +1,10 @@
 """Who gets which session: one per browser tab (the default) or one shared (presenter mode).
 
 ``VisitorSessions``: every browser tab that connects gets a ``Session`` of its own on
-its ``client.gui``/``client.scene`` (own simulation, controls, scene and panels), with
-one scheduler thread stepping and drawing every session in turn (or, with
-``threads=True``, a thread per session). A closed tab stops and frees its session; a tab nobody used
-for ``idle_seconds`` pauses (a paused session steps and draws nothing). Beyond
+its ``client.gui``/``client.scene`` (own simulation, controls, scene and panels), and its
+own frame-loop thread (or, with ``threads=False``, one scheduler thread steps and draws
+every session in turn). A closed tab stops and frees its session; a tab nobody used for
+``idle_seconds`` pauses (a paused session steps and draws nothing). Beyond
 ``max_sessions`` a visitor is told plainly why and watches the oldest session,
 read-only.
 
@@ -64,14 +64,15 @@ class VisitorSessions:
     export_dir : Path
     history_frames : int or None
     threads : bool
-        One thread per session instead of one scheduler for all (measured in
-        docs/APP.md: the scheduler is the default).
+        One thread per session (the default) or, if False, one scheduler thread for all
+        (``app.render.Scheduler``). Measured in docs/APP.md: on this shared 2-core machine
+        threads delivered more frames per second at 10 and 30 visitors.
     """
 
     def __init__(self, server: viser.ViserServer, settings: AppSettings | None = None,
                  max_sessions: int | None = None, idle_seconds: float | None = IDLE_SECONDS,
                  export_dir: Path = EXPORT_DIR, history_frames: int | None = None,
-                 threads: bool = False) -> None:
+                 threads: bool = True) -> None:
         self.server = server
         self.scheduler = None if threads else Scheduler()
         if self.scheduler is not None:

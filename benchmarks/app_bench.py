@@ -168,7 +168,7 @@ def _visitor_process(port: int, n: int, seconds: float, out) -> None:
             c.close()
 
 
-def visitors(n: int, seconds: float = 10.0, speed: float = 1.0, threads: bool = False
+def visitors(n: int, seconds: float = 10.0, speed: float = 1.0, threads: bool = True
              ) -> dict[str, float]:
     """``n`` visitors of the standard fiber (the default rigid orbit, N = 15) at ``speed``."""
     import multiprocessing as mp
@@ -237,8 +237,9 @@ def main() -> int:
     parser.add_argument("--no-browser", action="store_true")
     parser.add_argument("--visitors", default=None, metavar="N,N,...",
                         help="only the N-visitor load test, e.g. 1,5,10,30")
-    parser.add_argument("--threads", action="store_true",
-                        help="with --visitors: also measure one thread per session")
+    parser.add_argument("--scheduler", action="store_true",
+                        help="with --visitors: also measure one scheduler thread for all "
+                             "sessions (the default is a thread per session)")
     parser.add_argument("--seconds", type=float, default=10.0,
                         help="measured seconds per visitor count (default 10)")
     args = parser.parse_args()
@@ -246,8 +247,8 @@ def main() -> int:
         visitors(1, 2.0)  # warm-up (imports, compiled kernels): not reported
         counts = [int(n) for n in args.visitors.split(",")]
         rows = [visitors(n, args.seconds) for n in counts]
-        if args.threads:
-            rows += [visitors(n, args.seconds, threads=True) for n in counts]
+        if args.scheduler:
+            rows += [visitors(n, args.seconds, threads=False) for n in counts]
         print(json.dumps(rows, indent=1))
         print(visitor_table(rows))
         return 0

@@ -109,7 +109,7 @@ def test_each_tab_gets_its_own_session(visitors, clients) -> None:
 
 
 def test_closed_tab_frees_its_session(visitors, clients) -> None:
-    manager = visitors()
+    manager = visitors(threads=False)  # one scheduler for all sessions
     a = clients()
     wait(lambda: ready(manager, 1), what="a session")
     session = session_of(manager, 0)
@@ -124,7 +124,7 @@ def test_closed_tab_frees_its_session(visitors, clients) -> None:
 
 
 def test_closed_tab_frees_its_thread(visitors, clients) -> None:
-    manager = visitors(threads=True)
+    manager = visitors()  # the default: a thread per session
     a = clients()
     wait(lambda: ready(manager, 1), what="a session")
     session = session_of(manager, 0)
@@ -243,11 +243,13 @@ def test_many_sessions_change_at_once_from_threads(visitors, clients) -> None:
     def round_trip() -> None:
         opened = [HeadlessClient(port) for _ in range(4)]
         wait(lambda: ready(manager, 4), what="4 sessions")
+        running = list(manager.sessions.values())
         time.sleep(0.3)
         for tab in opened:
             tab.close()
-        wait(lambda: not manager.sessions and len(manager.scheduler) == 0,
+        wait(lambda: not manager.sessions and not any(s.loop.running for s in running),
              what="4 sessions freed")
+        running.clear()
         time.sleep(0.2)
         gc.collect()
 
