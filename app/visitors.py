@@ -32,14 +32,18 @@ IDLE_SECONDS = 600.0
 """A session nobody used for 10 minutes pauses."""
 
 
+SESSIONS_PER_CORE = 10
+"""Sessions per core before the frame rate drops (docs/APP.md, the load table: 10 visitors
+got 30 frames per second each on this shared 2-core machine, 30 visitors 5)."""
+
+
 def default_max_sessions() -> int:
-    """Sessions a machine runs at full speed: about 15 standard fibers per core at x1
-    (docs/APP.md, the load table), so 15 per core available to this process."""
+    """``SESSIONS_PER_CORE`` times the cores this process may use."""
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         cores = os.cpu_count() or 1
-    return max(1, 15 * cores)
+    return max(1, SESSIONS_PER_CORE * cores)
 
 
 def full_message(max_sessions: int) -> str:
