@@ -164,10 +164,12 @@ PRESETS: dict[str, AppSettings] = {
     "springy rotation (k_b*=70, C0=inf)": AppSettings(bending_stiffness=70.0,
                                                       orbit_constant=math.inf),
     "S-turn (k_b*=20, C0=inf)": AppSettings(bending_stiffness=20.0, orbit_constant=math.inf),
-    "U-turn (k_b*=50, C0=0.5)": AppSettings(bending_stiffness=50.0, orbit_constant=0.5),
-    "S-loop turn (k_b*=10, C0=0.5)": AppSettings(bending_stiffness=10.0, orbit_constant=0.5),
-    "flexible spin-rotation (k_b*=70, C0=0.1)": AppSettings(bending_stiffness=70.0,
-                                                            orbit_constant=0.1),
+    "U-turn, the paper's case (k_b*=50, C0=0.5): an out-of-plane S here": AppSettings(
+        bending_stiffness=50.0, orbit_constant=0.5),
+    "S-loop turn, the paper's case (k_b*=10, C0=0.5): S-turns here": AppSettings(
+        bending_stiffness=10.0, orbit_constant=0.5),
+    "flexible spin-rotation, the paper's case (k_b*=70, C0=0.1): rigid here": AppSettings(
+        bending_stiffness=70.0, orbit_constant=0.1),
     "S-loop turn, as this model shows it (k_b*=10, C0=0.2)": AppSettings(
         bending_stiffness=10.0, orbit_constant=0.2),
     "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)": AppSettings(
@@ -209,7 +211,7 @@ def describe_settings(s: AppSettings) -> str:
 GALLERY_PRESETS: dict[str, str] = {
     "springy_rotation": "springy rotation (k_b*=70, C0=inf)",
     "s_turn": "S-turn (k_b*=20, C0=inf)",
-    "u_turn": "U-turn (k_b*=50, C0=0.5)",
+    "u_turn": "U-turn, the paper's case (k_b*=50, C0=0.5): an out-of-plane S here",
     "s_loop_turn": "S-loop turn, as this model shows it (k_b*=10, C0=0.2)",
     "flexible_spin_rotation": "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)",
 }
