@@ -138,6 +138,24 @@ def open_page(ctx, port: int, width: int = 1280, height: int = 720):
     return page
 
 
+LAYOUT_JS = """() => {
+  const r = (el) => el.getBoundingClientRect();
+  const play = [...document.querySelectorAll('button')]
+    .find((b) => b.innerText.includes('Pause') || b.innerText.includes('Play'));
+  return {play: r(play).top, playBottom: r(play).bottom, playLeft: r(play).left,
+          readout: r(document.querySelector('table.fs-readout')).top,
+          canvasRight: r(document.querySelector('canvas')).right,
+          height: window.innerHeight};
+}"""
+
+
+def layout(page) -> dict:
+    """One read of the layout (the readout's HTML is replaced 5 times a second)."""
+    page.get_by_role("button", name="Step (1/40 of a turn)").wait_for(timeout=TIMEOUT_MS)
+    page.locator("table.fs-readout").wait_for(timeout=TIMEOUT_MS)
+    return page.evaluate(LAYOUT_JS)
+
+
 def newest_session(manager, known: set):
     wait_until(lambda: any(s is not None and id(s) not in known
                            for s in manager.sessions.values()), what="a new session")
@@ -168,15 +186,7 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
                 # tablet: the run controls come before the readouts, the panel is docked
                 a.get_by_role("button", name="Pause").wait_for(timeout=TIMEOUT_MS)
                 a.locator("table.fs-readout").wait_for(timeout=TIMEOUT_MS)
-                # one read of the layout (the readout's HTML is replaced 5 times a second)
-                box = a.evaluate("""() => {
-                  const r = (el) => el.getBoundingClientRect();
-                  const play = [...document.querySelectorAll('button')]
-                    .find((b) => b.innerText.includes('Pause'));
-                  return {play: r(play).top, playLeft: r(play).left,
-                          readout: r(document.querySelector('table.fs-readout')).top,
-                          canvasRight: r(document.querySelector('canvas')).right};
-                }""")
+                box = layout(a)
                 assert box["play"] < box["readout"]
                 assert box["canvasRight"] <= box["playLeft"] + 2  # the view is not covered
                 time.sleep(1.0)
@@ -228,8 +238,11 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
                 str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
                 args=CHROMIUM_ARGS)
             try:
-                presenter = open_page(ctx, server.get_port())
+                presenter = open_page(ctx, server.get_port())  # a 1280 x 720 laptop
                 wait_until(lambda: len(shared.views) == 1, what="the presenter")
+                box = layout(presenter)  # run controls first and on screen, view uncovered
+                assert box["play"] < box["readout"] and box["playBottom"] < box["height"]
+                assert box["canvasRight"] <= box["playLeft"] + 2
                 watcher = open_page(ctx, server.get_port())
                 wait_until(lambda: len(shared.views) == 2, what="the watcher")
                 views = list(shared.views.values())
