@@ -78,6 +78,8 @@ class FrameLoop:
         self._plots = ("", "")
         self._plots_at = -1
         self._frame_counter = 0
+        self.fps = FPS
+        """Frames per second of the own thread (``VisitorSessions`` shares a budget)."""
         self.idle_seconds: float | None = None
         """Pause when no command arrived for this long (None: never)."""
         self._stop = threading.Event()
@@ -107,9 +109,9 @@ class FrameLoop:
             self._thread = None
 
     def run_forever(self) -> None:
-        period = 1.0 / FPS
         last = time.perf_counter()
         while not self._stop.is_set():
+            period = 1.0 / self.fps  # may be lowered while it runs (many visitors)
             start = time.perf_counter()
             # the wall time of the last frame (capped: after a stall, do not try to catch up)
             wall_dt = min(start - last, 2.0 * period)

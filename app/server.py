@@ -24,7 +24,13 @@ from .controls import c0_to_slider, round_sig, slider_to_c0
 from .export import EXPORT_DIR
 from .presets import PRESETS, AppSettings
 from .session import Session, initial_camera
-from .visitors import IDLE_SECONDS, PresenterSession, VisitorSessions, default_max_sessions
+from .visitors import (
+    FRAME_BUDGET,
+    IDLE_SECONDS,
+    PresenterSession,
+    VisitorSessions,
+    default_max_sessions,
+)
 
 DEFAULT_PRESET = "S-turn (k_b*=20, C0=inf)"
 """What ``fibersim-app`` shows first: a flexible fiber that visibly bends as it flips."""
@@ -79,6 +85,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="one fiber per browser tab, at most N at once; further "
                              "visitors are told why and watch the first one "
                              f"(default: {default_max_sessions()}, from the cores)")
+    parser.add_argument("--frame-budget", type=float, default=FRAME_BUDGET, metavar="F",
+                        help="frames per second drawn for all visitors together; with many "
+                             f"visitors each gets F/N, at most 30 (default {FRAME_BUDGET:g})")
     parser.add_argument("--scheduler", action="store_true",
                         help="step every visitor's session from one scheduler thread "
                              "instead of one thread per session (docs/APP.md compares them)")
@@ -90,6 +99,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error(f"--port must be in [0, 65535], got {args.port}")
     if args.max_sessions is not None and args.max_sessions < 1:
         parser.error(f"--max-sessions must be >= 1, got {args.max_sessions}")
+    if not args.frame_budget > 0:
+        parser.error(f"--frame-budget must be > 0, got {args.frame_budget}")
     if args.idle_minutes < 0:
         parser.error(f"--idle-minutes must be >= 0, got {args.idle_minutes}")
     if args.presenter_key is not None and not args.shared:
@@ -120,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
         mode = "presenter mode (one shared fiber)"
     else:
         app = VisitorSessions(server, settings, args.max_sessions,
-                              60.0 * args.idle_minutes or None, threads=not args.scheduler)
+                              60.0 * args.idle_minutes or None, threads=not args.scheduler,
+                              frame_budget=args.frame_budget)
         mode = f"one fiber per browser tab, at most {app.max_sessions}"
     try:
         print(f"fibersim app at http://{args.host}:{server.get_port()}  ({mode}; Ctrl-C "

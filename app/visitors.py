@@ -25,16 +25,31 @@ import viser
 from .exercise import prepare_in_background
 from .export import EXPORT_DIR
 from .presets import AppSettings
-from .render import Scheduler
+from .render import FPS, Scheduler
 from .session import Session, View, initial_camera
 
 IDLE_SECONDS = 600.0
 """A session nobody used for 10 minutes pauses."""
 
 
-SESSIONS_PER_CORE = 10
-"""Sessions per core before the frame rate drops (docs/APP.md, the load table: 10 visitors
-got 30 frames per second each on this shared 2-core machine, 30 visitors 5)."""
+SESSIONS_PER_CORE = 15
+"""Sessions per core (docs/APP.md, the load table: on this shared 2-core machine 30
+visitors got ~17 frames per second each at real time with the frame budget)."""
+
+
+FRAME_BUDGET = 540.0
+"""Frames per second the server draws for all sessions together. Measured with 30 visitors
+(docs/APP.md): a budget of 450 gave each 14.5 frames per second at real time, 540 gave
+17.5, 720 only 14-15 (saturated) and no budget (30 each) 4.5 with the real-time factor at
+0.8, the threads fighting over the interpreter lock. With more than 540 / 30 = 18
+sessions each one's frame rate is lowered alike (not below ``MIN_FPS``): every visitor keeps
+real time and a fair share."""
+MIN_FPS = 8.0
+
+
+def session_fps(n_sessions: int, budget: float = FRAME_BUDGET) -> float:
+    """Frames per second of each of ``n_sessions`` sessions sharing ``budget``."""
+    return max(MIN_FPS, min(FPS, budget / max(1, n_sessions)))
 
 
 def default_max_sessions() -> int:
@@ -67,6 +82,8 @@ class VisitorSessions:
         Pause a session nobody used for this long (None: never).
     export_dir : Path
     history_frames : int or None
+    frame_budget : float
+        Frames per second for all sessions together (``session_fps``; threads only).
     threads : bool
         One thread per session (the default) or, if False, one scheduler thread for all
         (``app.render.Scheduler``). Measured in docs/APP.md: on this shared 2-core machine
@@ -76,8 +93,9 @@ class VisitorSessions:
     def __init__(self, server: viser.ViserServer, settings: AppSettings | None = None,
                  max_sessions: int | None = None, idle_seconds: float | None = IDLE_SECONDS,
                  export_dir: Path = EXPORT_DIR, history_frames: int | None = None,
-                 threads: bool = True) -> None:
+                 threads: bool = True, frame_budget: float = FRAME_BUDGET) -> None:
         self.server = server
+        self.frame_budget = frame_budget
         self.scheduler = None if threads else Scheduler()
         if self.scheduler is not None:
             self.scheduler.start()
@@ -131,7 +149,16 @@ class VisitorSessions:
         if gone:
             session.stop()
             return None
+        self._share_frames()
         return session
+
+    def _share_frames(self) -> None:
+        """Give every running session the same share of the frame budget."""
+        with self._lock:
+            sessions = [s for s in self.sessions.values() if s is not None]
+        fps = session_fps(len(sessions), self.frame_budget)
+        for session in sessions:
+            session.loop.fps = fps
 
     def _watch_oldest(self, client: viser.ClientHandle) -> None:
         with self._lock:
@@ -159,6 +186,7 @@ class VisitorSessions:
             watched.remove_scene(scene)
         if session is not None:
             session.stop()
+            self._share_frames()
         for _, (_, view, _) in orphans:
             view.controls.banner.content = ("**The fiber you watched has closed.** Reload "
                                             "the page to start your own.")

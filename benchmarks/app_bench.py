@@ -168,18 +168,19 @@ def _visitor_process(port: int, n: int, seconds: float, out) -> None:
             c.close()
 
 
-def visitors(n: int, seconds: float = 10.0, speed: float = 1.0, threads: bool = True
-             ) -> dict[str, float]:
+def visitors(n: int, seconds: float = 10.0, speed: float = 1.0, threads: bool = True,
+             frame_budget: float | None = None) -> dict[str, float]:
     """``n`` visitors of the standard fiber (the default rigid orbit, N = 15) at ``speed``."""
     import multiprocessing as mp
 
-    from app.visitors import VisitorSessions
+    from app.visitors import FRAME_BUDGET, VisitorSessions
 
     if not 1 <= n <= MAX_VISITORS:
         raise ValueError(f"visitors must be in [1, {MAX_VISITORS}], got {n}")
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     manager = VisitorSessions(server, AppSettings(speed=speed), max_sessions=n,
-                              idle_seconds=None, threads=threads)
+                              idle_seconds=None, threads=threads,
+                              frame_budget=frame_budget or FRAME_BUDGET)
     proc = psutil.Process()
     rss0 = proc.memory_info().rss
     here, there = mp.Pipe()
@@ -240,13 +241,16 @@ def main() -> int:
     parser.add_argument("--scheduler", action="store_true",
                         help="with --visitors: also measure one scheduler thread for all "
                              "sessions (the default is a thread per session)")
+    parser.add_argument("--frame-budget", type=float, default=None,
+                        help="with --visitors: frames per second for all sessions together "
+                             "(default: app.visitors.FRAME_BUDGET)")
     parser.add_argument("--seconds", type=float, default=10.0,
                         help="measured seconds per visitor count (default 10)")
     args = parser.parse_args()
     if args.visitors:
         visitors(1, 2.0)  # warm-up (imports, compiled kernels): not reported
         counts = [int(n) for n in args.visitors.split(",")]
-        rows = [visitors(n, args.seconds) for n in counts]
+        rows = [visitors(n, args.seconds, frame_budget=args.frame_budget) for n in counts]
         if args.scheduler:
             rows += [visitors(n, args.seconds, threads=False) for n in counts]
         print(json.dumps(rows, indent=1))

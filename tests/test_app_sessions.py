@@ -329,3 +329,26 @@ def test_presenter_key(server, clients, tmp_path) -> None:
         wait(lambda: not shared.session.sim.playing, what="the presenter's pause")
     finally:
         shared.stop()
+
+
+def test_sessions_share_the_frame_budget(visitors, clients) -> None:
+    """Many tabs: each session draws budget / N frames per second (at most 30); a tab that
+    closes gives its share back."""
+    from app.visitors import MIN_FPS, session_fps
+
+    manager = visitors(frame_budget=60.0)
+    tabs = [clients() for _ in range(4)]
+    wait(lambda: ready(manager, 4), what="4 sessions")
+    wait(lambda: all(s.loop.fps == 15.0 for s in manager.sessions.values()),
+         what="60 / 4 frames per second each")
+    sessions = list(manager.sessions.values())
+    t0 = [s.loop.frames_sent for s in sessions]
+    time.sleep(1.0)
+    rates = [s.loop.frames_sent - f for s, f in zip(sessions, t0)]
+    assert all(8 <= r <= 17 for r in rates), rates  # drawn at ~15, not 30
+    tabs[0].close()
+    tabs[1].close()
+    wait(lambda: ready(manager, 2) and all(s.loop.fps == 30.0
+                                          for s in manager.sessions.values()),
+         what="2 sessions back at 30 frames per second")
+    assert session_fps(1000, 540.0) == MIN_FPS and session_fps(1, 540.0) == 30.0
