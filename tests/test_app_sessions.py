@@ -352,3 +352,19 @@ def test_sessions_share_the_frame_budget(visitors, clients) -> None:
                                           for s in manager.sessions.values()),
          what="2 sessions back at 30 frames per second")
     assert session_fps(1000, 540.0) == MIN_FPS and session_fps(1, 540.0) == 30.0
+
+
+def test_command_line_flags_of_the_classroom() -> None:
+    from app.server import parse_args
+    from app.visitors import default_max_sessions
+
+    args = parse_args([])
+    assert not args.shared and args.max_sessions is None and args.idle_minutes == 10
+    assert default_max_sessions() >= 15 and args.frame_budget == 540.0
+    args = parse_args(["--shared", "--presenter-key", "k3y"])
+    assert args.shared and args.presenter_key == "k3y"
+    assert parse_args(["--max-sessions", "3", "--scheduler"]).max_sessions == 3
+    for bad in (["--presenter-key", "k"], ["--max-sessions", "0"], ["--idle-minutes", "-1"],
+                ["--frame-budget", "0"]):
+        with pytest.raises(SystemExit):
+            parse_args(bad)
