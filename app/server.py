@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import signal
 import threading
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -122,6 +123,8 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    # a tab that closes mid-frame: viser warns that the frame's messages went nowhere
+    warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
     server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
     settings = PRESETS[args.preset]
     app: PresenterSession | VisitorSessions
