@@ -217,6 +217,17 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
                 wait_until(lambda: sb.sim.settings.bending_stiffness == 70.0,
                            what="tab B's stiffness")
                 assert sa.sim.settings.bending_stiffness == 20.0
+                # the example already shown, chosen again, starts again (the page's script)
+                name = "S-turn (k_b*=20, C0=inf)"
+                # (k_b* = 70 with C0 = inf is the springy-rotation example's values)
+                wait_until(lambda: sb.controls.preset.value.startswith("springy rotation"),
+                           what="the dropdown names the example that runs")
+                for _ in range(2):
+                    b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
+                    b.get_by_role("option", name=name).click()
+                    wait_until(lambda: sb.sim.settings.bending_stiffness == 20.0
+                               and sb.sim.stepper.t < 5.0, what=f"{name} (re)loaded")
+                    wait_until(lambda: sb.sim.stepper.t > 10.0, what="it runs")
                 assert sa.loop.loop_errors == sb.loop.loop_errors == 0
             finally:
                 ctx.close()
