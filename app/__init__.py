@@ -10,6 +10,10 @@
 - ``app.controls``: the GUI, built tab by tab, each callback beside its widget;
 - ``app.render``: the frame loop (simulated time against the render deadline);
 - ``app.readouts``: the readout table, the projections and the orbit plots;
+- ``app.visitors``: a session per browser tab (cap, idle pause, watchers) or one presenter
+  session (``--shared``);
+- ``app.camera``: views that frame the scene; ``app.exercise``: "Name that motion";
+- ``app.wsclient``: a browser-less viser client (tests, the load benchmark);
 - ``app.server``: ``FiberApp`` (a session on the server's own GUI) and the command line;
 - ``app.export``, ``app.recording``, ``app.gallery``: files for download and the classroom.
 
