@@ -405,14 +405,21 @@ class Controls:
     def _build_export(self, export_dir: str) -> None:
         gui, export = self.gui, self.export
         gui.add_markdown(f"Files go to your browser and to `{export_dir}`.")
-        self.export_h5 = gui.add_button("Trajectory (H5MD)", icon=viser.Icon.DOWNLOAD)
+        self.export_h5 = gui.add_button("Trajectory (H5MD)", icon=viser.Icon.DOWNLOAD,
+                                        hint="every saved frame since the last restart, "
+                                             "for Python or fibersim")
         self.export_h5.on_click(lambda event: export("h5", event.client))
-        self.export_csv = gui.add_button("Trajectory (CSV)", icon=viser.Icon.DOWNLOAD)
+        self.export_csv = gui.add_button("Trajectory (CSV)", icon=viser.Icon.DOWNLOAD,
+                                         hint="bead positions frame by frame, for a "
+                                              "spreadsheet")
         self.export_csv.on_click(lambda event: export("csv", event.client))
-        self.export_png = gui.add_button("Screenshot (PNG)", icon=viser.Icon.CAMERA)
+        self.export_png = gui.add_button("Screenshot (PNG)", icon=viser.Icon.CAMERA,
+                                         hint="a picture of the 3-D view as you see it")
         self.export_png.on_click(lambda event: export("png", event.client))
         self.export_html = gui.add_button("Recording of the last periods (HTML)",
-                                          icon=viser.Icon.MOVIE)
+                                          icon=viser.Icon.MOVIE,
+                                          hint="a web page that replays the last two turns "
+                                               "without Python, from your camera")
         self.export_html.on_click(lambda event: export("html", event.client))
         self.export_status = gui.add_markdown("")
 

@@ -81,7 +81,9 @@ class Exercise:
         self.new_button.on_click(lambda _: self.new_case())
         self.answer = gui.add_dropdown("your answer", ("(pick a class)", *self.choices),
                                        hint="the class of motion you see")
-        self.check_button = gui.add_button("Check my answer", icon=viser.Icon.CHECK)
+        self.check_button = gui.add_button("Check my answer", icon=viser.Icon.CHECK,
+                                           hint="reveal the answer, the classifier's view "
+                                                "and the values")
         self.check_button.on_click(lambda _: self.check())
         self.result = gui.add_markdown("")
         self.score_text = gui.add_markdown(self._score_line())

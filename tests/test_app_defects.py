@@ -299,3 +299,14 @@ def test_exercise_pool_covers_the_classes_and_grows_by_one_entry() -> None:
         sim._restart(case.settings, warm_state(case))
         assert sim.advance_time(1.05 * sim.rigid_period), sim.error
         assert classify_window(sim.positions_window(1.0)).label == case.answer, case
+
+
+def test_every_control_has_a_plain_label_and_a_hint(make_app) -> None:
+    app = make_app()
+    c, ex = app.controls, app.exercise
+    widgets = [*c.inputs(), c.projection_box, c.view_buttons, c.reset_view, c.export_h5,
+               c.export_csv, c.export_png, c.export_html, *ex.inputs()]
+    for w in widgets:
+        assert w.hint and len(w.hint) > 15, w.label
+    assert c.kb_slider.label == "bending stiffness (k_b*)"
+    assert "(orbit constant C0)" in c.c0_slider.label and "Keys:" in c.keys_help.content
