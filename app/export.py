@@ -13,6 +13,12 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +26,12 @@ from fibersim.io.atomic import write_bytes
 from fibersim.io.h5md import write_trajectory
 from fibersim.model.fiber import FiberModel
 
+from .panels import STATIC_DIR
+from .presets import AppSettings, describe_settings, matching_preset
 from .sim import Simulation, build_result
+
+EXPORT_DIR = STATIC_DIR / "exports"
+EXPORT_KINDS = ("h5", "csv", "png", "html")
 
 RECORDING_PERIODS = 2.0
 """Rigid periods of the most recent motion in an HTML recording."""
@@ -72,12 +83,24 @@ def write_screenshot(path: str | os.PathLike, client, height: int = 720,
     write_bytes(path, buf.getvalue())
 
 
-def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
-                   stride: int | None = None) -> tuple[str, int]:
-    """A standalone HTML page replaying the last ``periods`` rigid periods (no Python
-    needed), and its number of frames.
+def recording_title(sim: Simulation, settings: AppSettings | None = None
+                    ) -> tuple[str, tuple[str, ...]]:
+    """Title (the case) and caption lines (parameters, class of motion) of a recording."""
+    s = settings or sim.settings
+    case = matching_preset(s) or "custom settings"
+    return (f"fibersim: {case}",
+            (describe_settings(s), f"class of motion (classifier): {sim.class_label()}"))
 
-    ``stride`` keeps every k-th saved frame (default: at most ``RECORDING_MAX_FRAMES``).
+
+def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
+                   stride: int | None = None, camera: tuple | None = None
+                   ) -> tuple[str, int]:
+    """A standalone HTML page replaying the last ``periods`` rigid periods (no Python
+    needed), with a title naming the case, its parameters and class, and its number of
+    frames.
+
+    ``stride`` keeps every k-th saved frame (default: at most ``RECORDING_MAX_FRAMES``);
+    ``camera`` is the ``(position, look_at, up)`` the page opens with.
     """
     from .recording import record_html
 
@@ -87,12 +110,111 @@ def recording_html(sim: Simulation, periods: float = RECORDING_PERIODS,
     t_end = frames[-1][0]
     keep = [f for f in frames if f[0] >= t_end - periods * sim.rigid_period]
     keep = keep[::stride or max(1, len(keep) // RECORDING_MAX_FRAMES)]
+    title, details = recording_title(sim, settings)
     page = record_html(settings, np.array([f[0] for f in keep]), [f[3] for f in keep],
-                       RECORDING_SECONDS_PER_PERIOD / sim.rigid_period)
+                       RECORDING_SECONDS_PER_PERIOD / sim.rigid_period, title, details,
+                       camera)
     return page, len(keep)
 
 
 def write_recording(path: str | os.PathLike, sim: Simulation,
-                    periods: float = RECORDING_PERIODS) -> None:
+                    periods: float = RECORDING_PERIODS, camera: tuple | None = None) -> None:
     """``recording_html`` written atomically to ``path``."""
-    write_bytes(path, recording_html(sim, periods)[0].encode("utf-8"))
+    write_bytes(path, recording_html(sim, periods, camera=camera)[0].encode("utf-8"))
+
+
+def client_camera(client: Any) -> tuple | None:
+    """``(position, look_at, up)`` of a browser's camera, None before it reported."""
+    try:
+        cam = client.camera
+        return (tuple(cam.position), tuple(cam.look_at), tuple(cam.up_direction))
+    except Exception:  # no camera message yet, or not a viser client
+        return None
+
+
+def export_name(sim: Simulation, kind: str) -> str:
+    """``fibersim-<case>-<time>.<kind>``: the whole name the browser saves."""
+    case = matching_preset(sim.settings) or "custom"
+    slug = re.sub(r"[^a-z0-9]+", "-", case.split("(")[0].lower()).strip("-")
+    return f"fibersim-{slug}-{time.strftime('%Y%m%d-%H%M%S')}.{kind}"
+
+
+class Exporter:
+    """The export buttons of one session: write the file atomically, hand it to the browser.
+
+    Parameters
+    ----------
+    sim : Simulation
+    export_dir : Path
+        Folder the files are written to.
+    clients : Callable[[], list]
+        The connected browsers of this session (a screenshot without a clicking
+        client is rendered by the first of them).
+    status_lines : Callable[[client or None], list]
+        The status lines (markdown handles) that report an export for this client.
+    """
+
+    def __init__(self, sim: Simulation, export_dir: str | os.PathLike,
+                 clients: Callable[[], list[Any]],
+                 status_lines: Callable[[Any], list[Any]] = lambda client: []) -> None:
+        self.sim = sim
+        self.export_dir = Path(export_dir)
+        self.clients = clients
+        self.status_lines = status_lines
+        self._running = 0
+        self._closed = False
+        self._cv = threading.Condition()
+        self.remove_stale_temporaries()
+
+    def remove_stale_temporaries(self) -> None:
+        if self.export_dir.is_dir():
+            for tmp in self.export_dir.glob(".tmp-*"):
+                tmp.unlink(missing_ok=True)
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Refuse new exports, wait for running ones, remove stray temporary files."""
+        with self._cv:
+            self._closed = True
+            self._cv.wait_for(lambda: self._running == 0, timeout)
+        self.remove_stale_temporaries()
+
+    def _show(self, client: Any, text: str) -> None:
+        for line in self.status_lines(client):
+            line.content = text
+
+    def export(self, kind: str, client: Any | None) -> Path | None:
+        """Write one export of ``kind`` and send it to ``client``; None if it failed."""
+        with self._cv:
+            if self._closed:
+                return None
+            self._running += 1
+        try:
+            name = export_name(self.sim, kind)
+            path = self.export_dir / name
+            if kind == "h5":
+                write_h5md(path, self.sim)
+            elif kind == "csv":
+                write_csv(path, self.sim)
+            elif kind == "html":
+                write_recording(path, self.sim,
+                                camera=None if client is None else client_camera(client))
+            elif kind == "png":
+                if client is None:
+                    clients = self.clients()
+                    if not clients:
+                        raise ValueError("a screenshot needs a connected browser")
+                    client = clients[0]
+                write_screenshot(path, client)
+            else:
+                raise ValueError(f"export kind must be one of {EXPORT_KINDS}, got {kind!r}")
+            if client is not None:  # straight to the browser's downloads, no pop-up
+                client.send_file_download(name, path.read_bytes(), save_immediately=True)
+            self._show(client, f"downloaded **{name}** (also saved in `{self.export_dir}`)")
+            return path
+        except Exception as exc:  # an export must never take the app down
+            self._show(client, f"export failed: {exc}")
+            return None
+        finally:
+            with self._cv:
+                self._running -= 1
+                self._cv.notify_all()

@@ -62,7 +62,7 @@ def index_page(entries: list[tuple[str, str, str | None]]) -> str:
             "<p>Standalone recordings (Skjetne, Ross &amp; Klingenberg 1997, N = 15, "
             "kappas 0.1, k_t*/k_b* = 2/3): the last two rigid periods of each run. "
             "Open a page and press play; no Python needed. Each name is the paper's case; "
-            "what this model does there is what the classifier says (fibersim.classify; "
+            "what this model does there is what the classifier says (fibersim.science.classify; "
             "where they differ, docs/VALIDATION.md explains why, e.g. no U-turn can occur "
             "from a straight start).</p>"
             f"<ul>{items}</ul>")

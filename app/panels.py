@@ -47,13 +47,14 @@ def projection_svg(positions: np.ndarray, colors: np.ndarray, half_width: float,
     rel = np.asarray(positions, float) - np.mean(positions, axis=0)
     scale = 0.5 * size / half_width
     radius = max(1.5, 0.5 * scale)
+    fills = [_hex(c) for c in colors]  # once for the three panels
     panels = []
     for name, i, j, xlabel, ylabel in PROJECTIONS:
         u = 0.5 * size + scale * rel[:, i]
         v = 0.5 * size - scale * rel[:, j]  # SVG y grows downwards
         line = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(u, v))
-        dots = "".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{radius:.1f}" fill="{_hex(c)}"/>'
-                       for a, b, c in zip(u, v, colors))
+        dots = "".join(f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{radius:.1f}" fill="{c}"/>'
+                       for a, b, c in zip(u, v, fills))
         panels.append(
             f'<svg class="proj" data-plane="{name}" width="{size}" height="{size}" '
             f'viewBox="0 0 {size} {size}" style="background:#f7f7f7;border:1px solid #ccc">'
@@ -70,13 +71,14 @@ def projection_svg(positions: np.ndarray, colors: np.ndarray, half_width: float,
 
 def scatter_svg(x: np.ndarray, y: np.ndarray, x_label: str, y_label: str,
                 y_range: tuple[float, float] | None = None, width: int = 300,
-                height: int = 130, title: str = "") -> str:
+                height: int = 130, title: str = "",
+                x_range: tuple[float, float] | None = None) -> str:
     """A small scatter plot with axes (live Figs. 11-12 of the paper)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     ok = np.isfinite(x) & np.isfinite(y)
     x, y = x[ok], y[ok]
     left, bottom, top, right = 34, 18, 14, 8
-    x_lo, x_hi = (0.0, max(1.0, float(x.max()) if x.size else 1.0))
+    x_lo, x_hi = x_range or (0.0, max(1.0, float(x.max()) if x.size else 1.0))
     if y_range is None:
         if y.size:
             lo, hi = float(y.min()), float(y.max())

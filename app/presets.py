@@ -33,6 +33,21 @@ x1 shows one period in about 10 s and x8 in about 1.25 s."""
 
 FLOW_KINDS = ("shear", "parabolic")
 
+GUI_RANGES: dict[str, tuple[float, float]] = {
+    "bending_stiffness": (10.0, 10000.0),
+    "twist_ratio": (0.0, 2.0),
+    "wall_shift": (0.0, 0.5),
+    "beads": (2, 60),
+    "orbit_constant": (0.0, math.inf),
+    "wall_distance": (0.6, 24.0),
+}
+"""What the app offers (the controls' ranges). A typed value outside is refused with a
+message, never clamped in silence; fibersim's own checks apply on top."""
+
+CHANNEL_MARGIN = 1.2
+"""With the wall, the channel is at least this many fiber lengths high (it grows for long
+fibers: fibersim needs ``H`` above the fiber length)."""
+
 RESTART_FIELDS = ("beads", "orbit_constant", "wall", "wall_distance")
 """Changing any of these restarts the fiber from its initial condition."""
 LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift")
@@ -95,7 +110,32 @@ class AppSettings:
         self.run_config()
 
     def channel_height(self) -> float:
-        return default_channel_height(self.wall)
+        """The paper's ``H`` (25, 50 with the wall); with the wall it grows in steps of 10
+        to ``CHANNEL_MARGIN`` fiber lengths, so a long fiber fits between the walls."""
+        height = default_channel_height(self.wall)
+        if self.wall:
+            length = FiberParams(beads=self.beads).length
+            height = max(height, 10.0 * math.ceil(CHANNEL_MARGIN * length / 10.0))
+        return height
+
+    def channel_grown(self) -> bool:
+        return self.channel_height() > default_channel_height(self.wall)
+
+    def out_of_range(self, names: list[str] | None = None) -> str | None:
+        """A plain message if a field (of ``names``, default all) is outside
+        ``GUI_RANGES``, else None."""
+        for name in names or list(GUI_RANGES):
+            lo, hi = GUI_RANGES[name]
+            value = getattr(self, name)
+            if not lo <= value <= hi:
+                words = {"bending_stiffness": "bending stiffness (k_b*)",
+                         "twist_ratio": "twist ratio (k_t*/k_b*)",
+                         "wall_shift": "wall shift (delta_shift)", "beads": "beads (N)",
+                         "orbit_constant": "orbit constant (C0)",
+                         "wall_distance": "wall distance (d_cm)"}[name]
+                return (f"{words} must be between {lo:g} and {hi:g} in this app; "
+                        f"{value:g} was refused")
+        return None
 
     def model_params(self) -> ModelParams:
         fiber = FiberParams(beads=self.beads, bending_stiffness=self.bending_stiffness,
@@ -130,10 +170,12 @@ PRESETS: dict[str, AppSettings] = {
     "springy rotation (k_b*=70, C0=inf)": AppSettings(bending_stiffness=70.0,
                                                       orbit_constant=math.inf),
     "S-turn (k_b*=20, C0=inf)": AppSettings(bending_stiffness=20.0, orbit_constant=math.inf),
-    "U-turn (k_b*=50, C0=0.5)": AppSettings(bending_stiffness=50.0, orbit_constant=0.5),
-    "S-loop turn (k_b*=10, C0=0.5)": AppSettings(bending_stiffness=10.0, orbit_constant=0.5),
-    "flexible spin-rotation (k_b*=70, C0=0.1)": AppSettings(bending_stiffness=70.0,
-                                                            orbit_constant=0.1),
+    "U-turn, the paper's case (k_b*=50, C0=0.5): an out-of-plane S here": AppSettings(
+        bending_stiffness=50.0, orbit_constant=0.5),
+    "S-loop turn, the paper's case (k_b*=10, C0=0.5): S-turns here": AppSettings(
+        bending_stiffness=10.0, orbit_constant=0.5),
+    "flexible spin-rotation, the paper's case (k_b*=70, C0=0.1): rigid here": AppSettings(
+        bending_stiffness=70.0, orbit_constant=0.1),
     "S-loop turn, as this model shows it (k_b*=10, C0=0.2)": AppSettings(
         bending_stiffness=10.0, orbit_constant=0.2),
     "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)": AppSettings(
@@ -153,10 +195,29 @@ paper's U-turn case it shows an out-of-plane S that the classifier leaves undeci
 pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall with ``H = 50`` and
 ``delta_shift = 0.05`` (the paper's third wall treatment)."""
 
+
+
+def matching_preset(s: AppSettings) -> str | None:
+    """The name of the preset whose values ``s`` has (the speed is the viewer's)."""
+    for name, preset in PRESETS.items():
+        if preset.with_changes(speed=s.speed) == s:
+            return name
+    return None
+
+
+def describe_settings(s: AppSettings) -> str:
+    """The parameters in one line, for titles and file headers."""
+    c0 = "inf" if math.isinf(s.orbit_constant) else f"{s.orbit_constant:g}"
+    wall = (f"wall on (d_cm = {s.wall_distance:g}, H = {s.channel_height():g})" if s.wall
+            else "no wall")
+    return (f"k_b* = {s.bending_stiffness:g}, C0 = {c0}, N = {s.beads}, "
+            f"k_t*/k_b* = {s.twist_ratio:.3g}, {s.flow} flow, {wall}")
+
+
 GALLERY_PRESETS: dict[str, str] = {
     "springy_rotation": "springy rotation (k_b*=70, C0=inf)",
     "s_turn": "S-turn (k_b*=20, C0=inf)",
-    "u_turn": "U-turn (k_b*=50, C0=0.5)",
+    "u_turn": "U-turn, the paper's case (k_b*=50, C0=0.5): an out-of-plane S here",
     "s_loop_turn": "S-loop turn, as this model shows it (k_b*=10, C0=0.2)",
     "flexible_spin_rotation": "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)",
 }
@@ -166,3 +227,52 @@ the spin-rotation, the cases where this model shows them)."""
 GALLERY_PERIODS: dict[str, float] = {"s_loop_turn": 4.0, "flexible_spin_rotation": 10.0}
 """Rigid periods simulated before the recorded last two, where the class needs time to show
 (the S-loop while it drifts, periods 2-5; the spin-rotation from period 8); others 3."""
+
+
+@dataclass(frozen=True)
+class ExerciseCase:
+    """One case of the "Name that motion" exercise.
+
+    Parameters
+    ----------
+    answer : str
+        The class this case shows, as ``fibersim.science.classify`` labels it (``rigid``, ``2``,
+        ``3A``, ``3B``, ``3C1``, ``3C2``).
+    settings : AppSettings
+        Its parameters (hidden until the answer is revealed).
+    warmup_periods : float
+        Rigid periods run before the student sees it, where the class needs time to show.
+    look_for : str
+        What gives the class away, shown with the answer.
+    """
+
+    answer: str
+    settings: AppSettings
+    warmup_periods: float
+    look_for: str
+
+
+EXERCISE_POOL: tuple[ExerciseCase, ...] = (
+    ExerciseCase("rigid", AppSettings(bending_stiffness=2500.0, orbit_constant=1.0), 0.0,
+                 "the fiber stays straight; its tip traces Jeffery's closed loop"),
+    ExerciseCase("rigid", AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf),
+                 0.0, "straight all the time, tumbling end over end in the flow plane"),
+    ExerciseCase("3A", AppSettings(bending_stiffness=70.0, orbit_constant=math.inf), 0.0,
+                 "it bows only a little while it flips, like a leaf spring"),
+    ExerciseCase("3C1", AppSettings(bending_stiffness=20.0, orbit_constant=math.inf), 0.0,
+                 "a clear S while it flips, in the flow plane, straight again afterwards"),
+    ExerciseCase("3C2", AppSettings(bending_stiffness=10.0, orbit_constant=0.2), 2.0,
+                 "an S that leaves the flow plane and curls into a loop"),
+    ExerciseCase("2", AppSettings(bending_stiffness=20.0, orbit_constant=0.1), 8.0,
+                 "it stays near the Z axis, bent, spinning and wobbling about itself"),
+)
+"""The exercise's cases, one class each at least (checked by the tests with the app's own
+classifier). A case of another class is one more entry: e.g. a slightly curved fiber for
+3B (the U-turn) once the model has intrinsic curvature; its class then becomes a choice."""
+
+
+def exercise_choices(pool: tuple[ExerciseCase, ...] = EXERCISE_POOL) -> tuple[str, ...]:
+    """The classes a student chooses from: those the pool has, in the paper's order."""
+    order = ("rigid", "1", "2", "3A", "3B", "3C1", "3C2")
+    codes = {case.answer for case in pool}
+    return tuple(c for c in order if c in codes) + tuple(sorted(codes - set(order)))

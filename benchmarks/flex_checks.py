@@ -22,12 +22,7 @@ from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
 from fibersim.model.initial import rigid_period
 from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
-from fibersim.science.classify import (
-    classify_run,
-    classify_window,
-    drift,
-    drift_of_run,
-)
+from fibersim.science.classify import classify_run, classify_window, drift, drift_of_run
 from fibersim.simulate import RunConfig, Stepper, run
 
 

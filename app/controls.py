@@ -1,0 +1,457 @@
+"""The GUI of one session: small per-tab builders, each callback beside its widget.
+
+``Controls`` builds the panel on any viser ``GuiApi`` (the server's, shared by every
+browser, or one client's ``client.gui``). Callbacks never touch the simulation: they
+queue commands (``Simulation.submit*``); the frame loop applies them between steps.
+
+Paired controls (a log slider and the exact number box; the C0 slider and its text
+box) keep the exact value in the box; the slider is a view of it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from typing import Any
+
+import viser
+from viser._messages import RunJavascriptMessage
+
+from .panels import help_markdown, stylesheet_html
+from .presets import BASE_RATE, GUI_RANGES, PRESETS, SPEEDS, AppSettings, matching_preset
+from .sim import Simulation
+
+KB_SLIDER = (1.0, 4.0, 0.01)
+"""log10 k_b* slider: 10 to 10 000 (the paper's 10 to 2500 and beyond), 2.3 % per step."""
+C0_SLIDER_STEP = 0.001
+CUSTOM = "custom (your own settings)"
+"""What the example dropdown shows when the settings are no preset's."""
+PRESET_PLACEHOLDER = CUSTOM
+RELOAD_PREFIX = "reload: "
+"""A dropdown value the page's script sends when the example already shown is chosen
+again (the browser's own dropdown ignores that choice): load it again."""
+LABELS = {
+    "step": "Step (1/40 of a turn)",
+    "preset": "example case (preset)",
+    "speed": "speed",
+    "kb_slider": "bending stiffness (k_b*)",
+    "kb_number": "exact bending stiffness (k_b*)",
+    "twist": "twisting / bending stiffness (k_t*/k_b*)",
+    "flow": "flow",
+    "wall_shift": "wall push range (delta_shift)",
+    "beads": "number of beads (N)",
+    "c0_slider": "how far the fiber tilts out of the shear plane (orbit constant C0)",
+    "c0_text": "exact orbit constant (C0)",
+    "wall": "wall below the fiber",
+    "wall_distance": "start distance from the wall (d_cm)",
+}
+"""The labels of the controls (tests and headless clients find widgets by label)."""
+FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
+
+
+def round_sig(x: float, digits: int = 3) -> float:
+    """``x`` rounded to ``digits`` significant figures."""
+    if x == 0 or not math.isfinite(x):
+        return x
+    return round(x, digits - 1 - int(math.floor(math.log10(abs(x)))))
+
+
+def c0_to_slider(c0: float) -> float:
+    """Slider position ``u = C0 / (1 + C0)`` in [0, 1] (u = 1 is C0 = inf)."""
+    return 1.0 if math.isinf(c0) else c0 / (1.0 + c0)
+
+
+def slider_to_c0(u: float) -> float:
+    """Inverse of ``c0_to_slider``, rounded to 3 significant figures."""
+    return math.inf if u >= 1.0 else round_sig(u / (1.0 - u), 3)
+
+
+def parse_c0(text: str) -> float:
+    """``C0`` typed by the user: a number >= 0 or ``inf``."""
+    value = float(text.strip())
+    if math.isnan(value) or value < 0:
+        raise ValueError(f"orbit_constant must be in [0, inf], got {text!r}")
+    return value
+
+
+def c0_str(c0: float) -> str:
+    return "inf" if math.isinf(c0) else f"{c0:g}"
+
+
+KEYS_TEXT = "Keys: **Space** play/pause, **right arrow** one step, **R** reset."
+PANEL_WIDTH = 340
+"""Pixels of the docked control panel: a 768-pixel tablet keeps 428 for the 3-D view."""
+KEYS_JS = """(() => {
+  window.__fibersimKeys = __TARGETS__;
+  if (window.__fibersimKeysInstalled) return;
+  window.__fibersimKeysInstalled = true;
+  const send = (uuid, value) => window.__viserMutable && window.__viserMutable.sendMessage(
+    {type: "GuiUpdateMessage", uuid: uuid, updates: {value: value}});
+  window.addEventListener("keydown", (e) => {
+    if (e.ctrlKey || e.metaKey || e.altKey || e.repeat) return;
+    const t = e.target;
+    const tag = t && t.tagName ? t.tagName.toUpperCase() : "";
+    if (tag === "INPUT" || tag === "TEXTAREA" || tag === "SELECT" || (t && t.isContentEditable))
+      return;
+    if (t && t.getAttribute && t.getAttribute("role") === "slider") return;
+    const k = window.__fibersimKeys;
+    let uuid = null;
+    if (e.key === " " || e.code === "Space") uuid = k.PLAY;
+    else if (e.key === "ArrowRight") uuid = k.STEP;
+    else if (e.key === "r" || e.key === "R") uuid = k.RESET;
+    if (!uuid) return;
+    e.preventDefault();
+    e.stopPropagation();
+    if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
+    send(uuid, true);
+  }, true);
+  window.addEventListener("click", (e) => {
+    const opt = e.target.closest && e.target.closest('[role="option"]');
+    if (!opt) return;
+    const box = opt.closest('[role="listbox"]');
+    const input = box && document.querySelector('[aria-controls="' + box.id + '"]');
+    if (!input || input.id !== window.__fibersimKeys.PRESET) return;
+    const selected = opt.getAttribute("aria-selected") === "true" ||
+      opt.hasAttribute("data-checked");
+    if (selected) send(input.id, __RELOAD__ + (opt.getAttribute("value") || opt.textContent));
+  }, true);
+})();"""
+
+
+def preset_name(s: AppSettings) -> str:
+    """The preset whose values ``s`` has (the speed is the viewer's), else ``CUSTOM``."""
+    return matching_preset(s) or CUSTOM
+
+
+def flow_label(flow: str) -> str:
+    return next(k for k, v in FLOW_LABELS.items() if v == flow)
+
+
+class Controls:
+    """Every widget of one session and its callback.
+
+    Parameters
+    ----------
+    gui : viser.GuiApi
+        ``server.gui`` (one panel for every browser) or ``client.gui`` (one browser).
+    sim : Simulation
+    view : object
+        What the *View* folder drives: ``look_along(axis, client)``,
+        ``set_sphere(visible)``, ``set_projections(visible)``.
+    readouts : object
+        Adds its panels where the layout wants them: ``add_summary(gui)`` (above the
+        tabs) and ``add_orbit_plots(gui)`` (the *Orbit plots* tab).
+    export : Callable[[str, viser.ClientHandle | None], Any]
+        Called with the export kind (``h5``, ``csv``, ``png``, ``html``) and the client.
+    export_dir : str
+        Shown in the *Export* tab.
+    read_only : bool
+        A watcher's controls: they show the values that run and do not act.
+    """
+
+    def __init__(self, gui: viser.GuiApi, sim: Simulation, view: Any, readouts: Any,
+                 export: Callable[[str, viser.ClientHandle | None], Any],
+                 export_dir: str, read_only: bool = False) -> None:
+        self.gui = gui
+        self.sim = sim
+        self.view = view
+        self.export = export
+        self.read_only = read_only
+        gui.configure_theme(control_width="medium", dark_mode=False, show_logo=False,
+                            show_share_button=False)
+        # docked at the right edge: the panel never covers the 3-D view (small screens)
+        gui.main_panel.dock_right()
+        gui.main_panel.set_width(PANEL_WIDTH)
+        gui.add_html(stylesheet_html())
+        gui.add_markdown("**fibersim**: one flexible fiber in shear flow (bead chain, "
+                         "Skjetne, Ross & Klingenberg 1997). See the *Help* tab.")
+        self.banner = gui.add_markdown("")
+        """Who controls this page (presenter mode, a full server); empty otherwise."""
+        self._build_run()  # first: run controls and examples, before the readouts
+        readouts.add_summary(gui)
+        tabs = gui.add_tab_group()
+        self.tabs = tabs
+        with tabs.add_tab("Controls"):
+            self.hidden_note = gui.add_markdown("*The values are hidden while an exercise "
+                                                "case plays (see the Exercise tab).*",
+                                                visible=False)
+            self.live_folder = gui.add_folder("Change while it runs")
+            with self.live_folder:
+                self._build_live()
+            self.restart_folder = gui.add_folder("Start again with (restarts the fiber)")
+            with self.restart_folder:
+                self._build_restart()
+            with gui.add_folder("View"):
+                self._build_view()
+        with tabs.add_tab("Orbit plots"):
+            readouts.add_orbit_plots(gui)
+        with tabs.add_tab("Export"):
+            self._build_export(export_dir)
+        self.exercise_tab = tabs.add_tab("Exercise")
+        with tabs.add_tab("Help"):
+            gui.add_markdown(help_markdown())
+        self.set_read_only(read_only)
+        self.install_keys()
+
+    # Keys: a small script in the page sends the same messages as the buttons -----------
+    def install_keys(self) -> None:
+        """Space play/pause, right arrow one step, R reset; the example already shown,
+        chosen again, reloads. (viser has no key bindings: the script runs in the page,
+        via viser's ``RunJavascriptMessage``, and sends ``GuiUpdateMessage``s as the
+        buttons do.)"""
+        targets = {"PLAY": self.play_button._impl.uuid, "STEP": self.step_button._impl.uuid,
+                   "RESET": self.reset_button._impl.uuid, "PRESET": self.preset._impl.uuid}
+        source = KEYS_JS.replace("__TARGETS__", json.dumps(targets)).replace(
+            "__RELOAD__", json.dumps(RELOAD_PREFIX))
+        self.gui._websock_interface.queue_message(RunJavascriptMessage(source=source))
+
+    # What the callbacks do: queue a command (never for a read-only view) -------------
+    def _submit(self, **changes: Any) -> None:
+        if not self.read_only:
+            self.sim.submit(**changes)
+
+    def _action(self, action: str) -> None:
+        if not self.read_only:
+            self.sim.submit_action(action)
+
+    def _preset(self, name: str) -> None:
+        if not self.read_only:
+            self.sim.submit_preset(name)
+
+    def inputs(self) -> list[Any]:
+        """The widgets that change the simulation (disabled in a read-only view)."""
+        return [self.play_button, self.step_button, self.reset_button, self.speed,
+                self.preset, self.kb_slider, self.kb_number, self.twist, self.flow,
+                self.wall_shift, self.beads, self.c0_slider, self.c0_text, self.wall,
+                self.wall_distance, self.sphere_box]
+
+    def set_read_only(self, read_only: bool) -> None:
+        self.read_only = read_only
+        for handle in self.inputs():
+            handle.disabled = read_only
+
+    # Run: play/pause, step, reset, speed, presets -------------------------------
+    def _build_run(self) -> None:
+        gui, s = self.gui, self.sim.settings
+        self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE,
+                                          hint="stop or go on (key: Space)")
+        self.play_button.on_click(lambda _: self._action("toggle"))
+        self.step_button = gui.add_button(LABELS["step"], icon=viser.Icon.PLAYER_TRACK_NEXT,
+                                          hint="move on a little, then stop (key: right "
+                                               "arrow)")
+        self.step_button.on_click(lambda _: self._action("step"))
+        self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH,
+                                           hint="start the fiber again, straight (key: R)")
+        self.reset_button.on_click(lambda _: self._action("reset"))
+        self.keys_help = gui.add_markdown(KEYS_TEXT)
+
+        speed_label = min(SPEEDS, key=lambda k: abs(SPEEDS[k] - s.speed))
+        self.speed = gui.add_dropdown(LABELS["speed"], tuple(SPEEDS), initial_value=speed_label,
+                                      hint=f"how fast time runs: x1 = {BASE_RATE:g} time "
+                                           "units (strain) per second, one turn in ~10 s")
+        self.speed.on_update(lambda _: self._submit(speed=SPEEDS[self.speed.value]))
+
+        self._showing_preset = False
+        self.preset = gui.add_dropdown(LABELS["preset"], (CUSTOM, *PRESETS),
+                                       initial_value=preset_name(s),
+                                       hint="load one of the paper's cases with its exact "
+                                            "values; choose it again to start it again")
+
+        @self.preset.on_update
+        def _(_: Any) -> None:
+            name = self.preset.value
+            if self._showing_preset or self.read_only:
+                return
+            if name.startswith(RELOAD_PREFIX):
+                name = name[len(RELOAD_PREFIX):]
+            if name not in PRESETS:
+                return
+            self._preset(name)
+            self.show_settings(PRESETS[name])
+            self.show_preset(PRESETS[name])
+
+    # Live: applied at once (the model is swapped, the state kept) ----------------
+    def _build_live(self) -> None:
+        gui, s = self.gui, self.sim.settings
+        self.kb_slider = gui.add_slider(
+            LABELS["kb_slider"], *KB_SLIDER,
+            initial_value=round(math.log10(s.bending_stiffness), 2),
+            marks=((1.0, "10"), (2.0, "100"), (3.0, "1000"), (4.0, "10000")),
+            hint="how hard the fiber is to bend: 10 is floppy, 2500 practically rigid; "
+                 "applied at once")
+
+        @self.kb_slider.on_update
+        def _(_: Any) -> None:  # the slider is a view of the exact value in the box
+            value = float(self.kb_slider.value)
+            k = float(self.kb_number.value)
+            if k > 0 and abs(math.log10(k) - value) <= 0.5005 * KB_SLIDER[2]:
+                return  # already consistent (the box was set, then the slider followed)
+            self.kb_number.value = round_sig(10.0 ** value, 3)
+
+        self.kb_number = gui.add_number(LABELS["kb_number"], s.bending_stiffness, step=0.1,
+                                        hint="type a value from 10 to 10000; others are "
+                                             "refused with a message")
+
+        @self.kb_number.on_update
+        def _(_: Any) -> None:
+            k = float(self.kb_number.value)
+            self._submit(bending_stiffness=k)
+            lo, hi = GUI_RANGES["bending_stiffness"]
+            if lo <= k <= hi:  # else refused: the box goes back to what runs
+                u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
+                if abs(self.kb_slider.value - u) > 1e-9:
+                    self.kb_slider.value = u
+
+        self.twist = gui.add_slider(LABELS["twist"], 0.0, 2.0, 0.01,
+                                    round(s.twist_ratio, 2),
+                                    hint="how hard it is to twist the fiber, compared "
+                                         "with bending it; applied at once")
+        self.twist.on_update(lambda _: self._submit(twist_ratio=float(self.twist.value)))
+
+        self.flow = gui.add_dropdown(LABELS["flow"], tuple(FLOW_LABELS),
+                                     initial_value=flow_label(s.flow),
+                                     hint="simple shear: the liquid's speed grows evenly "
+                                          "with height; parabolic: a channel flow, fastest "
+                                          "in the middle")
+        self.flow.on_update(lambda _: self._submit(flow=FLOW_LABELS[self.flow.value]))
+
+        self.wall_shift = gui.add_slider(LABELS["wall_shift"], 0.0, 0.5, 0.01,
+                                         s.wall_shift, hint="how far from the wall its push "
+                                         "reaches (only with the wall on)")
+        self.wall_shift.on_update(
+            lambda _: self._submit(wall_shift=float(self.wall_shift.value)))
+
+    # Restart: the fiber starts again from its straight initial state -------------
+    def _build_restart(self) -> None:
+        gui, s = self.gui, self.sim.settings
+        gui.add_markdown("*Changing these starts the fiber again, straight.*")
+        self.beads = gui.add_slider(LABELS["beads"], 2, 60, 1, s.beads,
+                                    hint="more beads: a longer, thinner fiber (restarts)")
+        self.beads.on_update(lambda _: self._submit(beads=int(self.beads.value)))
+
+        self.c0_slider = gui.add_slider(
+            LABELS["c0_slider"], 0.0, 1.0, C0_SLIDER_STEP,
+            round(c0_to_slider(s.orbit_constant), 3),
+            marks=((0.0, "0"), (1 / 11, "0.1"), (1 / 3, "0.5"), (0.5, "1"), (1.0, "inf")),
+            hint="0: the fiber starts along the vorticity axis Z and spins; inf: it starts "
+                 "in the flow plane and tumbles end over end (restarts)")
+
+        @self.c0_slider.on_update
+        def _(_: Any) -> None:  # the slider is a view of the exact value in the text box
+            u = float(self.c0_slider.value)
+            try:
+                if abs(c0_to_slider(parse_c0(self.c0_text.value)) - u) <= 0.5005 * C0_SLIDER_STEP:
+                    return
+            except ValueError:
+                pass
+            self.c0_text.value = c0_str(slider_to_c0(u))
+
+        self.c0_text = gui.add_text(LABELS["c0_text"], c0_str(s.orbit_constant),
+                                    hint="a number from 0 up, or inf (restarts)")
+
+        @self.c0_text.on_update
+        def _(_: Any) -> None:
+            text = self.c0_text.value
+            self._submit(orbit_constant=text)  # the simulation validates (and may reject) it
+            try:
+                c0 = parse_c0(text)
+            except ValueError:
+                return
+            u = round(c0_to_slider(c0), 3)
+            if abs(self.c0_slider.value - u) > 1e-9:
+                self.c0_slider.value = u
+
+        self.wall = gui.add_checkbox(LABELS["wall"], s.wall,
+                                     hint="a flat wall at the bottom of the channel; the "
+                                          "fiber can hit it and vault over (restarts)")
+        self.wall.on_update(lambda _: self._submit(wall=bool(self.wall.value)))
+        self.wall_distance = gui.add_slider(LABELS["wall_distance"], 0.6, 24.0, 0.1,
+                                            s.wall_distance,
+                                            hint="how far the fiber's centre starts from "
+                                                 "the wall, in bead diameters (restarts)")
+        # the sliders' own number boxes would show u = C0/(1+C0) and log10 k_b*: hide
+        # them, the exact boxes beside show what the sliders control
+        self.slider_css = gui.add_html("<style>" + "".join(
+            f'[id="{h._impl.uuid}"] ~ div {{ display: none; }}'
+            for h in (self.kb_slider, self.c0_slider)) + "</style>")
+        self.wall_distance.on_update(
+            lambda _: self._submit(wall_distance=float(self.wall_distance.value)))
+
+    # View: camera and what is drawn ----------------------------------------------
+    def _build_view(self) -> None:
+        gui, view = self.gui, self.view
+        self.view_buttons = gui.add_button_group("Look along", ("X", "Y", "Z"),
+                                                 hint="look along the flow (X), the "
+                                                      "gradient (Y) or the vorticity axis (Z)")
+        self.view_buttons.on_click(
+            lambda event: view.look_along(event.target.value, event.client))
+        self.reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED,
+                                         hint="back to the start view, the whole scene "
+                                              "in the picture")
+        self.reset_view.on_click(lambda event: view.look_along("reset", event.client))
+        self.sphere_box = gui.add_checkbox("orientation sphere + Jeffery orbit", True,
+                                           hint="where the fiber points (red) and where a "
+                                                "rigid rod would (blue)")
+        self.sphere_box.on_update(
+            lambda _: None if self.read_only else view.set_sphere(bool(self.sphere_box.value)))
+        self.projection_box = gui.add_checkbox("live projections", True,
+                                               hint="the fiber's shadows on the XY, XZ "
+                                                    "and YZ planes")
+        self.projection_box.on_update(
+            lambda _: view.set_projections(bool(self.projection_box.value)))
+
+    # Export --------------------------------------------------------------------
+    def _build_export(self, export_dir: str) -> None:
+        gui, export = self.gui, self.export
+        gui.add_markdown(f"Files go to your browser and to `{export_dir}`.")
+        self.export_h5 = gui.add_button("Trajectory (H5MD)", icon=viser.Icon.DOWNLOAD,
+                                        hint="every saved frame since the last restart, "
+                                             "for Python or fibersim")
+        self.export_h5.on_click(lambda event: export("h5", event.client))
+        self.export_csv = gui.add_button("Trajectory (CSV)", icon=viser.Icon.DOWNLOAD,
+                                         hint="bead positions frame by frame, for a "
+                                              "spreadsheet")
+        self.export_csv.on_click(lambda event: export("csv", event.client))
+        self.export_png = gui.add_button("Screenshot (PNG)", icon=viser.Icon.CAMERA,
+                                         hint="a picture of the 3-D view as you see it")
+        self.export_png.on_click(lambda event: export("png", event.client))
+        self.export_html = gui.add_button("Recording of the last periods (HTML)",
+                                          icon=viser.Icon.MOVIE,
+                                          hint="a web page that replays the last two turns "
+                                               "without Python, from your camera")
+        self.export_html.on_click(lambda event: export("html", event.client))
+        self.export_status = gui.add_markdown("")
+
+    # Shown state -----------------------------------------------------------------
+    def show_settings(self, s: AppSettings) -> None:
+        """Show ``s`` on the controls (their callbacks then submit the same values: no-ops)."""
+        self.kb_number.value = s.bending_stiffness
+        self.twist.value = round(s.twist_ratio, 2)
+        self.flow.value = flow_label(s.flow)
+        self.wall_shift.value = s.wall_shift
+        self.beads.value = s.beads
+        self.c0_text.value = c0_str(s.orbit_constant)
+        self.wall.value = s.wall
+        self.wall_distance.value = s.wall_distance
+
+    def set_exercise_mode(self, hidden: bool) -> None:
+        """Hide what would give an exercise case away: the values and the example name."""
+        self.live_folder.visible = not hidden
+        self.restart_folder.visible = not hidden
+        self.preset.visible = not hidden
+        self.hidden_note.visible = hidden
+
+    def show_preset(self, s: AppSettings) -> None:
+        """The example dropdown names the preset that runs, or ``custom`` after an edit."""
+        name = preset_name(s)
+        if self.preset.value != name:
+            self._showing_preset = True
+            try:
+                self.preset.value = name
+            finally:
+                self._showing_preset = False
+
+    def show_playing(self, playing: bool) -> None:
+        self.play_button.label = "Pause" if playing else "Play"
+        self.play_button.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY

@@ -1,0 +1,116 @@
+"""The readouts of one session: the numbers table, the live projections and the orbit plots.
+
+``ReadoutPanel`` owns the HTML handles; the frame loop calls ``show_projections`` every
+drawn frame and ``show`` for the numbers (at once for messages, at 5 Hz for numbers).
+The orbit plots are redrawn only when a new XZ crossing arrives.
+"""
+
+from __future__ import annotations
+
+import math
+
+import viser
+
+from .panels import fmt_number, readout_html, scatter_svg
+from .sim import Simulation
+
+APPARENT_INF = 100.0
+"""Apparent orbit constants above this are shown as ``inf``: the rock angle is then within
+0.05 degrees of 90 (the fiber turns in the flow plane) and ``tan`` of it is noise."""
+
+
+def fmt_orbit_constant(c: float) -> str:
+    if c is not None and not math.isnan(c) and c > APPARENT_INF:
+        return "inf (turning in the flow plane)"
+    return fmt_number(c, 3)
+
+
+def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) -> str:
+    """The readout table as HTML, with the can't-keep-up flag, the error and the notice."""
+    flag = None
+    if sim.playing and sim.error is None and not keeping_up:
+        flag = (f"can't keep up: running at x{real_time_factor:.2f} instead of "
+                f"x{sim.settings.speed:g}")
+    return readout_html(readout_rows(sim, real_time_factor), flag, sim.error, sim.notice)
+
+
+HIDDEN = "hidden (exercise)"
+HIDDEN_ROWS = ("k_b*, k_t*/k_b*", "beads N, C0", "apparent orbit constant", "class of motion")
+
+
+def readout_rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
+    rows = _rows(sim, real_time_factor)
+    if sim.hidden:
+        rows = [(k, HIDDEN if k in HIDDEN_ROWS else v) for k, v in rows]
+    return rows
+
+
+def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
+    r = sim.readouts()
+    s = sim.settings
+    wall = f"on, d_cm start {s.wall_distance:g}" if s.wall else "off"
+    return [
+        ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+        ("beads N, C0", f"{s.beads}, {fmt_number(s.orbit_constant)}"),
+        ("flow, wall", f"{s.flow}, {wall}"),
+        ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
+        ("periods completed", str(r.periods_completed)),
+        ("last period (strain)", fmt_number(r.last_period)),
+        ("rigid Jeffery period", f"{r.rigid_period:.1f} (a_re = "
+                                 f"{r.equivalent_aspect_ratio:.2f})"),
+        ("apparent orbit constant", fmt_orbit_constant(r.apparent_orbit_constant)),
+        ("class of motion", r.class_label),
+        ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
+        ("real-time factor", f"x{real_time_factor:.2f} of x{s.speed:g} requested"
+         if sim.playing and sim.error is None else "paused"),
+    ]
+
+
+def orbit_plots(sim: Simulation) -> tuple[str, str]:
+    """The live rock-angle and period plots (the paper's Figs. 11-12) as SVG."""
+    r = sim.readouts()
+    # both against the turns completed at the crossing (two XZ crossings per turn); a
+    # period is measured from the crossing two before, so it starts at the third crossing
+    x_hi = max(1.0, float(r.period_index[-1]) if r.period_index.size else 1.0)
+    rock = scatter_svg(r.period_index, r.rock_angles_deg, "turns completed",
+                       "rock angle (deg)", y_range=(0.0, 90.0), x_range=(0.0, x_hi),
+                       title="rock angle lambda_xz at each XZ crossing")
+    period = scatter_svg(r.period_index[-r.periods.size:] if r.periods.size else r.periods,
+                         r.periods, "turns completed", "period (strain)",
+                         x_range=(0.0, x_hi), title="length of the last full turn, "
+                                                    "at each XZ crossing")
+    return rock, period
+
+
+class ReadoutPanel:
+    """The readout, projection and orbit-plot handles of one view (contents made once
+    per frame by the frame loop and shown on every view)."""
+
+    def __init__(self) -> None:
+        self.show_projection_panels = True
+
+    # Layout (called by ``Controls`` where the panel wants them) -------------------
+    def add_summary(self, gui: viser.GuiApi) -> None:
+        self.readout = gui.add_html("")
+        self.projections = gui.add_html("")
+
+    def add_orbit_plots(self, gui: viser.GuiApi) -> None:
+        self.rock_plot = gui.add_html("")
+        self.period_plot = gui.add_html("")
+
+    # Showing -----------------------------------------------------------------------
+    def set_projections_visible(self, visible: bool) -> None:
+        # hidden projections are not computed at all
+        self.show_projection_panels = bool(visible)
+        self.projections.visible = self.show_projection_panels
+
+    def show_projections(self, svg: str) -> None:
+        if self.show_projection_panels:
+            self.projections.content = svg
+
+    def show(self, readout: str) -> None:
+        self.readout.content = readout
+
+    def show_plots(self, rock: str, period: str) -> None:
+        self.rock_plot.content = rock
+        self.period_plot.content = period

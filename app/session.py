@@ -1,0 +1,236 @@
+"""One session: a simulation, its frame loop and exports, and the views that show it.
+
+A *view* is what one panel shows: a ``Controls`` GUI and a ``ReadoutPanel`` on a viser
+``GuiApi`` (the server's, seen by every browser, or one client's ``client.gui``), and,
+if it has a scene of its own, a ``FiberScene`` on a ``SceneApi``. A session draws into
+its scenes and its views; a per-visitor session has one view on one browser's
+``client.gui``/``client.scene``; a presenter session draws one fiber into the
+server's scene and has a view per browser, the presenter's active and every other one
+read-only.
+
+Threads: viser's callback pool runs the widget callbacks (they only queue commands);
+the session's frame loop (``app.render.FrameLoop``) is the only code that steps the
+simulation and draws; exports run in the callback pool on a copy of the saved frames.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from contextlib import AbstractContextManager as ContextManager
+from pathlib import Path
+from typing import Any
+
+import viser
+
+from .camera import apply_pose, client_lens, view_pose
+from .controls import Controls
+from .exercise import Exercise
+from .export import EXPORT_DIR, Exporter
+from .presets import AppSettings
+from .readouts import ReadoutPanel
+from .render import FrameLoop, Scheduler
+from .scene import FiberScene
+from .sim import Simulation
+
+ASPECT_REFIT = 0.1
+"""Re-frame when the 3-D view's aspect changed by more than 10 %."""
+
+
+def initial_camera(half_length: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Position and look-at point of the start view (``app.camera``, ``reset``)."""
+    position, look_at, _ = view_pose("reset", half_length)
+    return tuple(position), tuple(look_at)
+
+
+def prepare_scene(scene: viser.SceneApi) -> FiberScene:
+    scene.configure_environment_map(None)  # the default map stalls software GL
+    scene.set_up_direction("+y")
+    return FiberScene(scene)
+
+
+class View:
+    """What one panel shows of a session: controls and readouts (and maybe a scene).
+
+    Parameters
+    ----------
+    session : Session
+    gui : viser.GuiApi
+    client : viser.ClientHandle or None
+        The browser of this panel (None: the server's panel, every browser).
+    read_only : bool
+        A watcher's view: the controls show the session's values but do not act.
+    """
+
+    def __init__(self, session: Session, gui: viser.GuiApi, client: viser.ClientHandle | None,
+                 read_only: bool = False) -> None:
+        self.session = session
+        self.client = client
+        self.read_only = read_only
+        self.shown: dict[str, Any] = {}
+        self.readouts = ReadoutPanel()
+        self.controls = Controls(
+            gui, session.sim, self, self.readouts,
+            lambda kind, c: session.exports.export(kind, c if c is not None else client),
+            str(session.exports.export_dir), read_only=read_only)
+        with self.controls.exercise_tab:
+            self.exercise = Exercise(gui, session.sim, self.controls)
+        self.set_read_only(read_only)
+
+    def set_read_only(self, read_only: bool) -> None:
+        self.read_only = read_only
+        self.controls.set_read_only(read_only)
+        for handle in self.exercise.inputs():
+            handle.disabled = read_only
+        self.shown.clear()  # show the session's state again
+
+    # View folder -------------------------------------------------------------------
+    def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
+        self.session.look_along(axis, client or self.client)
+
+    def set_sphere(self, visible: bool) -> None:
+        self.session.set_sphere(visible)
+
+    def set_projections(self, visible: bool) -> None:
+        self.readouts.set_projections_visible(visible)
+
+
+class Session:
+    """A simulation with its frame loop, exports, scenes and views.
+
+    Parameters
+    ----------
+    clients : Callable[[], list[viser.ClientHandle]]
+        The browsers showing this session (camera buttons, screenshots).
+    settings : AppSettings or None
+        Initial settings (default: the rigid Jeffery orbit).
+    export_dir : Path
+        Folder the exports are written to (atomically).
+    history_frames : int or None
+        Saved frames kept for export (None: ``app.sim.HISTORY_FRAMES``).
+    """
+
+    def __init__(self, clients: Callable[[], list[viser.ClientHandle]],
+                 settings: AppSettings | None = None, export_dir: Path = EXPORT_DIR,
+                 history_frames: int | None = None) -> None:
+        kwargs = {} if history_frames is None else {"history_frames": history_frames}
+        self.sim = Simulation(settings, **kwargs)
+        self.clients = clients
+        self.exports = Exporter(self.sim, export_dir, clients, self._status_lines)
+        self._lock = threading.Lock()
+        self._scenes: list[tuple[FiberScene, Callable[[], ContextManager[None]]]] = []
+        self._views: list[View] = []
+        self._view_axis: dict[int, str] = {}
+        self._fit_aspect: dict[int, float] = {}
+        self.loop = FrameLoop(self.sim, self)
+
+    # Scenes and views --------------------------------------------------------------
+    def add_scene(self, scene: viser.SceneApi,
+                  atomic: Callable[[], ContextManager[None]]) -> FiberScene:
+        """Draw the fiber into ``scene`` too (built on the next frame)."""
+        fiber_scene = prepare_scene(scene)
+        frame = self.sim.frame()
+        fiber_scene.build(self.sim.settings, frame.positions, frame.r_cm)
+        with self._lock:
+            self._scenes.append((fiber_scene, atomic))
+        return fiber_scene
+
+    def remove_scene(self, fiber_scene: FiberScene) -> None:
+        with self._lock:
+            self._scenes = [(s, a) for s, a in self._scenes if s is not fiber_scene]
+
+    def add_view(self, gui: viser.GuiApi, client: viser.ClientHandle | None = None,
+                 read_only: bool = False) -> View:
+        view = View(self, gui, client, read_only)
+        with self._lock:
+            self._views.append(view)
+        return view
+
+    def remove_view(self, view: View) -> None:
+        with self._lock:
+            self._views = [v for v in self._views if v is not view]
+
+    def _status_lines(self, client: viser.ClientHandle | None) -> list[Any]:
+        return [v.controls.export_status for v in self.views
+                if client is None or v.client is None or v.client is client]
+
+    def draw_targets(self) -> tuple[list[tuple[FiberScene, Callable[[], ContextManager[None]]]],
+                                    list[View]]:
+        with self._lock:
+            return list(self._scenes), list(self._views)
+
+    @property
+    def views(self) -> list[View]:
+        with self._lock:
+            return list(self._views)
+
+    @property
+    def scene(self) -> FiberScene:
+        """The first scene the fiber is drawn into."""
+        return self._scenes[0][0]
+
+    @property
+    def controls(self) -> Controls:
+        """The first view's controls."""
+        return self._views[0].controls
+
+    @property
+    def exercise(self) -> Exercise:
+        """The first view's exercise."""
+        return self._views[0].exercise
+
+    @property
+    def readouts(self) -> ReadoutPanel:
+        """The first view's readouts."""
+        return self._views[0].readouts
+
+    # Running -----------------------------------------------------------------------
+    def start(self, scheduler: Scheduler | None = None) -> None:
+        """Run the frame loop: in a thread of its own, or on ``scheduler``."""
+        if scheduler is not None:
+            scheduler.add(self.loop)
+        else:
+            self.loop.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """Stop the frame loop and wait for running exports to finish."""
+        if self.loop.scheduler is not None:
+            self.loop.scheduler.remove(self.loop)
+        self.loop.stop(timeout)
+        self.exports.close(timeout)
+
+    def tick(self, wall_dt: float, max_wall: float | None) -> None:
+        """One display frame by hand (tests, benchmarks)."""
+        self.loop.tick(wall_dt, max_wall)
+
+    # Camera and scene options ------------------------------------------------------
+    def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
+        """Point ``client``'s camera (None: every client's) along ``axis`` (``X``, ``Y``,
+        ``Z``, or ``reset``), framing the whole scene; remembered for ``refit``."""
+        for c in [client] if client is not None else self.clients():
+            self._view_axis[c.client_id] = axis
+            fov, aspect = client_lens(c)
+            self._fit_aspect[c.client_id] = aspect
+            apply_pose(c, *view_pose(axis, self.scene.half_length, fov, aspect))
+
+    def follow_viewport(self, client: viser.ClientHandle) -> None:
+        """Frame the view again when the browser's 3-D view changed shape (the panel
+        docked, the window resized, a tablet turned); the user's own orbiting changes
+        no shape and is left alone."""
+        client.camera.on_update(lambda camera: self._viewport_changed(camera.client))
+
+    def _viewport_changed(self, client: viser.ClientHandle) -> None:
+        fitted = self._fit_aspect.get(client.client_id)
+        _, aspect = client_lens(client)
+        if fitted is not None and abs(aspect / fitted - 1.0) > ASPECT_REFIT:
+            self.look_along(self._view_axis.get(client.client_id, "reset"), client)
+
+    def refit(self) -> None:
+        """Frame the scene again in every client's current view (the fiber's length
+        changed)."""
+        for c in self.clients():
+            self.look_along(self._view_axis.get(c.client_id, "reset"), c)
+
+    def set_sphere(self, visible: bool) -> None:
+        for scene, _ in self.draw_targets()[0]:
+            scene.set_sphere_visible(bool(visible))
