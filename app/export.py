@@ -24,13 +24,15 @@ import numpy as np
 
 from fibersim.io.atomic import write_bytes
 from fibersim.io.h5md import write_trajectory
+from fibersim.io.outpath import OutputWriteError, check_output_dir, write_or_rescue
 from fibersim.model.fiber import FiberModel
 
-from .panels import STATIC_DIR
 from .presets import AppSettings, describe_settings, matching_preset
 from .sim import Simulation, build_result
 
-EXPORT_DIR = STATIC_DIR / "exports"
+EXPORT_DIR = Path("fibersim-exports")
+"""Where exports are kept besides the browser's download (``fibersim-app --export-dir``):
+relative to the folder the app was started in, never inside the installed package."""
 EXPORT_KINDS = ("h5", "csv", "png", "html")
 
 RECORDING_PERIODS = 2.0
@@ -189,29 +191,37 @@ class Exporter:
                 return None
             self._running += 1
         try:
-            name = export_name(self.sim, kind)
-            path = self.export_dir / name
-            if kind == "h5":
-                write_h5md(path, self.sim)
-            elif kind == "csv":
-                write_csv(path, self.sim)
-            elif kind == "html":
-                write_recording(path, self.sim,
-                                camera=None if client is None else client_camera(client))
-            elif kind == "png":
-                if client is None:
-                    clients = self.clients()
-                    if not clients:
-                        raise ValueError("a screenshot needs a connected browser")
-                    client = clients[0]
-                write_screenshot(path, client)
-            else:
+            if kind not in EXPORT_KINDS:
                 raise ValueError(f"export kind must be one of {EXPORT_KINDS}, got {kind!r}")
+            # the destination is checked before the work (fibersim.io.outpath)
+            check_output_dir(self.export_dir, "export folder")
+            self.export_dir.mkdir(parents=True, exist_ok=True)
+            name = export_name(self.sim, kind)
+            if kind == "png" and client is None:
+                clients = self.clients()
+                if not clients:
+                    raise ValueError("a screenshot needs a connected browser")
+                client = clients[0]
+            camera = None if client is None else client_camera(client)
+            writers = {"h5": lambda p: write_h5md(p, self.sim),
+                       "csv": lambda p: write_csv(p, self.sim),
+                       "html": lambda p: write_recording(p, self.sim, camera=camera),
+                       "png": lambda p: write_screenshot(p, client)}
+            rescued = None
+            try:
+                path = Path(write_or_rescue(writers[kind], self.export_dir / name,
+                                            option="export"))
+            except OutputWriteError as exc:  # the folder filled up or became read-only
+                if exc.rescued is None:
+                    raise
+                path, rescued = Path(exc.rescued), str(exc)
             if client is not None:  # straight to the browser's downloads, no pop-up
                 client.send_file_download(name, path.read_bytes(), save_immediately=True)
-            self._show(client, f"downloaded **{name}** (also saved in `{self.export_dir}`)")
+            self._show(client, f"downloaded **{name}**; " + (
+                rescued if rescued else f"also saved in `{self.export_dir}`"))
             return path
-        except Exception as exc:  # an export must never take the app down
+        except Exception as exc:  # an export must never take the app down (OutputPathError:
+            # the folder cannot be written; OutputWriteError: not even a rescue file)
             self._show(client, f"export failed: {exc}")
             return None
         finally:

@@ -21,6 +21,8 @@ from typing import Any
 
 import viser
 
+from fibersim.io.outpath import OutputPathError, check_output_dir
+
 from .controls import c0_to_slider, round_sig, slider_to_c0
 from .export import EXPORT_DIR
 from .presets import PRESETS, AppSettings
@@ -92,6 +94,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--scheduler", action="store_true",
                         help="step every visitor's session from one scheduler thread "
                              "instead of one thread per session (docs/APP.md compares them)")
+    parser.add_argument("--export-dir", type=Path, default=EXPORT_DIR, metavar="DIR",
+                        help="folder the exports are also saved in (default: "
+                             f"./{EXPORT_DIR}, created on the first export)")
     parser.add_argument("--idle-minutes", type=float, default=IDLE_SECONDS / 60,
                         help="a tab nobody used for this long pauses (default "
                              f"{IDLE_SECONDS / 60:g}; 0: never)")
@@ -108,6 +113,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--presenter-key needs --shared (presenter mode)")
     if args.share:
         args.host = "0.0.0.0"
+    try:  # the destination is checked before the work, like every command's --out
+        check_output_dir(args.export_dir, "--export-dir")
+    except OutputPathError as exc:
+        parser.error(str(exc))
     return args
 
 
@@ -129,13 +138,14 @@ def main(argv: list[str] | None = None) -> int:
     settings = PRESETS[args.preset]
     app: PresenterSession | VisitorSessions
     if args.shared:
-        app = PresenterSession(server, settings, args.presenter_key)
+        app = PresenterSession(server, settings, args.presenter_key,
+                               export_dir=args.export_dir)
         app.start()
         mode = "presenter mode (one shared fiber)"
     else:
         app = VisitorSessions(server, settings, args.max_sessions,
                               60.0 * args.idle_minutes or None, threads=not args.scheduler,
-                              frame_budget=args.frame_budget)
+                              frame_budget=args.frame_budget, export_dir=args.export_dir)
         mode = f"one fiber per browser tab, at most {app.max_sessions}"
     try:
         print(f"fibersim app at http://{args.host}:{server.get_port()}  ({mode}; Ctrl-C "

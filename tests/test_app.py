@@ -280,20 +280,44 @@ def test_gallery_presets_show_their_class(stem: str, label: str, periods: float)
 def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
     """The display integrator (rtol 1e-4, step cap) still measures Jeffery's period.
 
-    A stiff chain's period equals Jeffery's for its rigid equivalent aspect ratio
-    to better than 0.5 % (tests/test_jeffery_rigid.py); 1 % leaves room for
-    rtol = 1e-4 and the finite k_b* = 2500.
+    A stiff chain's period equals Jeffery's for its rigid equivalent aspect ratio to 1e-4
+    (tests/test_jeffery_rigid.py asserts that bound). The second full period is compared
+    (the first holds the start-up transient of the straight start, -3e-4): measured -1.6e-6.
     """
     app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf, speed=8.0))
-    while app.sim.crossing_count < 3:
+    while app.sim.crossing_count < 5:
         app.tick(FRAME, None)
     r = app.sim.readouts()
     expected = jeffery.period(rigid_equivalent_aspect_ratio(app.sim.config.model.fiber))
-    assert r.last_period == pytest.approx(expected, rel=0.01)
-    assert r.periods_completed == 1
+    assert r.last_period == pytest.approx(expected, rel=1e-4)
+    assert r.periods_completed == 2
     assert math.isinf(r.apparent_orbit_constant) or r.apparent_orbit_constant > 5
     assert app.sim.stepper.integrator.dt_max == DISPLAY_DT_MAX
     assert display_method(app.sim.settings)[0] == app.sim.stepper.method == "seulex3"
+
+
+def test_the_3d_scene_shows_the_simulated_fiber_frame_by_frame(make_app) -> None:
+    """What the browser draws is the simulation: after every frame the scene's bead positions
+    (centred on the centre of mass) and backbone are the Stepper's own state, rebuilt
+    independently here from the state vector by the model, and they move as the fiber turns."""
+    app = make_app(AppSettings(bending_stiffness=20.0, orbit_constant=math.inf, speed=4.0))
+    shown = []
+    for _ in range(12):
+        app.tick(FRAME, None)
+        y = app.sim.stepper.y
+        conf = app.sim.stepper.model.configuration(y)
+        r_cm = conf.positions.mean(axis=0)
+        beads = app.scene.beads.batched_positions
+        assert beads.shape == (15, 3)
+        np.testing.assert_allclose(beads, conf.positions - r_cm, atol=1e-5)  # float32 scene
+        np.testing.assert_allclose(app.scene.backbone.points[:, 0], beads[:-1], atol=1e-6)
+        np.testing.assert_allclose(app.scene.backbone.points[:, 1], beads[1:], atol=1e-6)
+        shown.append(beads.copy())
+    # the fiber turns in the flow: the drawn end-to-end direction changes from frame to frame
+    ends = np.array([b[-1] - b[0] for b in shown])
+    ends /= np.linalg.norm(ends, axis=1, keepdims=True)
+    turned = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", ends[1:], ends[:-1]), -1, 1)))
+    assert np.all(turned > 0.01) and turned.sum() > 5.0, turned
 
 
 def test_simulation_error_pauses_and_never_streams_nan(make_app) -> None:
