@@ -109,6 +109,16 @@ class FiberParams:
         ``projection`` is the paper's angle between the projected body vectors;
         ``swing-twist`` is the twist part of the relative rotation, the gradient
         of an energy (docs/MODEL_CHOICES.md).
+    intrinsic_curvature : float or array of N-1
+        ``beta_j``, radians in [-pi/2, pi/2] per joint: a permanently curved fiber. The
+        rest direction of bead ``j+1``'s rod is ``cos(beta_j) e_j + sin(beta_j) w_j`` in
+        bead ``j``'s body frame; constant ``beta`` rests as a planar circular arc turning
+        ``beta`` per joint (0: straight, the paper's fiber). Unlike ``bend_eq`` (a cone
+        of rest directions) it has a direction.
+    curvature_azimuth : float or array of N-1
+        ``alpha_j``, radians in [-2 pi, 2 pi]: ``w_j`` is the twist reference ``u_j``
+        turned by ``alpha_j`` about ``e_j``. A straight start of a curved fiber has
+        ``u`` towards +Y, so azimuth 0 bends it towards the flow gradient.
     """
 
     beads: int = 15
@@ -122,6 +132,8 @@ class FiberParams:
     repulsion_strength: float = 1.0
     neighbour_repulsion: bool = False
     twist_definition: str = "projection"
+    intrinsic_curvature: Any = 0.0
+    curvature_azimuth: Any = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -155,6 +167,21 @@ class FiberParams:
             raise ValueError(f"twist_definition must be one of {TWIST_DEFINITIONS}, "
                              f"got {self.twist_definition!r}")
         set_(self, "neighbour_repulsion", bool(self.neighbour_repulsion))
+        beta = _per_joint("intrinsic_curvature", self.intrinsic_curvature, n - 1, None)
+        if np.any(np.abs(beta) > 0.5 * math.pi):
+            raise ValueError("intrinsic_curvature must be in [-pi/2, pi/2] radians per joint "
+                             f"(-90..90 degrees), got {beta.tolist()}")
+        set_(self, "intrinsic_curvature", beta)
+        alpha = _per_joint("curvature_azimuth", self.curvature_azimuth, n - 1, None)
+        if np.any(np.abs(alpha) > 2.0 * math.pi):
+            raise ValueError("curvature_azimuth must be in [-2 pi, 2 pi] radians per joint "
+                             f"(-360..360 degrees), got {alpha.tolist()}")
+        set_(self, "curvature_azimuth", alpha)
+
+    @property
+    def curved(self) -> bool:
+        """Whether any joint has an intrinsic curvature (a directional rest shape)."""
+        return bool(np.any(self.intrinsic_curvature != 0.0))
 
     # Derived geometry -------------------------------------------------------
     @property
@@ -288,6 +315,8 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "repulsion_strength": ("fiber", "repulsion_strength"),
     "neighbour_repulsion": ("fiber", "neighbour_repulsion"),
     "twist_definition": ("fiber", "twist_definition"),
+    "intrinsic_curvature": ("fiber", "intrinsic_curvature"),
+    "curvature_azimuth": ("fiber", "curvature_azimuth"),
     # flow
     "flow": ("flow", "kind"),
     "channel_height": ("flow", "channel_height"),

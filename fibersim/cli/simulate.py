@@ -27,6 +27,12 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
                    default=False, help="joint neighbours repel too (off)")
     g.add_argument("--twist-definition", choices=["projection", "swing-twist"],
                    default="projection", help="twist angle (projection: the paper's)")
+    g.add_argument("--intrinsic-curvature", type=_float, default=0.0, metavar="DEG",
+                   help="permanent curvature: rest bend per joint, degrees in [-90, 90] "
+                        "(0: straight, the paper's fiber)")
+    g.add_argument("--curvature-azimuth", type=_float, default=0.0, metavar="DEG",
+                   help="direction of the permanent curvature about the rod, degrees; 0 bends "
+                        "a straight start towards +Y (0)")
     f = p.add_argument_group("flow and wall")
     f.add_argument("--flow", default="shear", help="shear, parabolic or none (shear)")
     f.add_argument("--channel-height", type=_float, default=None,
@@ -57,7 +63,9 @@ def _model_params(args: argparse.Namespace):
                         bending_stiffness=args.bending_stiffness, twist_ratio=args.twist_ratio,
                         repulsion_strength=args.repulsion_strength,
                         neighbour_repulsion=args.neighbour_repulsion,
-                        twist_definition=args.twist_definition)
+                        twist_definition=args.twist_definition,
+                        intrinsic_curvature=math.radians(args.intrinsic_curvature),
+                        curvature_azimuth=math.radians(args.curvature_azimuth))
     return ModelParams(fiber=fiber, flow=FlowParams(kind=args.flow, channel_height=height),
                        wall=WallParams(enabled=args.wall, hydrodynamics=args.wall_hydrodynamics,
                                        shift=args.wall_shift))

@@ -34,6 +34,11 @@ class KernelParams(NamedTuple):
     bend_eq: np.ndarray  # (N - 1,) rest bend angle [rad]
     twist_eq: np.ndarray  # (N - 1,) rest twist angle [rad]
     twist_code: int  # TWIST_CODES
+    curved: bool  # any intrinsic curvature (else the rest direction is e_j itself)
+    curvature_cos: np.ndarray  # (N - 1,) cos(beta_j) of the intrinsic curvature
+    curvature_sin: np.ndarray  # (N - 1,) sin(beta_j)
+    azimuth_cos: np.ndarray  # (N - 1,) cos(alpha_j) of the curvature azimuth
+    azimuth_sin: np.ndarray  # (N - 1,) sin(alpha_j)
     repulsion_strength: float
     min_separation: int  # smallest index distance of a repelling pair (1 or 2)
     use_pairs: bool
@@ -102,17 +107,52 @@ def _wrap(a):
 
 
 @njit(cache=True)
+def _rest_directions(e, u, k):
+    """Rest direction of bead ``j+1``'s rod per joint: ``cos(beta) e_j + sin(beta) w_j`` with
+    ``w_j = cos(alpha) u_j + sin(alpha) e_j x u_j`` (elastic.py); row ``N-1`` is unused."""
+    n = e.shape[0]
+    rest = e.copy()
+    for j in range(n - 1):
+        ca, sa = k.azimuth_cos[j], k.azimuth_sin[j]
+        cb, sb = k.curvature_cos[j], k.curvature_sin[j]
+        a0, a1, a2 = e[j, 0], e[j, 1], e[j, 2]
+        v0 = a1 * u[j, 2] - a2 * u[j, 1]
+        v1 = a2 * u[j, 0] - a0 * u[j, 2]
+        v2 = a0 * u[j, 1] - a1 * u[j, 0]
+        rest[j, 0] = cb * a0 + sb * (ca * u[j, 0] + sa * v0)
+        rest[j, 1] = cb * a1 + sb * (ca * u[j, 1] + sa * v1)
+        rest[j, 2] = cb * a2 + sb * (ca * u[j, 2] + sa * v2)
+    return rest
+
+
+@njit(cache=True)
+def _model_torques(q, e, u, k):
+    """Elastic torque per bead for the model's constants, curved or straight."""
+    rest = _rest_directions(e, u, k) if k.curved else e
+    return _joint_torques(q, e, u, rest, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
+                          k.twist_eq, k.twist_code)
+
+
+@njit(cache=True)
 def _elastic_torques(q, e, u, kb, kt, beq, teq, twist_code):
+    """Elastic torque per bead of a straight fiber (rest direction ``e_j``)."""
+    return _joint_torques(q, e, u, e, kb, kt, beq, teq, twist_code)
+
+
+@njit(cache=True)
+def _joint_torques(q, e, u, rest, kb, kt, beq, teq, twist_code):
+    """Bending about ``rest[j] x e[j+1]`` (``rest[j]`` carried by bead ``j``) and twist."""
     n = e.shape[0]
     torque = np.zeros((n, 3))
     for j in range(n - 1):
         a0, a1, a2 = e[j, 0], e[j, 1], e[j, 2]
         b0, b1, b2 = e[j + 1, 0], e[j + 1, 1], e[j + 1, 2]
-        c0 = a1 * b2 - a2 * b1
-        c1 = a2 * b0 - a0 * b2
-        c2 = a0 * b1 - a1 * b0
+        r0, r1, r2 = rest[j, 0], rest[j, 1], rest[j, 2]
+        c0 = r1 * b2 - r2 * b1
+        c1 = r2 * b0 - r0 * b2
+        c2 = r0 * b1 - r1 * b0
         s = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-        cth = a0 * b0 + a1 * b1 + a2 * b2
+        cth = r0 * b0 + r1 * b1 + r2 * b2
         th = math.atan2(s, cth)
         if s > 1e-12:
             ratio = (th - beq[j]) / s
@@ -235,8 +275,7 @@ def _bead_terms(y, k):
     q = _normalized_quats(y, n)
     e, u = _axes(q)
     pos = _positions(y, e, ball, socket)
-    torque = _elastic_torques(q, e, u, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
-                              k.twist_eq, k.twist_code)
+    torque = _model_torques(q, e, u, k)
     force = np.zeros((n, 3))
     if k.use_pairs:
         _pair_forces(pos, f0, k.min_separation, force)
@@ -462,8 +501,7 @@ def elastic_stiffness(y, k, delta=1e-7):
     n = k.n_beads
     q0 = _normalized_quats(y, n)
     e0, u0 = _axes(q0)
-    t0 = _elastic_torques(q0, e0, u0, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
-                              k.twist_eq, k.twist_code)
+    t0 = _model_torques(q0, e0, u0, k)
     out = np.zeros((n, 3, 3, 3))
     qp = q0.copy()
     rv = np.zeros(3)
@@ -474,8 +512,7 @@ def elastic_stiffness(y, k, delta=1e-7):
             for j in range(colour, n, 3):
                 qp[j] = _rotate_quat(q0[j], rv)
             e, u = _axes(qp)
-            t = _elastic_torques(qp, e, u, k.bending_stiffness, k.twisting_stiffness, k.bend_eq,
-                              k.twist_eq, k.twist_code)
+            t = _model_torques(qp, e, u, k)
             for j in range(colour, n, 3):
                 for i in range(max(j - 1, 0), min(j + 2, n)):
                     d = j - i + 1

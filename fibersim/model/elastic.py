@@ -15,6 +15,14 @@ Two twist-angle definitions (``FiberParams.twist_definition``):
     (twist about the body rod axis first). ``phi = 2 atan2(x, w)``; the torque is
     the exact negative gradient of ``(k_t/2)(phi - phi_eq)^2``, so the elastic
     energy is a Lyapunov function of the quiescent dynamics.
+
+Intrinsic curvature (``FiberParams.intrinsic_curvature`` ``beta_j``, ``curvature_azimuth``
+``alpha_j``): the rest direction of bead ``j+1``'s rod is fixed in bead ``j``'s body frame,
+``rest_j = cos(beta_j) e_j + sin(beta_j) w_j`` with ``w_j = cos(alpha_j) u_j +
+sin(alpha_j) e_j x u_j`` (``u_j`` turned by ``alpha_j`` about ``e_j``). The bend angle
+of the energy is ``angle(rest_j, e_{j+1})``; with ``beta_j = 0`` it is the geometric
+angle ``angle(e_j, e_{j+1})``. Rotating bead ``j`` carries ``rest_j`` along, so the
+torque of the joint is the same expression with ``e_j`` replaced by ``rest_j``.
 """
 
 from __future__ import annotations
@@ -57,6 +65,31 @@ def twist_angles_swing(q: np.ndarray) -> np.ndarray:
     return _wrap(2.0 * np.arctan2(rel[:, 1], rel[:, 0]))
 
 
+def rest_directions(e: np.ndarray, u: np.ndarray, intrinsic_curvature: np.ndarray | None,
+                    curvature_azimuth: np.ndarray | None) -> np.ndarray:
+    """Rest direction of bead ``j+1``'s rod per joint (N-1, 3); ``e_j`` for a straight fiber."""
+    if intrinsic_curvature is None or not np.any(intrinsic_curvature):
+        return e[:-1]
+    beta = np.asarray(intrinsic_curvature, float)[:, None]
+    alpha = (np.zeros_like(beta) if curvature_azimuth is None
+             else np.asarray(curvature_azimuth, float)[:, None])
+    ea, ua = e[:-1], u[:-1]
+    w = np.cos(alpha) * ua + np.sin(alpha) * np.cross(ea, ua)
+    return np.cos(beta) * ea + np.sin(beta) * w
+
+
+def rest_bend_angles(e: np.ndarray, u: np.ndarray, intrinsic_curvature: np.ndarray | None,
+                     curvature_azimuth: np.ndarray | None) -> np.ndarray:
+    """``angle(rest_j, e_{j+1})`` per joint, radians in [0, pi]: the bend the energy sees."""
+    rest = rest_directions(e, u, intrinsic_curvature, curvature_azimuth)
+    return _angle_between(rest, e[1:])[0]
+
+
+def _angle_between(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    cross = np.cross(a, b)
+    return (np.arctan2(np.linalg.norm(cross, axis=-1), np.einsum("ij,ij->i", a, b)), cross)
+
+
 def twist_angles(q: np.ndarray, e: np.ndarray, u: np.ndarray, definition: str) -> np.ndarray:
     if definition == "projection":
         return twist_angles_projection(e, u)
@@ -65,15 +98,18 @@ def twist_angles(q: np.ndarray, e: np.ndarray, u: np.ndarray, definition: str) -
 
 def elastic_torques(q: np.ndarray, e: np.ndarray, u: np.ndarray, bending_stiffness: np.ndarray,
                     twisting_stiffness: np.ndarray, bend_eq: np.ndarray, twist_eq: np.ndarray,
-                    twist_definition: str) -> np.ndarray:
+                    twist_definition: str, intrinsic_curvature: np.ndarray | None = None,
+                    curvature_azimuth: np.ndarray | None = None) -> np.ndarray:
     """Elastic torque on each bead (N, 3).
 
     Bending: ``-k_b (theta - theta_eq) n_b`` on the outboard bead with
-    ``n_b = e_j x e_{j+1} / |e_j x e_{j+1}|``; at ``theta -> 0`` the factor
-    ``theta / sin(theta)`` tends to 1, so no division by zero for a straight joint.
+    ``n_b = rest_j x e_{j+1} / |rest_j x e_{j+1}|`` (``rest_j = e_j`` for a straight
+    fiber); at ``theta -> 0`` the factor ``theta / sin(theta)`` tends to 1, so no
+    division by zero for a joint at rest.
     """
     n = e.shape[0]
-    theta, cross = bend_angles(e)
+    theta, cross = _angle_between(
+        rest_directions(e, u, intrinsic_curvature, curvature_azimuth), e[1:])
     sin_t = np.linalg.norm(cross, axis=-1)
     safe = sin_t > 1e-12
     # (theta - theta_eq)/sin(theta), with its limit 1 at theta = 0 when theta_eq = 0
@@ -99,9 +135,13 @@ def elastic_torques(q: np.ndarray, e: np.ndarray, u: np.ndarray, bending_stiffne
 
 def elastic_energy(q: np.ndarray, e: np.ndarray, u: np.ndarray, bending_stiffness: np.ndarray,
                    twisting_stiffness: np.ndarray, bend_eq: np.ndarray, twist_eq: np.ndarray,
-                   twist_definition: str) -> float:
-    """``sum_j (k_b/2)(theta_j - theta_eq)^2 + (k_t/2)(phi_j - phi_eq)^2``."""
-    theta, _ = bend_angles(e)
+                   twist_definition: str, intrinsic_curvature: np.ndarray | None = None,
+                   curvature_azimuth: np.ndarray | None = None) -> float:
+    """``sum_j (k_b/2)(theta_j - theta_eq)^2 + (k_t/2)(phi_j - phi_eq)^2``.
+
+    ``theta_j = angle(rest_j, e_{j+1})``: the geometric bend for a straight fiber.
+    """
+    theta = rest_bend_angles(e, u, intrinsic_curvature, curvature_azimuth)
     phi = twist_angles(q, e, u, twist_definition)
     return float(0.5 * np.sum(bending_stiffness * (theta - bend_eq) ** 2)
                  + 0.5 * np.sum(twisting_stiffness * _wrap(phi - twist_eq) ** 2))

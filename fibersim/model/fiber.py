@@ -77,6 +77,11 @@ class FiberModel:
             bend_eq=np.ascontiguousarray(fib.bend_eq, dtype=float),
             twist_eq=np.ascontiguousarray(fib.twist_eq, dtype=float),
             twist_code=kernels.TWIST_CODES[fib.twist_definition],
+            curved=fib.curved,
+            curvature_cos=np.cos(np.asarray(fib.intrinsic_curvature, dtype=float)),
+            curvature_sin=np.sin(np.asarray(fib.intrinsic_curvature, dtype=float)),
+            azimuth_cos=np.cos(np.asarray(fib.curvature_azimuth, dtype=float)),
+            azimuth_sin=np.sin(np.asarray(fib.curvature_azimuth, dtype=float)),
             repulsion_strength=float(fib.repulsion_strength), min_separation=int(min_sep),
             use_pairs=bool(self.use_pairs), wall_repulsion=bool(self.use_wall_repulsion),
             wall_hydrodynamics=bool(self.use_wall_hydro),
@@ -135,7 +140,8 @@ class FiberModel:
         fib = self.params.fiber
         return elastic_torques(conf.quaternions, conf.axes, conf.twist_refs,
                                fib.bending_stiffness, fib.twisting_stiffness, fib.bend_eq,
-                               fib.twist_eq, fib.twist_definition)
+                               fib.twist_eq, fib.twist_definition, fib.intrinsic_curvature,
+                               fib.curvature_azimuth)
 
     def resistances(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Diagonal translational and rotational resistances per bead (N, 3)."""
@@ -219,7 +225,8 @@ class FiberModel:
         fib = self.params.fiber
         return elastic_energy(conf.quaternions, conf.axes, conf.twist_refs,
                               fib.bending_stiffness, fib.twisting_stiffness, fib.bend_eq,
-                              fib.twist_eq, fib.twist_definition)
+                              fib.twist_eq, fib.twist_definition, fib.intrinsic_curvature,
+                              fib.curvature_azimuth)
 
     def bend_angles(self, y: np.ndarray) -> np.ndarray:
         return bend_angles(self.configuration(y).axes)[0]

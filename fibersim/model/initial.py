@@ -61,7 +61,15 @@ def start_angle_for_orbit(fiber: FiberParams, orbit_constant: float,
 
 def straight(fiber: FiberParams, direction: np.ndarray, r_cm=(0.0, 0.0, 0.0),
              roll_reference=None) -> np.ndarray:
-    """A straight, untwisted fiber along ``direction`` centred at ``r_cm``."""
+    """A straight, untwisted fiber along ``direction`` centred at ``r_cm``.
+
+    The twist reference ``u`` is the part of ``roll_reference`` normal to the rod; by
+    default ``Z`` for a straight fiber and ``Y`` for a curved one
+    (``fiber.intrinsic_curvature``), so that at azimuth 0 its rest arc bends towards the
+    flow gradient ``+Y`` within the plane of the rod and ``Y``.
+    """
+    if roll_reference is None and fiber.curved:
+        roll_reference = np.array([0.0, 1.0, 0.0])
     q = frame_with_axis(direction, roll_reference)
     return np.concatenate([np.asarray(r_cm, float), np.tile(q, fiber.beads)])
 

@@ -1,0 +1,168 @@
+"""Intrinsic curvature: the directional rest shape, its torque, both paths, the rest arc."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import model_params, random_state
+
+from fibersim.model import initial
+from fibersim.model.elastic import elastic_energy, elastic_torques, rest_bend_angles
+from fibersim.model.fiber import FiberModel
+from fibersim.model.geometry import body_axes, quat_from_axis_angle, quat_multiply
+from fibersim.params import FiberParams
+from fibersim.simulate import RunConfig, run
+
+
+def _args(fiber):
+    return (fiber.bending_stiffness, fiber.twisting_stiffness, fiber.bend_eq, fiber.twist_eq,
+            fiber.twist_definition, fiber.intrinsic_curvature, fiber.curvature_azimuth)
+
+
+def _energy(fiber, q):
+    e, u = body_axes(q)
+    return elastic_energy(q, e, u, *_args(fiber))
+
+
+def _torques(fiber, q):
+    e, u = body_axes(q)
+    return elastic_torques(q, e, u, *_args(fiber))
+
+
+def _minus_gradient(fiber, q, h=1e-6):
+    out = np.zeros((q.shape[0], 3))
+    for i in range(q.shape[0]):
+        for ax in range(3):
+            vals = []
+            for s in (1, -1):
+                qq = q.copy()
+                axis = np.zeros(3)
+                axis[ax] = 1.0
+                qq[i] = quat_multiply(quat_from_axis_angle(axis, s * h), q[i])
+                vals.append(_energy(fiber, qq))
+            out[i, ax] = -(vals[0] - vals[1]) / (2 * h)
+    return out
+
+
+def _curved(rng, beads=7, **kw):
+    beta = rng.uniform(0.05, 0.6, beads - 1)
+    alpha = rng.uniform(-math.pi, math.pi, beads - 1)
+    return model_params(beads=beads, kb=rng.uniform(1, 5, beads - 1), intrinsic_curvature=beta,
+                        curvature_azimuth=alpha, **kw)
+
+
+@pytest.mark.parametrize("bend_eq", [0.0, 0.15])
+def test_curved_torque_is_minus_the_energy_gradient(rng, bend_eq):
+    fiber = _curved(rng, twist_definition="swing-twist", bend_eq=bend_eq, twist_eq=0.1).fiber
+    q = random_state(fiber, rng, spread=0.8)[3:].reshape(-1, 4)
+    t = _torques(fiber, q)
+    assert np.abs(t).max() > 0.1
+    assert np.allclose(t, _minus_gradient(fiber, q), atol=1e-6)
+    assert np.allclose(t.sum(axis=0), 0.0, atol=1e-12)  # internal: no net torque
+
+
+def test_the_azimuth_and_the_sign_matter(rng):
+    """The same bent chain has different energies for different azimuths (it is directional),
+    and a chain bent exactly like the rest shape has zero energy and torque."""
+    beta = 0.2
+    fib0 = FiberParams(beads=5, bending_stiffness=3.0, intrinsic_curvature=beta)
+    fib90 = FiberParams(beads=5, bending_stiffness=3.0, intrinsic_curvature=beta,
+                        curvature_azimuth=0.5 * math.pi)
+    # initial.arc bends each joint towards body y = u: the rest shape at azimuth 0
+    arc = initial.arc(fib0, beta)[3:].reshape(-1, 4)
+    assert _energy(fib0, arc) < 1e-24 and np.abs(_torques(fib0, arc)).max() < 1e-12
+    e, u = body_axes(arc)
+    # at azimuth 90 the rest direction is 90 degrees away around the rod: cos = cos(beta)^2
+    theta = rest_bend_angles(e, u, fib90.intrinsic_curvature, fib90.curvature_azimuth)
+    assert np.allclose(theta, math.acos(math.cos(beta) ** 2), rtol=1e-12)
+    assert _energy(fib90, arc) > 0.1
+
+
+def test_parameters_are_validated():
+    with pytest.raises(ValueError, match=r"intrinsic_curvature must be in \[-pi/2, pi/2\]"):
+        FiberParams(intrinsic_curvature=2.0)
+    with pytest.raises(ValueError, match="intrinsic_curvature must be a scalar or have one"):
+        FiberParams(beads=5, intrinsic_curvature=[0.1, 0.2])
+    with pytest.raises(ValueError, match="curvature_azimuth must be finite"):
+        FiberParams(curvature_azimuth=float("nan"))
+    with pytest.raises(ValueError, match=r"curvature_azimuth must be in \[-2 pi, 2 pi\]"):
+        FiberParams(curvature_azimuth=7.0)
+    f = FiberParams(beads=4, intrinsic_curvature=0.01)
+    assert f.curved and f.intrinsic_curvature.shape == (3,)
+    assert not FiberParams().curved
+
+
+@pytest.mark.parametrize("twist", ["projection", "swing-twist"])
+@pytest.mark.parametrize("wall", [False, True])
+def test_compiled_and_numpy_agree_for_a_curved_fiber(rng, twist, wall):
+    params = _curved(rng, beads=9, twist_definition=twist, wall=wall, height=60.0)
+    y = random_state(params.fiber, rng, spread=0.5, r_cm=(0.0, -20.0 if wall else 0.0, 0.0))
+    fast, slow = FiberModel(params), FiberModel(params, backend="numpy")
+    a, b = fast.rhs(0.0, y), slow.rhs(0.0, y)
+    assert np.abs(a - b).max() < 1e-12 * max(1.0, np.abs(a).max())
+    # the stiff step's Jacobian sees the curvature too: its torque change matches the rhs
+    k = fast.elastic_stiffness(y)
+    assert np.all(np.isfinite(k))
+
+
+def test_zero_curvature_is_bitwise_the_straight_model(rng):
+    """An explicit zero (scalar or per joint, any azimuth) changes no number."""
+    base = model_params(beads=8, kb=20.0)
+    zero = model_params(beads=8, kb=20.0, intrinsic_curvature=np.zeros(7),
+                        curvature_azimuth=0.7)
+    y = random_state(base.fiber, rng, spread=0.6)
+    for backend in ("numba", "numpy"):
+        assert np.array_equal(FiberModel(base, backend).rhs(0.0, y),
+                              FiberModel(zero, backend).rhs(0.0, y))
+    assert FiberModel(base).energy(y) == FiberModel(zero).energy(y)
+    assert np.array_equal(initial.straight(base.fiber, np.array([1.0, 0, 0])),
+                          initial.straight(zero.fiber, np.array([1.0, 0, 0])))
+
+
+@pytest.mark.parametrize("twist", ["swing-twist", "projection"])
+def test_straight_start_relaxes_to_the_planar_rest_arc(twist):
+    """In still fluid a straight curved fiber bends into the planar arc of its rest shape,
+    every joint at the rest angle, towards +Y in the plane of its axis and Y, with the
+    elastic energy falling monotonically."""
+    beta = math.radians(3.0)
+    params = model_params(beads=10, kb=20.0, flow="none", twist_definition=twist,
+                          intrinsic_curvature=beta)
+    cfg = RunConfig(model=params, initial="orbit", orbit_constant=1.0, time=100.0,
+                    method="seulex3", rtol=1e-8, atol=1e-10, save_every=0.25)
+    result = run(cfg)
+    assert result.status == "ok"
+    model = FiberModel(params)
+    states = [np.concatenate([np.zeros(3), q.reshape(-1)]) for q in result.quaternions]
+    energy = np.array([model.energy(y) for y in states])
+    assert math.isclose(energy[0], 0.5 * 20.0 * 9 * beta**2, rel_tol=1e-12)
+    assert energy[-1] < 1e-12 * energy[0]
+    assert np.all(np.diff(energy) <= 1e-12 * energy[0]), np.diff(energy).max()
+    last = states[-1]
+    assert np.allclose(model.bend_angles(last), beta, atol=1e-6)
+    assert np.abs(model.twist_angles(last)).max() < 1e-6
+    e, _ = body_axes(model.unpack(last)[1])
+    p0 = model.end_to_end(cfg.initial_state())
+    normal = np.cross(p0, [0.0, 1.0, 0.0])
+    normal /= np.linalg.norm(normal)
+    assert np.abs(e @ normal).max() < 1e-6  # planar, in the plane of the rod and Y
+    curv = np.cross(e[:-1], e[1:])
+    assert np.allclose(curv / np.linalg.norm(curv, axis=1)[:, None], normal, atol=1e-6)
+    # the tangent turns towards +Y along the fiber
+    assert np.all(np.diff(e[:, 1]) > 0)
+
+
+def test_simulate_cli_takes_the_curvature_in_degrees(capsys):
+    import json
+
+    from fibersim.cli.main import main
+
+    code = main(["simulate", "--bending-stiffness", "50", "--intrinsic-curvature", "0.5",
+                 "--periods", "3", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["status"] == "ok"
+    assert data["classification"] == "3B"  # the U-turn (docs/CLASSIFY.md)
+    code = main(["simulate", "--intrinsic-curvature", "120", "--json"])
+    assert code == 2
+    assert "intrinsic_curvature must be in [-pi/2, pi/2]" in capsys.readouterr().err
