@@ -166,3 +166,46 @@ def test_simulate_cli_takes_the_curvature_in_degrees(capsys):
     code = main(["simulate", "--intrinsic-curvature", "120", "--json"])
     assert code == 2
     assert "intrinsic_curvature must be in [-pi/2, pi/2]" in capsys.readouterr().err
+
+
+# --- the U-turn and the classifier ----------------------------------------------------------
+
+def _labels(kb, deg, c0=math.inf, periods=3.0, az=0.0):
+    from fibersim.studies.cases import classify_case
+
+    return classify_case({"bending_stiffness": kb, "intrinsic_curvature": math.radians(deg),
+                          "curvature_azimuth": math.radians(az), "orbit_constant": c0},
+                         periods=periods)
+
+
+@pytest.mark.parametrize("kb,deg", [(20, 0.5), (50, 0.5), (100, 0.5), (200, 0.5), (50, 0.1)])
+def test_curved_fibers_u_turn_every_period(kb, deg):
+    """A single bend runs from the leading end along the fiber in every flip: 3B."""
+    labels = _labels(kb, deg)
+    assert len(labels) >= 2 and all(lab == "3B" for lab in labels), labels
+
+
+def test_a_stiff_curved_bow_keeps_its_ends_so_it_is_springy():
+    """k_b* = 500 at 2 deg per joint flexes in the middle (a bow), the bend does not travel."""
+    labels = _labels(500, 2.0)
+    assert all(lab == "3A" for lab in labels), labels
+
+
+def test_curved_u_turns_out_of_the_plane():
+    """C0 = 0.5, 0.1 deg per joint: U-turns every period while drifting towards XY."""
+    from fibersim.simulate import run
+    from fibersim.studies.cases import CURVED_OUT_OF_PLANE_CASE, case_config, period_labels
+
+    res = run(case_config(CURVED_OUT_OF_PLANE_CASE, periods=4.0)).raise_for_status()
+    rock = np.degrees(res.orbit.rock_angles)
+    assert 80.0 < rock[-1] < 89.5  # out of the XY plane still
+    assert all(lab == "3B" for lab in period_labels(res))
+
+
+def test_the_u_turn_preset_is_3b_and_straight_fibers_keep_their_classes():
+    from fibersim.studies.cases import CASE_NOTES, U_TURN_CASE, classify_case
+
+    assert CASE_NOTES["U-turn (a slightly curved fiber)"]["case"] is U_TURN_CASE
+    assert set(classify_case(U_TURN_CASE, periods=3.0)) == {"3B"}
+    # the same fiber without its curvature: S-turns (3C1), never a U-turn
+    assert set(_labels(50, 0.0)) == {"3C1"}

@@ -68,6 +68,15 @@ PERSISTENT_FRACTION = 0.8
 TRAVEL_SPAN = 0.45
 #: ... monotonically (|correlation with time| of the centroid within one bent episode)
 TRAVEL_MONOTONE = 0.8
+#: single travelling bend (U-turn of a curved fiber): the frames of a flip whose largest bend
+#: is at least this fraction of the window's peak ("strong" frames) ...
+BEND_STRONG = 0.5
+#: ... form a bend that is single when its curvature vectors add up coherently,
+#: ``|sum_j k_j| / sum_j |k_j|`` (1: one bend, 0: an odd S whose lobes cancel) ...
+SINGLE_BEND_COHERENCE = 0.7
+#: ... and travels when the centroid of its dominant lobe sweeps this fraction of the chain
+#: monotonically (``TRAVEL_MONOTONE``) within one flip; a bow that keeps its ends stays put
+BEND_TRAVEL_SPAN = 0.2
 #: drift: slopes below this are "no drift" [degrees of rock angle per period]
 DRIFT_THRESHOLD_DEG = 0.05
 #: drift: a slope is significant only when it exceeds this many standard errors
@@ -200,6 +209,57 @@ def _travel(centroid: np.ndarray, bent: np.ndarray) -> tuple[float, float]:
     return best_span, best_corr
 
 
+def _single_bend_travel(pos: np.ndarray, max_bend: np.ndarray) -> tuple[float, float, float]:
+    """Coherence and travel of the dominant bend within the flips of a window.
+
+    Per frame, the curvature vectors ``k_j`` (turning angle along the binormal
+    ``b_j x b_{j+1}``, 3-D, no plane needed) give the coherence
+    ``|sum_j k_j| / sum_j |k_j|`` and the dominant direction ``d = sum_j k_j``; the bend's
+    position is the centroid (0..1 along the chain) of ``max(k_j . d, 0)^2``. Over each
+    episode of strong frames (largest bend >= ``BEND_STRONG`` of the window's peak, and
+    bent), the fitted sweep of that position and its abs. correlation with frame order;
+    the coherence is the episode's mean weighted by ``sum |k_j|^2``. Returns the episode
+    with the largest monotone sweep among the coherent ones (else the most coherent).
+    """
+    bonds = np.diff(pos, axis=1)
+    bonds /= np.linalg.norm(bonds, axis=-1, keepdims=True)
+    cross = np.cross(bonds[:, :-1], bonds[:, 1:])
+    sin_t = np.linalg.norm(cross, axis=-1)
+    cos_t = np.einsum("tjk,tjk->tj", bonds[:, :-1], bonds[:, 1:])
+    angle = np.arctan2(sin_t, cos_t)
+    kvec = cross * (angle / np.maximum(sin_t, 1e-300))[..., None]
+    total = kvec.sum(axis=1)
+    total_len = np.linalg.norm(total, axis=-1)
+    coherence = total_len / np.maximum(angle.sum(axis=1), 1e-300)
+    d = total / np.maximum(total_len, 1e-300)[:, None]
+    lobe = np.maximum(np.einsum("tjk,tk->tj", kvec, d), 0.0) ** 2
+    s = np.linspace(0.0, 1.0, kvec.shape[1])
+    lobe_sum = lobe.sum(axis=1)
+    where = (lobe * s).sum(axis=1) / np.maximum(lobe_sum, 1e-300)
+    energy = (angle ** 2).sum(axis=1)
+    peak = max_bend.max() if max_bend.size else 0.0
+    strong = (max_bend > BENT_JOINT_ANGLE) & (max_bend >= BEND_STRONG * peak)
+    best = (0.0, 0.0, 0.0)  # coherence, span, correlation
+    best_key = (-1, 0.0)
+    for start, stop in _bent_episodes(strong):
+        if stop - start < 4:
+            continue
+        w = energy[start:stop]
+        coh = float((coherence[start:stop] * w).sum() / w.sum()) if w.sum() > 0 else 0.0
+        x = where[start:stop]
+        k = np.arange(stop - start, dtype=float)
+        if np.ptp(x) > 0.0:
+            corr = float(abs(np.corrcoef(k, x)[0, 1]))
+            span = float(np.polyfit(k, x, 1)[0] * (k[-1] - k[0]))
+        else:
+            corr, span = 0.0, 0.0
+        good = coh >= SINGLE_BEND_COHERENCE and corr >= TRAVEL_MONOTONE
+        key = (1, abs(span)) if good else (0, coh)
+        if key > best_key:
+            best_key, best = key, (coh, span, corr)
+    return best
+
+
 def window_features(positions: Any) -> dict[str, Any]:
     """The measured numbers the rules use (see docs/CLASSIFY.md for each one)."""
     pos = _validate_positions(positions)
@@ -246,6 +306,8 @@ def window_features(positions: Any) -> dict[str, Any]:
         half_span, half_corr = _travel(centroid_half, bent)
     else:
         half_span, half_corr = 0.0, 0.0
+
+    bend_coherence, bend_span, bend_corr = _single_bend_travel(pos, max_bend)
 
     # how far the ends turn away from the middle: angle between the middle bond and each
     # end bond (an S whose ends hook past perpendicular vs a shallow leaf-spring flex)
@@ -307,6 +369,9 @@ def window_features(positions: Any) -> dict[str, Any]:
         "travel_monotone": float(travel_corr),
         "half_travel_span": float(half_span),
         "half_travel_monotone": float(half_corr),
+        "single_bend_coherence": float(bend_coherence),
+        "bend_travel_span": float(bend_span),
+        "bend_travel_monotone": float(bend_corr),
         "centroid_range": float(np.ptp(centroid[bent])) if bent.any() else 0.0,
         "argmax_range": float(np.ptp(argmax[bent])) if bent.any() else 0.0,
         "max_end_turn_deg": float(np.degrees(end_turn.max())),
@@ -354,6 +419,13 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
         m = min(_margin(abs(f["travel_span"]), TRAVEL_SPAN, 0.2, above=True),
                 _margin(f["travel_monotone"], TRAVEL_MONOTONE, 0.1, above=True))
         return "3B", 0.5 + 0.5 * min(base, m), "the bend travels along the chain"
+    if (f["single_bend_coherence"] >= SINGLE_BEND_COHERENCE
+            and abs(f["bend_travel_span"]) >= BEND_TRAVEL_SPAN
+            and f["bend_travel_monotone"] >= TRAVEL_MONOTONE):
+        m = min(_margin(f["single_bend_coherence"], SINGLE_BEND_COHERENCE, 0.15, above=True),
+                _margin(abs(f["bend_travel_span"]), BEND_TRAVEL_SPAN, 0.1, above=True),
+                _margin(f["bend_travel_monotone"], TRAVEL_MONOTONE, 0.1, above=True))
+        return "3B", 0.5 + 0.5 * min(base, m), "a single bend travels along the chain in a flip"
     zf = f["bend_vertical_fraction"]
     if f["symmetric_fraction"] >= SYMMETRIC_DOMINANT:
         m_sym = _margin(f["symmetric_fraction"], SYMMETRIC_DOMINANT, 0.15, above=True)
