@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from fibersim.cli import bench, export, jeffery, plot, reproduce, simulate, sweep
+from fibersim.cli import bench, export, jeffery, modes, plot, reproduce, simulate, sweep
 from fibersim.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, Parser
 
-COMMANDS = (simulate, jeffery, bench, reproduce, sweep, plot, export)
+COMMANDS = (simulate, jeffery, bench, reproduce, sweep, plot, export, modes)
 """Sub-command modules, in the order ``fibersim --help`` lists them; each has ``add_parser``."""
 
 

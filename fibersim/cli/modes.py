@@ -1,0 +1,57 @@
+"""`fibersim modes`: even (C, U-turn) and odd (S) deformations of a straight start's motion."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from fibersim.cli.common import float_arg as _float
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    from fibersim.studies.modes import check_output_folder, format_row, sweep_modes, write_outputs
+
+    out = check_output_folder(args.out)  # before any run: a bad folder fails at once
+    stiffnesses = args.bending_stiffness or ([50.0] if args.quick else
+                                             [10.0, 20.0, 30.0, 50.0, 70.0, 100.0, 200.0])
+    for kb in stiffnesses:
+        if not (kb > 0 and math.isfinite(kb)):
+            raise ValueError(f"bending-stiffness must be a finite number > 0, got {kb!r}")
+    for c0 in args.orbit_constant:
+        if not c0 >= 0:
+            raise ValueError(f"orbit-constant must be in [0, inf], got {c0!r}")
+    if not (args.epsilon > 0 and math.isfinite(args.epsilon)):
+        raise ValueError(f"epsilon must be a positive finite number, got {args.epsilon!r}")
+    results = sweep_modes(tuple(stiffnesses), beads=tuple(args.beads),
+                          orbit_constants=tuple(args.orbit_constant),
+                          twist_definition=args.twist_definition,
+                          samples=40 if args.quick else 100,
+                          settle_periods=1.0 if args.quick else 2.0, epsilon=args.epsilon,
+                          log=lambda m: print(m, file=sys.stderr, flush=True))
+    paths = write_outputs(results, out)
+    for r in results:
+        print(format_row(r.row()))
+    print(f"wrote {paths['csv']} and {paths['png']}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    """Register ``fibersim modes``."""
+    p = sub.add_parser("modes", help="linear stability of a straight start's motion: even "
+                                     "(C, U-turn) and odd (S) deformations")
+    p.add_argument("--bending-stiffness", type=_float, nargs="+", default=None, metavar="KB",
+                   help="k_b* values (10 20 30 50 70 100 200; --quick: 50)")
+    p.add_argument("--beads", type=int, nargs="+", default=[15], metavar="N",
+                   help="bead counts (15)")
+    p.add_argument("--orbit-constant", type=_float, nargs="+", default=[math.inf],
+                   metavar="C0", help="orbit constants of the straight start (inf)")
+    p.add_argument("--twist-definition", choices=["projection", "swing-twist"],
+                   default="swing-twist",
+                   help="twist angle (swing-twist: keeps the symmetry exactly)")
+    p.add_argument("--epsilon", type=_float, default=1e-6,
+                   help="finite-difference deformation [rad] (1e-6)")
+    p.add_argument("--quick", action="store_true",
+                   help="k_b* = 50 only, 40 samples, 1 settling period (about a minute)")
+    p.add_argument("--out", default="modes-out", help="output folder (modes-out)")
+    p.set_defaults(func=cmd_modes)
