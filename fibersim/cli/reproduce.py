@@ -16,6 +16,7 @@ from fibersim.studies.reproduce import (
     reading_from_args,
     reproduce_all,
 )
+from fibersim.studies.reproduce_flex import SENSITIVITY_READINGS
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -40,6 +41,9 @@ def _dispatch(name: str, args: argparse.Namespace, reading: Reading) -> None:
             print(f"{k:8s} {v:7.1f} s")
     elif name in FLEX_NAMES:
         COMMANDS[name](args.out, quick=args.quick, reading=reading)
+    elif name == "sensitivity" and reading.intrinsic_curvature_deg:
+        EXTRA_COMMANDS[name](args.out, quick=args.quick,
+                             readings=(*SENSITIVITY_READINGS, reading))
     else:
         {**COMMANDS, **EXTRA_COMMANDS}[name](args.out, quick=args.quick)
 
@@ -61,4 +65,8 @@ def add_parser(subparsers) -> None:
                    default=None, help="repulsion between neighbouring beads (default off)")
     g.add_argument("--rtol", type=float, default=None,
                    help=f"integrator tolerance, atol = rtol/100 (default {DEFAULT_READING.rtol:g})")
+    g.add_argument("--intrinsic-curvature", dest="intrinsic_curvature_deg", type=float,
+                   default=None, metavar="DEG",
+                   help="a permanently curved fiber, degrees per joint (default 0, the paper's "
+                        "straight fiber); with sensitivity: one more factor")
     p.set_defaults(func=cmd_reproduce)

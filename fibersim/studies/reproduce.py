@@ -681,12 +681,16 @@ def reproduce_all(out_dir: str, quick: bool = False,
     return results
 
 
-READING_OPTIONS = ("c0_mapping", "twist_definition", "neighbour_repulsion", "rtol")
+READING_OPTIONS = ("c0_mapping", "twist_definition", "neighbour_repulsion", "rtol",
+                   "intrinsic_curvature_deg")
 
 
 def reading_from_args(name: str, args: argparse.Namespace) -> Reading:
     """The ``Reading`` the command line asks for (ValueError for a misplaced or bad option)."""
     given = {k: getattr(args, k) for k in READING_OPTIONS if getattr(args, k, None) is not None}
+    if name == "sensitivity" and set(given) == {"intrinsic_curvature_deg"}:
+        # the curvature is one more factor of the sensitivity study (sensitivity_readings)
+        return Reading(**{**asdict(DEFAULT_READING), **given})
     if given and name not in FLEX_NAMES and name != "all":
         options = ", ".join("--" + k.replace("_", "-") for k in given)
         raise ValueError(f"{name} takes no reading options (got {options}); they apply to "

@@ -155,12 +155,24 @@ class Reading:
         Repulsion between neighbouring beads of the chain.
     rtol : float
         Integrator tolerance (``atol = rtol / 100``).
+    intrinsic_curvature_deg : float
+        A permanent curvature of the fiber, degrees per joint, bent towards +Y at the start
+        (azimuth 0; docs/MODEL.md). 0, the default: the paper's straight fiber. Not an open
+        choice of the paper but an imperfection (issue 11).
     """
 
     c0_mapping: str = "nominal"
     twist_definition: str = "projection"
     neighbour_repulsion: bool = False
     rtol: float = 1e-6
+    intrinsic_curvature_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        deg = float(self.intrinsic_curvature_deg)
+        if not (math.isfinite(deg) and abs(deg) <= 90.0):
+            raise ValueError(f"intrinsic-curvature must be in [-90, 90] degrees per joint, "
+                             f"got {self.intrinsic_curvature_deg!r}")
+        object.__setattr__(self, "intrinsic_curvature_deg", deg)
 
     @property
     def tag(self) -> str:
@@ -171,6 +183,7 @@ class Reading:
             return "default"
         return "_".join(d.replace("c0_mapping=", "").replace("twist_definition=", "")
                         .replace("neighbour_repulsion=True", "neighbour")
+                        .replace("intrinsic_curvature_deg=", "curved")
                         .replace("rtol=", "rtol") for d in diffs)
 
 
@@ -204,6 +217,8 @@ def _spec(name: str, reading: Reading, axes: dict[str, list[Any]], duration: dic
     fixed = dict(STANDARD_FIBER)
     fixed.update(c0_mapping=reading.c0_mapping, twist_definition=reading.twist_definition,
                  neighbour_repulsion=reading.neighbour_repulsion)
+    if reading.intrinsic_curvature_deg:  # only then: the straight runs keep their ids
+        fixed["intrinsic_curvature"] = math.radians(reading.intrinsic_curvature_deg)
     return {"name": f"{name}-{reading.tag}", "folder": name, "record": record, **duration,
             "fixed": fixed,
             "integrator": {"method": "auto", "rtol": reading.rtol, "atol": reading.rtol * 1e-2,
