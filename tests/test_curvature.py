@@ -209,3 +209,24 @@ def test_the_u_turn_preset_is_3b_and_straight_fibers_keep_their_classes():
     assert set(classify_case(U_TURN_CASE, periods=3.0)) == {"3B"}
     # the same fiber without its curvature: S-turns (3C1), never a U-turn
     assert set(_labels(50, 0.0)) == {"3C1"}
+
+
+def test_the_reproduction_reading_takes_a_curvature(tmp_path, capsys):
+    import argparse
+
+    from fibersim.cli.main import main
+    from fibersim.studies.reproduce import reading_from_args
+    from fibersim.studies.reproduce_flex import DEFAULT_READING, Reading, table3_spec
+
+    r = Reading(intrinsic_curvature_deg=0.5)
+    assert r.tag == "curved0.5" and DEFAULT_READING.tag == "default"
+    assert table3_spec(r)["fixed"]["intrinsic_curvature"] == pytest.approx(math.radians(0.5))
+    assert "intrinsic_curvature" not in table3_spec(DEFAULT_READING)["fixed"]  # same run ids
+    with pytest.raises(ValueError, match="intrinsic-curvature must be in"):
+        Reading(intrinsic_curvature_deg=120.0)
+    args = argparse.Namespace(intrinsic_curvature_deg=0.2)
+    assert reading_from_args("sensitivity", args).intrinsic_curvature_deg == 0.2
+    assert reading_from_args("table2", args).tag == "curved0.2"
+    assert main(["reproduce", "fig4", "--intrinsic-curvature", "0.5",
+                 "--out", str(tmp_path)]) == 2
+    assert "takes no reading options" in capsys.readouterr().err
