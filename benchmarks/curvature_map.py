@@ -62,14 +62,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true",
                    help="C0 = inf and 0.5, azimuth 0 at 0.5, k_b* 20, 50, 100, 5 periods")
     p.add_argument("--jobs", type=int, default=1, help="processes (1)")
+    p.add_argument("--stiffnesses", type=float, nargs="+", default=None,
+                   help=f"k_b* values ({' '.join(f'{k:g}' for k in STIFFNESSES)})")
+    p.add_argument("--orbits", type=float, nargs="+", default=None,
+                   help="orbit constants (inf 0.5 0.2 0.1)")
     args = p.parse_args(argv)
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         p.error(f"--out {args.out!r} exists and is not a folder")
     os.makedirs(args.out, exist_ok=True)
     cells = []
-    stiff = (20.0, 50.0, 100.0) if args.quick else STIFFNESSES
+    stiff = tuple(args.stiffnesses or ((20.0, 50.0, 100.0) if args.quick else STIFFNESSES))
     periods = 5.0 if args.quick else args.periods
-    for c0 in ((math.inf, 0.5) if args.quick else ORBITS):
+    for c0 in tuple(args.orbits or ((math.inf, 0.5) if args.quick else ORBITS)):
         for az in AZIMUTHS_DEG:
             if az and (args.quick or not math.isinf(c0)):
                 continue  # azimuth 90 at C0 = inf only (the full grid)

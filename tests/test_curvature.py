@@ -230,3 +230,18 @@ def test_the_reproduction_reading_takes_a_curvature(tmp_path, capsys):
     assert main(["reproduce", "fig4", "--intrinsic-curvature", "0.5",
                  "--out", str(tmp_path)]) == 2
     assert "takes no reading options" in capsys.readouterr().err
+
+
+def test_a_curvature_switched_on_after_a_straight_start_bends_towards_y():
+    """The app's live slider: a fiber started straight (twist reference Z) gets the rest arc
+    in the plane of its rod and +Y with ``azimuth_towards_gradient(False)``."""
+    straight_fib = FiberParams(beads=6, bending_stiffness=20.0)
+    y = initial.straight_on_orbit(straight_fib, 1.0)
+    curved = model_params(beads=6, kb=20.0, flow="none", intrinsic_curvature=0.05,
+                          curvature_azimuth=initial.azimuth_towards_gradient(False)).fiber
+    assert initial.azimuth_towards_gradient(True) == 0.0
+    t = _torques(curved, y[3:].reshape(-1, 4))
+    e, _ = body_axes(y[3:].reshape(-1, 4))
+    # the restoring torque turns the outboard bead towards +Y: about e x Y
+    axis = np.cross(e[0], [0.0, 1.0, 0.0])
+    assert t[-1] @ axis > 0.0 and np.allclose(np.cross(t[-1], axis), 0.0, atol=1e-12)

@@ -74,6 +74,18 @@ def straight(fiber: FiberParams, direction: np.ndarray, r_cm=(0.0, 0.0, 0.0),
     return np.concatenate([np.asarray(r_cm, float), np.tile(q, fiber.beads)])
 
 
+def azimuth_towards_gradient(started_curved: bool) -> float:
+    """Curvature azimuth [rad] that bends a straight start towards +Y (within the plane of
+    its rod and Y), for a curvature switched on after the start (a live change).
+
+    A straight start of a curved fiber has its twist reference ``u`` along +Y, so the
+    azimuth is 0; a straight fiber's start has ``u`` along Z, and turning ``u = Z`` by
+    -90 deg about a rod in the XZ plane gives +Y. (Any start by ``straight`` with its default
+    reference; the live fiber's own twist since the start carries the rest direction along.)
+    """
+    return 0.0 if started_curved else -0.5 * math.pi
+
+
 def straight_at_angles(fiber: FiberParams, theta: float, phi: float,
                        r_cm=(0.0, 0.0, 0.0)) -> np.ndarray:
     """A straight fiber with end-to-end vector at ``(theta, phi)`` (radians)."""
