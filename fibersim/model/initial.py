@@ -61,9 +61,29 @@ def start_angle_for_orbit(fiber: FiberParams, orbit_constant: float,
 
 def straight(fiber: FiberParams, direction: np.ndarray, r_cm=(0.0, 0.0, 0.0),
              roll_reference=None) -> np.ndarray:
-    """A straight, untwisted fiber along ``direction`` centred at ``r_cm``."""
+    """A straight, untwisted fiber along ``direction`` centred at ``r_cm``.
+
+    The twist reference ``u`` is the part of ``roll_reference`` normal to the rod; by
+    default ``Z`` for a straight fiber and ``Y`` for a curved one
+    (``fiber.intrinsic_curvature``), so that at azimuth 0 its rest arc bends towards the
+    flow gradient ``+Y`` within the plane of the rod and ``Y``.
+    """
+    if roll_reference is None and fiber.curved:
+        roll_reference = np.array([0.0, 1.0, 0.0])
     q = frame_with_axis(direction, roll_reference)
     return np.concatenate([np.asarray(r_cm, float), np.tile(q, fiber.beads)])
+
+
+def azimuth_towards_gradient(started_curved: bool) -> float:
+    """Curvature azimuth [rad] that bends a straight start towards +Y (within the plane of
+    its rod and Y), for a curvature switched on after the start (a live change).
+
+    A straight start of a curved fiber has its twist reference ``u`` along +Y, so the
+    azimuth is 0; a straight fiber's start has ``u`` along Z, and turning ``u = Z`` by
+    -90 deg about a rod in the XZ plane gives +Y. (Any start by ``straight`` with its default
+    reference; the live fiber's own twist since the start carries the rest direction along.)
+    """
+    return 0.0 if started_curved else -0.5 * math.pi
 
 
 def straight_at_angles(fiber: FiberParams, theta: float, phi: float,
