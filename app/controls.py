@@ -18,6 +18,8 @@ from typing import Any
 import viser
 from viser._messages import RunJavascriptMessage
 
+from fibersim.studies.cases import CURVATURE_SLIDER_DEG
+
 from .panels import help_markdown, stylesheet_html
 from .presets import BASE_RATE, GUI_RANGES, PRESETS, SPEEDS, AppSettings, matching_preset
 from .sim import Simulation
@@ -45,6 +47,7 @@ LABELS = {
     "c0_text": "exact orbit constant (C0)",
     "wall": "wall below the fiber",
     "wall_distance": "start distance from the wall (d_cm)",
+    "curvature": "fiber curvature (imperfection), degrees per joint",
 }
 """The labels of the controls (tests and headless clients find widgets by label)."""
 FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
@@ -223,8 +226,8 @@ class Controls:
         """The widgets that change the simulation (disabled in a read-only view)."""
         return [self.play_button, self.step_button, self.reset_button, self.speed,
                 self.preset, self.kb_slider, self.kb_number, self.twist, self.flow,
-                self.wall_shift, self.beads, self.c0_slider, self.c0_text, self.wall,
-                self.wall_distance, self.sphere_box]
+                self.wall_shift, self.curvature, self.beads, self.c0_slider, self.c0_text,
+                self.wall, self.wall_distance, self.sphere_box]
 
     def set_read_only(self, read_only: bool) -> None:
         self.read_only = read_only
@@ -321,6 +324,14 @@ class Controls:
                                          "reaches (only with the wall on)")
         self.wall_shift.on_update(
             lambda _: self._submit(wall_shift=float(self.wall_shift.value)))
+
+        lo, hi, step = CURVATURE_SLIDER_DEG
+        self.curvature = gui.add_slider(LABELS["curvature"], lo, hi, step, s.curvature,
+                                        hint="real fibers are slightly curved; a perfectly "
+                                             "straight one never makes a U-turn, 0.5 is "
+                                             "enough (applied at once)")
+        self.curvature.on_update(
+            lambda _: self._submit(curvature=float(self.curvature.value)))
 
     # Restart: the fiber starts again from its straight initial state -------------
     def _build_restart(self) -> None:
@@ -430,6 +441,7 @@ class Controls:
         self.twist.value = round(s.twist_ratio, 2)
         self.flow.value = flow_label(s.flow)
         self.wall_shift.value = s.wall_shift
+        self.curvature.value = s.curvature
         self.beads.value = s.beads
         self.c0_text.value = c0_str(s.orbit_constant)
         self.wall.value = s.wall

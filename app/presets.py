@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
+from fibersim.model import initial
 from fibersim.params import (
     FiberParams,
     FlowParams,
@@ -20,6 +21,7 @@ from fibersim.params import (
     default_channel_height,
 )
 from fibersim.simulate import RunConfig
+from fibersim.studies.cases import CURVATURE_SLIDER_DEG, CURVED_BOW_CASE, U_TURN_CASE
 
 SPEEDS: dict[str, float] = {"x1/8": 0.125, "x1/4": 0.25, "x1/2": 0.5, "x1": 1.0, "x2": 2.0,
                             "x4": 4.0, "x8": 8.0}
@@ -40,6 +42,7 @@ GUI_RANGES: dict[str, tuple[float, float]] = {
     "beads": (2, 60),
     "orbit_constant": (0.0, math.inf),
     "wall_distance": (0.6, 24.0),
+    "curvature": CURVATURE_SLIDER_DEG[:2],
 }
 """What the app offers (the controls' ranges). A typed value outside is refused with a
 message, never clamped in silence; fibersim's own checks apply on top."""
@@ -50,7 +53,7 @@ fibers: fibersim needs ``H`` above the fiber length)."""
 
 RESTART_FIELDS = ("beads", "orbit_constant", "wall", "wall_distance")
 """Changing any of these restarts the fiber from its initial condition."""
-LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift")
+LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift", "curvature")
 """Changing any of these keeps the state and swaps the model (``Stepper.replace_model``)."""
 
 
@@ -77,6 +80,9 @@ class AppSettings:
         ``delta_shift`` of the wall repulsion (>= 0).
     speed : float
         Multiple of ``BASE_RATE``.
+    curvature : float
+        The fiber's permanent curvature (imperfection) [degrees per joint], bent towards the
+        flow gradient (``FiberParams.intrinsic_curvature``; 0: perfectly straight).
     """
 
     beads: int = 15
@@ -88,10 +94,11 @@ class AppSettings:
     wall_distance: float = 9.0
     wall_shift: float = 0.05
     speed: float = 1.0
+    curvature: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("bending_stiffness", "twist_ratio", "orbit_constant", "wall_distance",
-                     "wall_shift"):
+                     "wall_shift", "curvature"):
             value = getattr(self, name)
             try:  # text from the GUI ("inf", "0.5") is accepted; ranges are checked below
                 number = float(value.strip() if isinstance(value, str) else value)
@@ -132,14 +139,21 @@ class AppSettings:
                          "twist_ratio": "twist ratio (k_t*/k_b*)",
                          "wall_shift": "wall shift (delta_shift)", "beads": "beads (N)",
                          "orbit_constant": "orbit constant (C0)",
-                         "wall_distance": "wall distance (d_cm)"}[name]
+                         "wall_distance": "wall distance (d_cm)",
+                         "curvature": "fiber curvature (degrees per joint)"}[name]
                 return (f"{words} must be between {lo:g} and {hi:g} in this app; "
                         f"{value:g} was refused")
         return None
 
-    def model_params(self) -> ModelParams:
+    def model_params(self, started_curved: bool | None = None) -> ModelParams:
+        """The model; ``started_curved`` says whether the running fiber was started with a
+        curvature (default: this record's), which sets the azimuth that bends it towards +Y
+        (``initial.azimuth_towards_gradient``) when the curvature changes live."""
+        curved = self.curvature > 0 if started_curved is None else started_curved
         fiber = FiberParams(beads=self.beads, bending_stiffness=self.bending_stiffness,
-                            twist_ratio=self.twist_ratio)
+                            twist_ratio=self.twist_ratio,
+                            intrinsic_curvature=math.radians(self.curvature),
+                            curvature_azimuth=initial.azimuth_towards_gradient(curved))
         flow = FlowParams(kind=self.flow, channel_height=self.channel_height())
         wall = WallParams(enabled=self.wall, hydrodynamics=True, shift=self.wall_shift)
         return ModelParams(fiber=fiber, flow=flow, wall=wall)
@@ -164,6 +178,9 @@ class AppSettings:
         return replace(self, **changes)
 
 
+U_TURN_PRESET = "U-turn (a slightly curved fiber: k_b*=50, C0=inf, 0.5 deg per joint)"
+CURVED_BOW_PRESET = "springy bow of a curved fiber (k_b*=500, C0=inf, 2 deg per joint)"
+
 PRESETS: dict[str, AppSettings] = {
     "rigid Jeffery orbit (k_b*=2500, C0=1)": AppSettings(bending_stiffness=2500.0,
                                                          orbit_constant=1.0),
@@ -183,6 +200,14 @@ PRESETS: dict[str, AppSettings] = {
     "pole-vault near a wall (k_b*=2500, C0=inf, d_cm=4.5)": AppSettings(
         bending_stiffness=2500.0, orbit_constant=math.inf, wall=True, wall_distance=4.5,
         wall_shift=0.05),
+    U_TURN_PRESET: AppSettings(
+        bending_stiffness=U_TURN_CASE["bending_stiffness"],
+        orbit_constant=U_TURN_CASE["orbit_constant"],
+        curvature=round(math.degrees(U_TURN_CASE["intrinsic_curvature"]), 6)),
+    CURVED_BOW_PRESET: AppSettings(
+        bending_stiffness=CURVED_BOW_CASE["bending_stiffness"],
+        orbit_constant=CURVED_BOW_CASE["orbit_constant"],
+        curvature=round(math.degrees(CURVED_BOW_CASE["intrinsic_curvature"]), 6)),
 }
 """The paper's cases (Skjetne et al. 1997: Figs. 7, 11-16), N = 15, kappas 0.1,
 ``k_t*/k_b* = 2/3``, and two cases where this model shows a class the paper's case does not
@@ -190,8 +215,10 @@ show here (the classifier's label in the live app, display integrator): the pape
 case (k_b* = 10, C0 = 0.5) reaches the XY plane within 3 periods and S-turns there, while
 k_b* = 10, C0 = 0.2 S-loops in periods 2-5; the paper's spin-rotation case (k_b* = 70,
 C0 = 0.1) bends less than the 2-degree "rigid" limit here, while k_b* = 20, C0 = 0.1 is
-Group 2 from period 8. No start makes a U-turn in this model (docs/VALIDATION.md): at the
-paper's U-turn case it shows an out-of-plane S that the classifier leaves undecided. The
+Group 2 from period 8. No perfectly straight fiber makes a U-turn (docs/VALIDATION.md): at
+the paper's U-turn case it shows an out-of-plane S. A slightly curved fiber does
+(``fibersim.studies.cases``): the U-turn preset (3B every period) and a curved springy bow
+(3A). The
 pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall with ``H = 50`` and
 ``delta_shift = 0.05`` (the paper's third wall treatment)."""
 
@@ -210,14 +237,15 @@ def describe_settings(s: AppSettings) -> str:
     c0 = "inf" if math.isinf(s.orbit_constant) else f"{s.orbit_constant:g}"
     wall = (f"wall on (d_cm = {s.wall_distance:g}, H = {s.channel_height():g})" if s.wall
             else "no wall")
+    curved = f", curved {s.curvature:g} deg per joint" if s.curvature else ""
     return (f"k_b* = {s.bending_stiffness:g}, C0 = {c0}, N = {s.beads}, "
-            f"k_t*/k_b* = {s.twist_ratio:.3g}, {s.flow} flow, {wall}")
+            f"k_t*/k_b* = {s.twist_ratio:.3g}, {s.flow} flow, {wall}{curved}")
 
 
 GALLERY_PRESETS: dict[str, str] = {
     "springy_rotation": "springy rotation (k_b*=70, C0=inf)",
     "s_turn": "S-turn (k_b*=20, C0=inf)",
-    "u_turn": "U-turn, the paper's case (k_b*=50, C0=0.5): an out-of-plane S here",
+    "u_turn": U_TURN_PRESET,
     "s_loop_turn": "S-loop turn, as this model shows it (k_b*=10, C0=0.2)",
     "flexible_spin_rotation": "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)",
 }
@@ -265,6 +293,9 @@ EXERCISE_POOL: tuple[ExerciseCase, ...] = (
                  "an S that leaves the flow plane and curls into a loop"),
     ExerciseCase("2", AppSettings(bending_stiffness=20.0, orbit_constant=0.1), 8.0,
                  "it stays near the Z axis, bent, spinning and wobbling about itself"),
+    ExerciseCase("3B", PRESETS[U_TURN_PRESET], 0.0,
+                 "one bend starts at the leading end and runs along the fiber to the "
+                 "other end, like a U rolling along it"),
 )
 """The exercise's cases, one class each at least (checked by the tests with the app's own
 classifier). A case of another class is one more entry: e.g. a slightly curved fiber for

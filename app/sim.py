@@ -273,7 +273,10 @@ class Simulation:
 
     def _replace_model(self, old: AppSettings, new: AppSettings) -> None:
         st = self.stepper
-        model = FiberModel(new.model_params())
+        # the curvature's azimuth follows how the running fiber was started (straight or
+        # curved), so that a curvature switched on live also bends it towards +Y
+        started_curved = bool(np.any(self.config.model.fiber.intrinsic_curvature != 0))
+        model = FiberModel(new.model_params(started_curved=started_curved))
         if new.flow != old.flow and not new.wall:
             # Without a wall the height of the centre of mass changes nothing in simple
             # shear, but in parabolic flow it sets the local shear rate; put the fiber
