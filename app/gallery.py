@@ -1,4 +1,5 @@
-"""Regenerate the gallery: standalone HTML recordings of the paper's five flexible classes.
+"""Regenerate the gallery: standalone HTML recordings of five flexible classes (3A, 3B, 3C1,
+3C2, 2; the U-turn by a slightly curved fiber).
 
     python -m app.gallery --out static/gallery
 
@@ -61,10 +62,11 @@ def index_page(entries: list[tuple[str, str, str | None]]) -> str:
             "<h1>Classes of motion of a flexible fiber in shear flow</h1>"
             "<p>Standalone recordings (Skjetne, Ross &amp; Klingenberg 1997, N = 15, "
             "kappas 0.1, k_t*/k_b* = 2/3): the last two rigid periods of each run. "
-            "Open a page and press play; no Python needed. Each name is the paper's case; "
-            "what this model does there is what the classifier says (fibersim.science.classify; "
-            "where they differ, docs/VALIDATION.md explains why, e.g. no U-turn can occur "
-            "from a straight start).</p>"
+            "Open a page and press play; no Python needed. Each name is the case; what this "
+            "model does there is what the classifier says (fibersim.science.classify; where "
+            "it differs from the paper, docs/VALIDATION.md explains why). The U-turn is a "
+            "slightly curved fiber (0.5 degrees per joint): a perfectly straight one never "
+            "U-turns.</p>"
             f"<ul>{items}</ul>")
 
 

@@ -261,7 +261,7 @@ def test_paper_presets_are_the_issue_cases() -> None:
 
 
 @pytest.mark.parametrize("stem, label, periods", [
-    ("springy_rotation", "3A", 3.0), ("s_turn", "3C1", 3.0),
+    ("springy_rotation", "3A", 3.0), ("s_turn", "3C1", 3.0), ("u_turn", "3B", 3.0),
     ("s_loop_turn", "3C2", 4.0), ("flexible_spin_rotation", "2", 10.0)])
 def test_gallery_presets_show_their_class(stem: str, label: str, periods: float) -> None:
     # the classroom presets must show the class they are named for, as the app's own

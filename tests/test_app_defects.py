@@ -291,9 +291,12 @@ def test_exercise_pool_covers_the_classes_and_grows_by_one_entry() -> None:
     from app.presets import EXERCISE_POOL, ExerciseCase, exercise_choices
     from fibersim.science.classify import classify_window
 
-    assert set(exercise_choices()) == {"rigid", "2", "3A", "3C1", "3C2"}
-    curved = ExerciseCase("3B", AppSettings(bending_stiffness=50.0), 1.0, "a U")
-    assert "3B" in exercise_choices((*EXERCISE_POOL, curved))
+    # every class this model shows, the U-turn by a slightly curved fiber
+    assert set(exercise_choices()) == {"rigid", "2", "3A", "3B", "3C1", "3C2"}
+    without_3b = tuple(c for c in EXERCISE_POOL if c.answer != "3B")
+    assert "3B" not in exercise_choices(without_3b)
+    curved = ExerciseCase("3B", AppSettings(bending_stiffness=50.0, curvature=0.5), 1.0, "a U")
+    assert "3B" in exercise_choices((*without_3b, curved))  # one entry adds a class
     for case in EXERCISE_POOL:  # what the student is told is what the classifier sees
         sim = Simulation(case.settings)
         sim._restart(case.settings, warm_state(case))
