@@ -60,7 +60,8 @@ def test_docs_mark_the_numbers_they_quote():
     # VALIDATION.md quotes the rigid, wall and flexible reproductions
     sources = {source for _, source, _ in BLOCKS}
     assert {"reproduce/fig4.md", "reproduce/table1.md", "reproduce/table2.md",
-            "reproduce/table2-equivalent.md"} <= sources
+            "reproduce/table2-equivalent.md", "reproduce/table3.md", "reproduce/figs13-17.md",
+            "reproduce/fig7.md"} <= sources
 
 
 @pytest.mark.parametrize(("doc", "source", "text"), BLOCKS,
