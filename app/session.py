@@ -208,10 +208,10 @@ class Session:
         """Point ``client``'s camera (None: every client's) along ``axis`` (``X``, ``Y``,
         ``Z``, or ``reset``), framing the whole scene; remembered for ``refit``."""
         for c in [client] if client is not None else self.clients():
-            self._view_axis[c.client_id] = axis
             fov, aspect = client_lens(c)
             self._fit_aspect[c.client_id] = aspect
             apply_pose(c, *view_pose(axis, self.scene.half_length, fov, aspect))
+            self._view_axis[c.client_id] = axis  # after the pose: "axis shown" means shown
 
     def follow_viewport(self, client: viser.ClientHandle) -> None:
         """Frame the view again when the browser's 3-D view changed shape (the panel
