@@ -30,3 +30,34 @@ def random_state(fiber: FiberParams, rng: np.random.Generator, spread: float = 0
         axis = rng.standard_normal(3)
         q.append(quat_multiply(quat_from_axis_angle(axis, spread * rng.random()), q[-1]))
     return np.concatenate([np.asarray(r_cm, float), np.concatenate(q)])
+
+
+def numerical_torques(energy, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """``-dE/d(alpha)`` by central differences, ``alpha`` a small world-frame rotation of each
+    bead; ``energy(q)`` is the elastic energy of the quaternions ``q`` (N, 4)."""
+    from fibersim.model.geometry import quat_from_axis_angle, quat_multiply
+
+    out = np.zeros((q.shape[0], 3))
+    for i in range(q.shape[0]):
+        for ax in range(3):
+            axis = np.zeros(3)
+            axis[ax] = 1.0
+            vals = []
+            for s in (1, -1):
+                qq = q.copy()
+                qq[i] = quat_multiply(quat_from_axis_angle(axis, s * h), q[i])
+                vals.append(energy(qq))
+            out[i, ax] = -(vals[0] - vals[1]) / (2 * h)
+    return out
+
+
+def wait(condition, timeout: float = 20.0, what: str = "", poll: float = 0.02) -> None:
+    """Poll ``condition()`` until it is true; fail the test after ``timeout`` seconds."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(poll)
+    pytest.fail(f"timed out after {timeout} s waiting for {what}")

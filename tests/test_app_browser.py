@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viser
+from conftest import wait
 from playwright.sync_api import sync_playwright
 
 from app.presets import AppSettings
@@ -26,15 +27,6 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--no-first-run", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
 TIMEOUT_MS = 60_000  # software WebGL: the first draw can take several seconds
-
-
-def wait_until(condition, timeout: float = 20.0, what: str = "") -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if condition():
-            return
-        time.sleep(0.05)
-    pytest.fail(f"timed out after {timeout} s waiting for {what}")
 
 
 def test_browser_drives_the_running_simulation(tmp_path) -> None:
@@ -84,9 +76,9 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
                 for _ in range(40):
                     page.keyboard.press("ArrowLeft")
                 expected_kb = round_sig(10.0 ** 3.0, 3)
-                wait_until(lambda: app.sim.settings.bending_stiffness == expected_kb,
+                wait(lambda: app.sim.settings.bending_stiffness == expected_kb,
                            what="k_b* = 1000 from the slider")
-                wait_until(lambda: np.all(app.sim.stepper.model.params.fiber.bending_stiffness
+                wait(lambda: np.all(app.sim.stepper.model.params.fiber.bending_stiffness
                                           == expected_kb), what="the model to follow")
                 assert app.sim.restarts == 1 and app.sim.stepper.t > t_before  # live
                 page.wait_for_function(
@@ -96,11 +88,11 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
                 # flow dropdown: parabolic
                 page.click(f'input[id="{app.controls.flow._impl.uuid}"]')
                 page.get_by_role("option", name="parabolic").click()
-                wait_until(lambda: app.sim.stepper.model.params.flow.kind == "parabolic",
+                wait(lambda: app.sim.stepper.model.params.flow.kind == "parabolic",
                            what="parabolic flow in the model")
                 assert app.sim.stepper.y[1] == pytest.approx(-12.5, abs=0.05)
                 t_switch = app.sim.stepper.t
-                wait_until(lambda: app.sim.stepper.t > t_switch + 1.0,
+                wait(lambda: app.sim.stepper.t > t_switch + 1.0,
                            what="the simulation to keep running")
                 page.wait_for_function(
                     "document.body.innerText.includes('parabolic, off')", timeout=TIMEOUT_MS)
@@ -157,7 +149,7 @@ def layout(page) -> dict:
 
 
 def newest_session(manager, known: set):
-    wait_until(lambda: any(s is not None and id(s) not in known
+    wait(lambda: any(s is not None and id(s) not in known
                            for s in manager.sessions.values()), what="a new session")
     session = next(s for s in manager.sessions.values() if s is not None and id(s) not in known)
     known.add(id(session))
@@ -200,34 +192,34 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
                 a.bring_to_front()
                 a.mouse.click(150, 300)  # the 3-D view has the focus, not a text box
                 a.keyboard.press("Space")
-                wait_until(lambda: not sa.sim.playing, what="Space pauses tab A")
+                wait(lambda: not sa.sim.playing, what="Space pauses tab A")
                 assert sb.sim.playing
                 t = sa.sim.stepper.t
                 a.keyboard.press("ArrowRight")
-                wait_until(lambda: sa.sim.stepper.t > t + 1.5, what="a visible step")
+                wait(lambda: sa.sim.stepper.t > t + 1.5, what="a visible step")
                 assert not sa.sim.playing
                 a.keyboard.press("r")
-                wait_until(lambda: sa.sim.stepper.t == 0.0, what="R resets tab A")
+                wait(lambda: sa.sim.stepper.t == 0.0, what="R resets tab A")
                 assert sb.sim.stepper.t > 1.0 and sb.sim.playing
                 # a control in tab B acts on B only
                 b.bring_to_front()
                 box = f'[id="{sb.controls.kb_number._impl.uuid}"]'
                 b.fill(box, "70")
                 b.press(box, "Enter")
-                wait_until(lambda: sb.sim.settings.bending_stiffness == 70.0,
+                wait(lambda: sb.sim.settings.bending_stiffness == 70.0,
                            what="tab B's stiffness")
                 assert sa.sim.settings.bending_stiffness == 20.0
                 # the example already shown, chosen again, starts again (the page's script)
                 name = "S-turn (k_b*=20, C0=inf)"
                 # (k_b* = 70 with C0 = inf is the springy-rotation example's values)
-                wait_until(lambda: sb.controls.preset.value.startswith("springy rotation"),
+                wait(lambda: sb.controls.preset.value.startswith("springy rotation"),
                            what="the dropdown names the example that runs")
                 for _ in range(2):
                     b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
                     b.get_by_role("option", name=name).click()
-                    wait_until(lambda: sb.sim.settings.bending_stiffness == 20.0
+                    wait(lambda: sb.sim.settings.bending_stiffness == 20.0
                                and sb.sim.stepper.t < 5.0, what=f"{name} (re)loaded")
-                    wait_until(lambda: sb.sim.stepper.t > 10.0, what="it runs")
+                    wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
                 assert sa.loop.loop_errors == sb.loop.loop_errors == 0
             finally:
                 ctx.close()
@@ -250,12 +242,12 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
                 args=CHROMIUM_ARGS)
             try:
                 presenter = open_page(ctx, server.get_port())  # a 1280 x 720 laptop
-                wait_until(lambda: len(shared.views) == 1, what="the presenter")
+                wait(lambda: len(shared.views) == 1, what="the presenter")
                 box = layout(presenter)  # run controls first and on screen, view uncovered
                 assert box["play"] < box["readout"] and box["playBottom"] < box["height"]
                 assert box["canvasRight"] <= box["playLeft"] + 2
                 watcher = open_page(ctx, server.get_port())
-                wait_until(lambda: len(shared.views) == 2, what="the watcher")
+                wait(lambda: len(shared.views) == 2, what="the watcher")
                 views = list(shared.views.values())
                 p_view, w_view = views[0], views[1]
                 watcher.wait_for_function(
@@ -273,7 +265,7 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
                 box = f'[id="{p_view.controls.kb_number._impl.uuid}"]'
                 presenter.fill(box, "70")
                 presenter.press(box, "Enter")
-                wait_until(lambda: shared.session.sim.settings.bending_stiffness == 70.0,
+                wait(lambda: shared.session.sim.settings.bending_stiffness == 70.0,
                            what="the presenter's change")
                 w_box = f'[id="{w_view.controls.kb_number._impl.uuid}"]'
                 watcher.wait_for_function(
@@ -287,7 +279,7 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
                     timeout=TIMEOUT_MS)
                 presenter.mouse.click(150, 300)
                 presenter.keyboard.press("Space")
-                wait_until(lambda: not shared.session.sim.playing, what="the presenter pauses")
+                wait(lambda: not shared.session.sim.playing, what="the presenter pauses")
             finally:
                 ctx.close()
     finally:
@@ -312,7 +304,7 @@ def test_one_round_of_the_exercise(tmp_path) -> None:
                 session = newest_session(manager, set())
                 page.get_by_role("tab", name="Exercise").click()
                 page.get_by_role("button", name="New case").click()
-                wait_until(lambda: session.exercise.case is not None and session.sim.hidden,
+                wait(lambda: session.exercise.case is not None and session.sim.hidden,
                            what="a hidden case")
                 page.wait_for_function(
                     "document.body.innerText.includes('hidden (exercise)')",
@@ -321,7 +313,7 @@ def test_one_round_of_the_exercise(tmp_path) -> None:
                 answer = label_in_words(session.exercise.case.answer)
                 page.click(f'input[id="{session.exercise.answer._impl.uuid}"]')
                 page.get_by_role("option", name=answer).click()
-                wait_until(lambda: session.exercise.answer.value == answer, what="the pick")
+                wait(lambda: session.exercise.answer.value == answer, what="the pick")
                 page.get_by_role("button", name="Check my answer").click()
                 page.wait_for_function(
                     "document.body.innerText.includes('Score this session: 1 of 1')",

@@ -15,6 +15,7 @@ import types
 import numpy as np
 import pytest
 import viser
+from conftest import wait
 
 from app.camera import content_box, in_view
 from app.controls import CUSTOM, LABELS, RELOAD_PREFIX
@@ -48,15 +49,6 @@ def make_app(tmp_path):
 def ticks(app: FiberApp, n: int) -> None:
     for _ in range(n):
         app.tick(FRAME, None)
-
-
-def wait(condition, timeout: float = 20.0, what: str = "") -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.02)
-    pytest.fail(f"timed out after {timeout} s waiting for {what}")
 
 
 def fiber_in_view(session, client) -> bool:

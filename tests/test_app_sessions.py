@@ -17,6 +17,7 @@ import tracemalloc
 import numpy as np
 import pytest
 import viser
+from conftest import wait
 
 from app.controls import LABELS
 from app.presets import AppSettings
@@ -58,15 +59,6 @@ def clients(server):
     yield connect
     for client in opened:
         client.close()
-
-
-def wait(condition, timeout: float = 20.0, what: str = "") -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.02)
-    pytest.fail(f"timed out after {timeout} s waiting for {what}")
 
 
 def ready(manager: VisitorSessions, n: int) -> bool:

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from conftest import model_params, random_state
+from conftest import model_params, numerical_torques, random_state
 
 from fibersim.model import initial
 from fibersim.model.elastic import elastic_energy, elastic_torques, rest_bend_angles
 from fibersim.model.fiber import FiberModel
-from fibersim.model.geometry import body_axes, quat_from_axis_angle, quat_multiply
+from fibersim.model.geometry import body_axes
 from fibersim.params import FiberParams
 from fibersim.simulate import RunConfig, run
 
@@ -31,21 +31,6 @@ def _torques(fiber, q):
     return elastic_torques(q, e, u, *_args(fiber))
 
 
-def _minus_gradient(fiber, q, h=1e-6):
-    out = np.zeros((q.shape[0], 3))
-    for i in range(q.shape[0]):
-        for ax in range(3):
-            vals = []
-            for s in (1, -1):
-                qq = q.copy()
-                axis = np.zeros(3)
-                axis[ax] = 1.0
-                qq[i] = quat_multiply(quat_from_axis_angle(axis, s * h), q[i])
-                vals.append(_energy(fiber, qq))
-            out[i, ax] = -(vals[0] - vals[1]) / (2 * h)
-    return out
-
-
 def _curved(rng, beads=7, **kw):
     beta = rng.uniform(0.05, 0.6, beads - 1)
     alpha = rng.uniform(-math.pi, math.pi, beads - 1)
@@ -59,7 +44,7 @@ def test_curved_torque_is_minus_the_energy_gradient(rng, bend_eq):
     q = random_state(fiber, rng, spread=0.8)[3:].reshape(-1, 4)
     t = _torques(fiber, q)
     assert np.abs(t).max() > 0.1
-    assert np.allclose(t, _minus_gradient(fiber, q), atol=1e-6)
+    assert np.allclose(t, numerical_torques(lambda qq: _energy(fiber, qq), q), atol=1e-6)
     assert np.allclose(t.sum(axis=0), 0.0, atol=1e-12)  # internal: no net torque
 
 

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from conftest import model_params, random_state
+from conftest import model_params, numerical_torques, random_state
 
 from fibersim.model import initial
 from fibersim.model.elastic import elastic_energy, elastic_torques
 from fibersim.model.fiber import FiberModel
-from fibersim.model.geometry import body_axes, quat_from_axis_angle, quat_multiply
+from fibersim.model.geometry import body_axes
 from fibersim.simulate import RunConfig, run
 
 
@@ -21,26 +21,15 @@ def _energy_of(fiber, q):
                           fiber.bend_eq, fiber.twist_eq, fiber.twist_definition)
 
 
+def _fd_torques(fiber, q):
+    """The torques as ``-dE/d(rotation)`` of ``_energy_of``, by finite differences."""
+    return numerical_torques(lambda qq: _energy_of(fiber, qq), q)
+
+
 def _torques_of(fiber, q):
     e, u = body_axes(q)
     return elastic_torques(q, e, u, fiber.bending_stiffness, fiber.twisting_stiffness,
                            fiber.bend_eq, fiber.twist_eq, fiber.twist_definition)
-
-
-def _numerical_torques(fiber, q, h=1e-6):
-    """``-dE/d(alpha)`` for small world-frame rotations of each bead."""
-    out = np.zeros((q.shape[0], 3))
-    for i in range(q.shape[0]):
-        for ax in range(3):
-            vals = []
-            for s in (1, -1):
-                qq = q.copy()
-                axis = np.zeros(3)
-                axis[ax] = 1.0
-                qq[i] = quat_multiply(quat_from_axis_angle(axis, s * h), q[i])
-                vals.append(_energy_of(fiber, qq))
-            out[i, ax] = -(vals[0] - vals[1]) / (2 * h)
-    return out
 
 
 def test_swing_twist_torque_is_the_energy_gradient(rng):
@@ -48,7 +37,7 @@ def test_swing_twist_torque_is_the_energy_gradient(rng):
                          bend_eq=0.1, twist_eq=-0.2).fiber
     y = random_state(fiber, rng, spread=0.8)
     q = y[3:].reshape(-1, 4)
-    assert np.allclose(_torques_of(fiber, q), _numerical_torques(fiber, q), atol=1e-6)
+    assert np.allclose(_torques_of(fiber, q), _fd_torques(fiber, q), atol=1e-6)
 
 
 def test_projection_twist_is_not_a_gradient_when_bent(rng):
@@ -56,11 +45,11 @@ def test_projection_twist_is_not_a_gradient_when_bent(rng):
     fiber = model_params(beads=6, kb=3.0, twist_definition="projection").fiber
     y = random_state(fiber, rng, spread=0.8)
     q = y[3:].reshape(-1, 4)
-    err = np.abs(_torques_of(fiber, q) - _numerical_torques(fiber, q)).max()
+    err = np.abs(_torques_of(fiber, q) - _fd_torques(fiber, q)).max()
     assert err > 1e-3  # a real difference, not round-off
     # ... but for straight joints both definitions agree
     straight = initial.arc(fiber, 0.0, 0.3)[3:].reshape(-1, 4)
-    assert np.allclose(_torques_of(fiber, straight), _numerical_torques(fiber, straight),
+    assert np.allclose(_torques_of(fiber, straight), _fd_torques(fiber, straight),
                        atol=1e-6)
 
 
