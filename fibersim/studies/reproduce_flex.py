@@ -169,7 +169,7 @@ class Reading:
     intrinsic_curvature_deg : float
         A permanent curvature of the fiber, degrees per joint, bent towards +Y at the start
         (azimuth 0; docs/MODEL.md). 0, the default: the paper's straight fiber. Not an open
-        choice of the paper but an imperfection (issue 11).
+        choice of the paper but an imperfection (docs/VALIDATION.md, "Imperfect fibers").
     """
 
     c0_mapping: str = "nominal"
