@@ -21,7 +21,12 @@ from fibersim.params import (
     default_channel_height,
 )
 from fibersim.simulate import RunConfig
-from fibersim.studies.cases import CURVATURE_SLIDER_DEG, CURVED_BOW_CASE, U_TURN_CASE
+from fibersim.studies.cases import (
+    CURVATURE_SLIDER_DEG,
+    CURVED_BOW_CASE,
+    CURVED_OUT_OF_PLANE_CASE,
+    U_TURN_CASE,
+)
 
 SPEEDS: dict[str, float] = {"x1/8": 0.125, "x1/4": 0.25, "x1/2": 0.5, "x1": 1.0, "x2": 2.0,
                             "x4": 4.0, "x8": 8.0}
@@ -180,6 +185,8 @@ class AppSettings:
 
 U_TURN_PRESET = "U-turn (a slightly curved fiber: k_b*=50, C0=inf, 0.5 deg per joint)"
 CURVED_BOW_PRESET = "springy bow of a curved fiber (k_b*=500, C0=inf, 2 deg per joint)"
+U_TURN_OUT_OF_PLANE_PRESET = ("U-turn out of the shear plane, the paper's Fig. 16 with a curved "
+                              "fiber (k_b*=50, C0=0.5, 0.1 deg per joint)")
 
 PRESETS: dict[str, AppSettings] = {
     "rigid Jeffery orbit (k_b*=2500, C0=1)": AppSettings(bending_stiffness=2500.0,
@@ -204,6 +211,10 @@ PRESETS: dict[str, AppSettings] = {
         bending_stiffness=U_TURN_CASE["bending_stiffness"],
         orbit_constant=U_TURN_CASE["orbit_constant"],
         curvature=round(math.degrees(U_TURN_CASE["intrinsic_curvature"]), 6)),
+    U_TURN_OUT_OF_PLANE_PRESET: AppSettings(
+        bending_stiffness=CURVED_OUT_OF_PLANE_CASE["bending_stiffness"],
+        orbit_constant=CURVED_OUT_OF_PLANE_CASE["orbit_constant"],
+        curvature=round(math.degrees(CURVED_OUT_OF_PLANE_CASE["intrinsic_curvature"]), 6)),
     CURVED_BOW_PRESET: AppSettings(
         bending_stiffness=CURVED_BOW_CASE["bending_stiffness"],
         orbit_constant=CURVED_BOW_CASE["orbit_constant"],

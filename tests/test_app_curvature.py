@@ -20,6 +20,7 @@ from app.presets import (
     EXERCISE_POOL,
     GUI_RANGES,
     PRESETS,
+    U_TURN_OUT_OF_PLANE_PRESET,
     U_TURN_PRESET,
     AppSettings,
     exercise_choices,
@@ -39,7 +40,8 @@ def _period_labels(sim: Simulation, periods: int) -> list[str | None]:
     return labels
 
 
-@pytest.mark.parametrize(("preset", "label"), [(U_TURN_PRESET, "3B"), (CURVED_BOW_PRESET, "3A")])
+@pytest.mark.parametrize(("preset", "label"), [(U_TURN_PRESET, "3B"), (CURVED_BOW_PRESET, "3A"),
+                                               (U_TURN_OUT_OF_PLANE_PRESET, "3B")])
 def test_curved_presets_show_their_class_every_period(preset, label):
     sim = Simulation(PRESETS[preset])
     assert sim.settings.curvature > 0
