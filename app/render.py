@@ -47,7 +47,36 @@ SCHEDULER_CPU_SHARE = 0.6
 the GIL too. Over it, every session's frame rate drops alike."""
 
 
-class FrameLoop:
+class BackgroundLoop:
+    """A loop that runs in its own daemon thread until ``stop``: subclasses give
+    ``run_forever``, which returns once ``self._stop`` is set."""
+
+    thread_name = "fibersim-loop"
+
+    def __init__(self) -> None:
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self, name: str | None = None) -> None:
+        """Start ``run_forever`` in its own thread (no-op if it runs)."""
+        if self._thread is not None:
+            return
+        self._stop.clear()
+        self._thread = threading.Thread(target=self.run_forever,
+                                        name=name or self.thread_name, daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+            self._thread = None
+
+    def run_forever(self) -> None:
+        raise NotImplementedError
+
+
+class FrameLoop(BackgroundLoop):
     """Advance one simulation and draw it on every scene and view of its session.
 
     Parameters
@@ -59,6 +88,8 @@ class FrameLoop:
         ``client.atomic``: one frame goes out as one message) and the views (each with
         ``controls``, ``readouts``, ``read_only`` and a ``shown`` dict for its state).
     """
+
+    thread_name = "fibersim-sim"
 
     def __init__(self, sim: Simulation, session: Any) -> None:
         self.sim = sim
@@ -82,8 +113,7 @@ class FrameLoop:
         """Frames per second of the own thread (``VisitorSessions`` shares a budget)."""
         self.idle_seconds: float | None = None
         """Pause when no command arrived for this long (None: never)."""
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        BackgroundLoop.__init__(self)
         self.scheduler: Scheduler | None = None
         self.last_tick: float | None = None
 
@@ -93,21 +123,7 @@ class FrameLoop:
         return (self._thread is not None and self._thread.is_alive()) or (
             self.scheduler is not None and self.scheduler.has(self))
 
-    # Thread ------------------------------------------------------------------------
-    def start(self, name: str = "fibersim-sim") -> None:
-        """Start the frame loop in its own thread."""
-        if self._thread is not None:
-            return
-        self._stop.clear()
-        self._thread = threading.Thread(target=self.run_forever, name=name, daemon=True)
-        self._thread.start()
-
-    def stop(self, timeout: float = 10.0) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout)
-            self._thread = None
-
+    # Thread: start/stop from BackgroundLoop ----------------------------------------
     def run_forever(self) -> None:
         last = time.perf_counter()
         while not self._stop.is_set():
@@ -223,7 +239,7 @@ class FrameLoop:
             view.readouts.show_plots(*self._plots)
 
 
-class Scheduler:
+class Scheduler(BackgroundLoop):
     """One thread that steps and draws many sessions in turn, fairly.
 
     Every round ticks each frame loop once (the wall time since its last tick, capped at
@@ -233,6 +249,8 @@ class Scheduler:
     time keeps up (each sim may use ``SIM_SHARE_OF_FRAME`` of its fair share of a round).
     Measured against one thread per session in docs/APP.md.
     """
+
+    thread_name = "fibersim-scheduler"
 
     def __init__(self, fps: float = FPS, cpu_share: float = SCHEDULER_CPU_SHARE) -> None:
         if not 0 < cpu_share <= 1:
@@ -244,8 +262,7 @@ class Scheduler:
         self._loops: list[FrameLoop] = []
         self._lock = threading.Lock()
         self._tick_lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        BackgroundLoop.__init__(self)
 
     def add(self, loop: FrameLoop) -> None:
         with self._lock:
@@ -265,19 +282,6 @@ class Scheduler:
     def __len__(self) -> int:
         with self._lock:
             return len(self._loops)
-
-    def start(self) -> None:
-        if self._thread is None:
-            self._stop.clear()
-            self._thread = threading.Thread(target=self.run_forever, name="fibersim-scheduler",
-                                            daemon=True)
-            self._thread.start()
-
-    def stop(self, timeout: float = 10.0) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout)
-            self._thread = None
 
     def run_forever(self) -> None:
         while not self._stop.is_set():

@@ -76,7 +76,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--share", action="store_true",
                         help="bind every interface (same as --host 0.0.0.0)")
     parser.add_argument("--preset", choices=sorted(PRESETS), default=DEFAULT_PRESET,
-                        help=f"the paper's case to start with (default: {DEFAULT_PRESET})")
+                        metavar="NAME", help="the example case every session starts with: "
+                        f"one of {'; '.join(sorted(PRESETS))} (default: {DEFAULT_PRESET})")
     parser.add_argument("--shared", action="store_true",
                         help="presenter mode: one fiber for everyone; the presenter (the "
                              "first visitor, or whoever types --presenter-key) controls it, "
