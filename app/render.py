@@ -18,6 +18,7 @@ import threading
 import time
 import traceback
 import weakref
+from abc import ABC, abstractmethod
 from collections import deque
 from typing import Any
 
@@ -47,7 +48,7 @@ SCHEDULER_CPU_SHARE = 0.6
 the GIL too. Over it, every session's frame rate drops alike."""
 
 
-class BackgroundLoop:
+class BackgroundLoop(ABC):
     """A loop that runs in its own daemon thread until ``stop``: subclasses give
     ``run_forever``, which returns once ``self._stop`` is set."""
 
@@ -72,8 +73,9 @@ class BackgroundLoop:
             self._thread.join(timeout)
             self._thread = None
 
+    @abstractmethod
     def run_forever(self) -> None:
-        raise NotImplementedError
+        """The loop body; return when ``self._stop`` is set."""
 
 
 class FrameLoop(BackgroundLoop):

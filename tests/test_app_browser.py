@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,20 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
 TIMEOUT_MS = 60_000  # software WebGL: the first draw can take several seconds
 
 
+@contextmanager
+def chromium(tmp_path: Path, viewport: dict | None = None):
+    """Debian's Chromium, headless, with a fresh profile folder; closed on exit."""
+    with sync_playwright() as pw:
+        kwargs = {} if viewport is None else {"viewport": viewport}
+        ctx = pw.chromium.launch_persistent_context(
+            str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
+            args=CHROMIUM_ARGS, **kwargs)
+        try:
+            yield ctx
+        finally:
+            ctx.close()
+
+
 def test_browser_drives_the_running_simulation(tmp_path) -> None:
     assert CHROMIUM.exists(), "Debian chromium is missing: apt-get install -y chromium"
     shots = Path(os.environ.get("FIBERSIM_SCREENSHOT_DIR", tmp_path))
@@ -36,79 +51,73 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
     app = FiberApp(server, AppSettings(speed=4.0), export_dir=tmp_path / "exports")
     app.start()
     try:
-        with sync_playwright() as pw:
-            ctx = pw.chromium.launch_persistent_context(
-                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
-                args=CHROMIUM_ARGS, viewport={"width": 1400, "height": 900})
-            try:
-                page = ctx.new_page()
-                page.goto(f"http://127.0.0.1:{server.get_port()}")
-                page.wait_for_function("!document.body.innerText.includes('Connecting')",
-                                       timeout=TIMEOUT_MS)
-                page.wait_for_function(
-                    "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
-                    timeout=TIMEOUT_MS)
-                page.wait_for_function(
-                    "window.__viserTestpoints?.rendererInfo?.render?.triangles > 0",
-                    timeout=TIMEOUT_MS)
-                for button in page.locator(".mantine-Notification-closeButton").all():
-                    button.click()  # the "software WebGL" notice covers the scene
+        with chromium(tmp_path, viewport={"width": 1400, "height": 900}) as ctx:
+            page = ctx.new_page()
+            page.goto(f"http://127.0.0.1:{server.get_port()}")
+            page.wait_for_function("!document.body.innerText.includes('Connecting')",
+                                   timeout=TIMEOUT_MS)
+            page.wait_for_function(
+                "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
+                timeout=TIMEOUT_MS)
+            page.wait_for_function(
+                "window.__viserTestpoints?.rendererInfo?.render?.triangles > 0",
+                timeout=TIMEOUT_MS)
+            for button in page.locator(".mantine-Notification-closeButton").all():
+                button.click()  # the "software WebGL" notice covers the scene
 
-                # the scene holds one batched mesh with one instance per bead
-                n_drawn = page.evaluate(
-                    "window.__viserSceneTree.getState()['/fiber/beads']"
-                    ".message.props.batched_positions.length / 3")
-                assert n_drawn == app.sim.settings.beads == 15
+            # the scene holds one batched mesh with one instance per bead
+            n_drawn = page.evaluate(
+                "window.__viserSceneTree.getState()['/fiber/beads']"
+                ".message.props.batched_positions.length / 3")
+            assert n_drawn == app.sim.settings.beads == 15
 
-                # the projection panels change over time (the fiber rotates)
-                xy = 'svg.proj[data-plane="XY"]'
-                page.wait_for_selector(xy, timeout=TIMEOUT_MS)
-                first = page.inner_html(xy)
-                page.wait_for_function(
-                    f"document.querySelector('{xy}').innerHTML !== {first!r}",
-                    timeout=TIMEOUT_MS)
-                assert page.locator("svg.proj").count() == 3
+            # the projection panels change over time (the fiber rotates)
+            xy = 'svg.proj[data-plane="XY"]'
+            page.wait_for_selector(xy, timeout=TIMEOUT_MS)
+            first = page.inner_html(xy)
+            page.wait_for_function(
+                f"document.querySelector('{xy}').innerHTML !== {first!r}",
+                timeout=TIMEOUT_MS)
+            assert page.locator("svg.proj").count() == 3
 
-                # stiffness slider: 40 key presses left = log10 k_b* down by 0.4
-                t_before = app.sim.stepper.t
-                slider = f'[id="{app.controls.kb_slider._impl.uuid}"] [role=slider]'
-                page.focus(slider)
-                for _ in range(40):
-                    page.keyboard.press("ArrowLeft")
-                expected_kb = round_sig(10.0 ** 3.0, 3)
-                wait(lambda: app.sim.settings.bending_stiffness == expected_kb,
-                           what="k_b* = 1000 from the slider")
-                wait(lambda: np.all(app.sim.stepper.model.params.fiber.bending_stiffness
-                                          == expected_kb), what="the model to follow")
-                assert app.sim.restarts == 1 and app.sim.stepper.t > t_before  # live
-                page.wait_for_function(
-                    "document.body.innerText.includes('applied live: bending_stiffness')",
-                    timeout=TIMEOUT_MS)
+            # stiffness slider: 40 key presses left = log10 k_b* down by 0.4
+            t_before = app.sim.stepper.t
+            slider = f'[id="{app.controls.kb_slider._impl.uuid}"] [role=slider]'
+            page.focus(slider)
+            for _ in range(40):
+                page.keyboard.press("ArrowLeft")
+            expected_kb = round_sig(10.0 ** 3.0, 3)
+            wait(lambda: app.sim.settings.bending_stiffness == expected_kb,
+                       what="k_b* = 1000 from the slider")
+            wait(lambda: np.all(app.sim.stepper.model.params.fiber.bending_stiffness
+                                      == expected_kb), what="the model to follow")
+            assert app.sim.restarts == 1 and app.sim.stepper.t > t_before  # live
+            page.wait_for_function(
+                "document.body.innerText.includes('applied live: bending_stiffness')",
+                timeout=TIMEOUT_MS)
 
-                # flow dropdown: parabolic
-                page.click(f'input[id="{app.controls.flow._impl.uuid}"]')
-                page.get_by_role("option", name="parabolic").click()
-                wait(lambda: app.sim.stepper.model.params.flow.kind == "parabolic",
-                           what="parabolic flow in the model")
-                assert app.sim.stepper.y[1] == pytest.approx(-12.5, abs=0.05)
-                t_switch = app.sim.stepper.t
-                wait(lambda: app.sim.stepper.t > t_switch + 1.0,
-                           what="the simulation to keep running")
-                page.wait_for_function(
-                    "document.body.innerText.includes('parabolic, off')", timeout=TIMEOUT_MS)
-                assert app.loop.loop_errors == 0 and app.loop.nonfinite_blocked == 0
+            # flow dropdown: parabolic
+            page.click(f'input[id="{app.controls.flow._impl.uuid}"]')
+            page.get_by_role("option", name="parabolic").click()
+            wait(lambda: app.sim.stepper.model.params.flow.kind == "parabolic",
+                       what="parabolic flow in the model")
+            assert app.sim.stepper.y[1] == pytest.approx(-12.5, abs=0.05)
+            t_switch = app.sim.stepper.t
+            wait(lambda: app.sim.stepper.t > t_switch + 1.0,
+                       what="the simulation to keep running")
+            page.wait_for_function(
+                "document.body.innerText.includes('parabolic, off')", timeout=TIMEOUT_MS)
+            assert app.loop.loop_errors == 0 and app.loop.nonfinite_blocked == 0
 
-                # screenshots: the page itself, and the app's export through get_render
-                time.sleep(1.0)
-                shots.mkdir(parents=True, exist_ok=True)
-                page.screenshot(path=str(shots / "app_browser.png"))
-                assert (shots / "app_browser.png").stat().st_size > 20_000
-                client = next(iter(server.get_clients().values()))
-                png = app.exports.export("png", client)
-                assert png is not None and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", \
-                    app.controls.export_status.content
-            finally:
-                ctx.close()
+            # screenshots: the page itself, and the app's export through get_render
+            time.sleep(1.0)
+            shots.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(shots / "app_browser.png"))
+            assert (shots / "app_browser.png").stat().st_size > 20_000
+            client = next(iter(server.get_clients().values()))
+            png = app.exports.export("png", client)
+            assert png is not None and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", \
+                app.controls.export_status.content
     finally:
         app.stop()
         server.stop()
@@ -168,61 +177,55 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
                               export_dir=tmp_path / "exports")
     known: set = set()
     try:
-        with sync_playwright() as pw:
-            ctx = pw.chromium.launch_persistent_context(
-                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
-                args=CHROMIUM_ARGS)
-            try:
-                a = open_page(ctx, server.get_port(), 768, 1024)
-                sa = newest_session(manager, known)
-                # tablet: the run controls come before the readouts, the panel is docked
-                a.get_by_role("button", name="Pause").wait_for(timeout=TIMEOUT_MS)
-                a.locator("table.fs-readout").wait_for(timeout=TIMEOUT_MS)
-                box = layout(a)
-                assert box["play"] < box["readout"]
-                assert box["canvasRight"] <= box["playLeft"] + 2  # the view is not covered
-                time.sleep(1.0)
-                shots.mkdir(parents=True, exist_ok=True)
-                a.screenshot(path=str(shots / "app_tablet.png"))
-                b = open_page(ctx, server.get_port())
-                sb = newest_session(manager, known)
-                assert sa is not sb and len(manager.sessions) == 2
+        with chromium(tmp_path) as ctx:
+            a = open_page(ctx, server.get_port(), 768, 1024)
+            sa = newest_session(manager, known)
+            # tablet: the run controls come before the readouts, the panel is docked
+            a.get_by_role("button", name="Pause").wait_for(timeout=TIMEOUT_MS)
+            a.locator("table.fs-readout").wait_for(timeout=TIMEOUT_MS)
+            box = layout(a)
+            assert box["play"] < box["readout"]
+            assert box["canvasRight"] <= box["playLeft"] + 2  # the view is not covered
+            time.sleep(1.0)
+            shots.mkdir(parents=True, exist_ok=True)
+            a.screenshot(path=str(shots / "app_tablet.png"))
+            b = open_page(ctx, server.get_port())
+            sb = newest_session(manager, known)
+            assert sa is not sb and len(manager.sessions) == 2
 
-                # keys in tab A: Space pauses A only, right arrow steps, R resets
-                a.bring_to_front()
-                a.mouse.click(150, 300)  # the 3-D view has the focus, not a text box
-                a.keyboard.press("Space")
-                wait(lambda: not sa.sim.playing, what="Space pauses tab A")
-                assert sb.sim.playing
-                t = sa.sim.stepper.t
-                a.keyboard.press("ArrowRight")
-                wait(lambda: sa.sim.stepper.t > t + 1.5, what="a visible step")
-                assert not sa.sim.playing
-                a.keyboard.press("r")
-                wait(lambda: sa.sim.stepper.t == 0.0, what="R resets tab A")
-                assert sb.sim.stepper.t > 1.0 and sb.sim.playing
-                # a control in tab B acts on B only
-                b.bring_to_front()
-                box = f'[id="{sb.controls.kb_number._impl.uuid}"]'
-                b.fill(box, "70")
-                b.press(box, "Enter")
-                wait(lambda: sb.sim.settings.bending_stiffness == 70.0,
-                           what="tab B's stiffness")
-                assert sa.sim.settings.bending_stiffness == 20.0
-                # the example already shown, chosen again, starts again (the page's script)
-                name = "S-turn (k_b*=20, C0=inf)"
-                # (k_b* = 70 with C0 = inf is the springy-rotation example's values)
-                wait(lambda: sb.controls.preset.value.startswith("springy rotation"),
-                           what="the dropdown names the example that runs")
-                for _ in range(2):
-                    b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
-                    b.get_by_role("option", name=name).click()
-                    wait(lambda: sb.sim.settings.bending_stiffness == 20.0
-                               and sb.sim.stepper.t < 5.0, what=f"{name} (re)loaded")
-                    wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
-                assert sa.loop.loop_errors == sb.loop.loop_errors == 0
-            finally:
-                ctx.close()
+            # keys in tab A: Space pauses A only, right arrow steps, R resets
+            a.bring_to_front()
+            a.mouse.click(150, 300)  # the 3-D view has the focus, not a text box
+            a.keyboard.press("Space")
+            wait(lambda: not sa.sim.playing, what="Space pauses tab A")
+            assert sb.sim.playing
+            t = sa.sim.stepper.t
+            a.keyboard.press("ArrowRight")
+            wait(lambda: sa.sim.stepper.t > t + 1.5, what="a visible step")
+            assert not sa.sim.playing
+            a.keyboard.press("r")
+            wait(lambda: sa.sim.stepper.t == 0.0, what="R resets tab A")
+            assert sb.sim.stepper.t > 1.0 and sb.sim.playing
+            # a control in tab B acts on B only
+            b.bring_to_front()
+            box = f'[id="{sb.controls.kb_number._impl.uuid}"]'
+            b.fill(box, "70")
+            b.press(box, "Enter")
+            wait(lambda: sb.sim.settings.bending_stiffness == 70.0,
+                       what="tab B's stiffness")
+            assert sa.sim.settings.bending_stiffness == 20.0
+            # the example already shown, chosen again, starts again (the page's script)
+            name = "S-turn (k_b*=20, C0=inf)"
+            # (k_b* = 70 with C0 = inf is the springy-rotation example's values)
+            wait(lambda: sb.controls.preset.value.startswith("springy rotation"),
+                       what="the dropdown names the example that runs")
+            for _ in range(2):
+                b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
+                b.get_by_role("option", name=name).click()
+                wait(lambda: sb.sim.settings.bending_stiffness == 20.0
+                           and sb.sim.stepper.t < 5.0, what=f"{name} (re)loaded")
+                wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
+            assert sa.loop.loop_errors == sb.loop.loop_errors == 0
     finally:
         manager.stop()
         server.stop()
@@ -236,52 +239,46 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
     shared = PresenterSession(server, Settings(speed=4.0), export_dir=tmp_path / "exports")
     shared.start()
     try:
-        with sync_playwright() as pw:
-            ctx = pw.chromium.launch_persistent_context(
-                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
-                args=CHROMIUM_ARGS)
-            try:
-                presenter = open_page(ctx, server.get_port())  # a 1280 x 720 laptop
-                wait(lambda: len(shared.views) == 1, what="the presenter")
-                box = layout(presenter)  # run controls first and on screen, view uncovered
-                assert box["play"] < box["readout"] and box["playBottom"] < box["height"]
-                assert box["canvasRight"] <= box["playLeft"] + 2
-                watcher = open_page(ctx, server.get_port())
-                wait(lambda: len(shared.views) == 2, what="the watcher")
-                views = list(shared.views.values())
-                p_view, w_view = views[0], views[1]
-                watcher.wait_for_function(
-                    "document.body.innerText.includes('watching the presenter')",
-                    timeout=TIMEOUT_MS)
-                w_pause = watcher.get_by_role("button", name="Pause")
-                w_pause.wait_for(timeout=TIMEOUT_MS)
-                assert w_pause.is_disabled()
-                watcher.mouse.click(150, 300)
-                watcher.keyboard.press("Space")  # a watcher's key does nothing either
-                time.sleep(1.0)
-                assert shared.session.sim.playing
-                # the presenter changes the stiffness: the watcher's box follows
-                presenter.bring_to_front()
-                box = f'[id="{p_view.controls.kb_number._impl.uuid}"]'
-                presenter.fill(box, "70")
-                presenter.press(box, "Enter")
-                wait(lambda: shared.session.sim.settings.bending_stiffness == 70.0,
-                           what="the presenter's change")
-                w_box = f'[id="{w_view.controls.kb_number._impl.uuid}"]'
-                watcher.wait_for_function(
-                    f"document.querySelector('{w_box}').value === '70'", timeout=TIMEOUT_MS)
-                # the watcher's view follows the same fiber (one scene for everyone)
-                get = ("window.__viserSceneTree.getState()['/fiber/beads']"
-                       ".message.props.batched_positions")
-                first = watcher.evaluate(f"Array.from({get}).slice(0, 3)")
-                watcher.wait_for_function(
-                    f"Array.from({get}).slice(0, 3).join() !== {','.join(map(str, first))!r}",
-                    timeout=TIMEOUT_MS)
-                presenter.mouse.click(150, 300)
-                presenter.keyboard.press("Space")
-                wait(lambda: not shared.session.sim.playing, what="the presenter pauses")
-            finally:
-                ctx.close()
+        with chromium(tmp_path) as ctx:
+            presenter = open_page(ctx, server.get_port())  # a 1280 x 720 laptop
+            wait(lambda: len(shared.views) == 1, what="the presenter")
+            box = layout(presenter)  # run controls first and on screen, view uncovered
+            assert box["play"] < box["readout"] and box["playBottom"] < box["height"]
+            assert box["canvasRight"] <= box["playLeft"] + 2
+            watcher = open_page(ctx, server.get_port())
+            wait(lambda: len(shared.views) == 2, what="the watcher")
+            views = list(shared.views.values())
+            p_view, w_view = views[0], views[1]
+            watcher.wait_for_function(
+                "document.body.innerText.includes('watching the presenter')",
+                timeout=TIMEOUT_MS)
+            w_pause = watcher.get_by_role("button", name="Pause")
+            w_pause.wait_for(timeout=TIMEOUT_MS)
+            assert w_pause.is_disabled()
+            watcher.mouse.click(150, 300)
+            watcher.keyboard.press("Space")  # a watcher's key does nothing either
+            time.sleep(1.0)
+            assert shared.session.sim.playing
+            # the presenter changes the stiffness: the watcher's box follows
+            presenter.bring_to_front()
+            box = f'[id="{p_view.controls.kb_number._impl.uuid}"]'
+            presenter.fill(box, "70")
+            presenter.press(box, "Enter")
+            wait(lambda: shared.session.sim.settings.bending_stiffness == 70.0,
+                       what="the presenter's change")
+            w_box = f'[id="{w_view.controls.kb_number._impl.uuid}"]'
+            watcher.wait_for_function(
+                f"document.querySelector('{w_box}').value === '70'", timeout=TIMEOUT_MS)
+            # the watcher's view follows the same fiber (one scene for everyone)
+            get = ("window.__viserSceneTree.getState()['/fiber/beads']"
+                   ".message.props.batched_positions")
+            first = watcher.evaluate(f"Array.from({get}).slice(0, 3)")
+            watcher.wait_for_function(
+                f"Array.from({get}).slice(0, 3).join() !== {','.join(map(str, first))!r}",
+                timeout=TIMEOUT_MS)
+            presenter.mouse.click(150, 300)
+            presenter.keyboard.press("Space")
+            wait(lambda: not shared.session.sim.playing, what="the presenter pauses")
     finally:
         shared.stop()
         server.stop()
@@ -295,33 +292,27 @@ def test_one_round_of_the_exercise(tmp_path) -> None:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     manager = VisitorSessions(server, AppSettings(speed=8.0), export_dir=tmp_path / "exports")
     try:
-        with sync_playwright() as pw:
-            ctx = pw.chromium.launch_persistent_context(
-                str(tmp_path / "profile"), executable_path=str(CHROMIUM), headless=True,
-                args=CHROMIUM_ARGS)
-            try:
-                page = open_page(ctx, server.get_port())
-                session = newest_session(manager, set())
-                page.get_by_role("tab", name="Exercise").click()
-                page.get_by_role("button", name="New case").click()
-                wait(lambda: session.exercise.case is not None and session.sim.hidden,
-                           what="a hidden case")
-                page.wait_for_function(
-                    "document.body.innerText.includes('hidden (exercise)')",
-                    timeout=TIMEOUT_MS)
-                assert page.get_by_text(LABELS["kb_slider"]).count() == 0  # values hidden
-                answer = label_in_words(session.exercise.case.answer)
-                page.click(f'input[id="{session.exercise.answer._impl.uuid}"]')
-                page.get_by_role("option", name=answer).click()
-                wait(lambda: session.exercise.answer.value == answer, what="the pick")
-                page.get_by_role("button", name="Check my answer").click()
-                page.wait_for_function(
-                    "document.body.innerText.includes('Score this session: 1 of 1')",
-                    timeout=TIMEOUT_MS)
-                assert "Right!" in page.inner_text("body")
-                assert "Values: k_b* =" in page.inner_text("body")
-            finally:
-                ctx.close()
+        with chromium(tmp_path) as ctx:
+            page = open_page(ctx, server.get_port())
+            session = newest_session(manager, set())
+            page.get_by_role("tab", name="Exercise").click()
+            page.get_by_role("button", name="New case").click()
+            wait(lambda: session.exercise.case is not None and session.sim.hidden,
+                       what="a hidden case")
+            page.wait_for_function(
+                "document.body.innerText.includes('hidden (exercise)')",
+                timeout=TIMEOUT_MS)
+            assert page.get_by_text(LABELS["kb_slider"]).count() == 0  # values hidden
+            answer = label_in_words(session.exercise.case.answer)
+            page.click(f'input[id="{session.exercise.answer._impl.uuid}"]')
+            page.get_by_role("option", name=answer).click()
+            wait(lambda: session.exercise.answer.value == answer, what="the pick")
+            page.get_by_role("button", name="Check my answer").click()
+            page.wait_for_function(
+                "document.body.innerText.includes('Score this session: 1 of 1')",
+                timeout=TIMEOUT_MS)
+            assert "Right!" in page.inner_text("body")
+            assert "Values: k_b* =" in page.inner_text("body")
     finally:
         manager.stop()
         server.stop()

@@ -31,7 +31,6 @@ def test_viser_and_trimesh_are_core_dependencies():
     assert _project()["scripts"]["fibersim-app"] == "app.server:main"
 
 
-@pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 def test_make_app_installs_only_the_core_and_make_test_the_rest(tmp_path):
     """`make -n` on a fresh folder: the commands `make app` and `make test` would run."""
     for name in ("Makefile", "pyproject.toml"):

@@ -216,13 +216,11 @@ class AdaptiveIntegrator(Integrator):
         self._gaps = model.wall_gaps if isinstance(model, GapSystem) else None
         self._rejected_for = "error"
 
-    def _gap_check(self, y: np.ndarray, y_new: np.ndarray, err_vec: np.ndarray, h: float
+    def _gap_check(self, g0: np.ndarray, y_new: np.ndarray, err_vec: np.ndarray, h: float
                    ) -> tuple[float, float | None]:
-        """The error norm on the gaps and, for a step that closes a gap, a shorter step."""
+        """The error norm on the gaps and, for a step that closes a gap, a shorter step
+        (``g0``: the gaps at the start of the step)."""
         g1 = self._gaps(y_new)
-        if g1.size == 0:
-            return 0.0, None
-        g0 = self._gaps(y)
         if not np.all(np.isfinite(g1)):
             return math.inf, 0.25 * h
         ratio = float(np.min(g1 / g0)) if np.all(g0 > 0) else 1.0
@@ -254,14 +252,18 @@ class AdaptiveIntegrator(Integrator):
         self._begin_step(t, y)
         if self._h is None:
             self._h = self._first_step(t, y)
+        # the gaps at the start, once per step (none: no hard wall, nothing to control)
+        g0 = self._gaps(y) if self._gaps is not None else None
+        if g0 is not None and g0.size == 0:
+            g0 = None
         while True:
             h = min(self._h, self.dt_max, t_stop - t)
             last = h >= t_stop - t
             y_new, err_vec = self._attempt(t, y, h)
             err = weighted_rms_norm(y, y_new, err_vec, self.rtol, self.atol)
             closing = None
-            if self._gaps is not None and math.isfinite(err):
-                gap_err, closing = self._gap_check(y, y_new, err_vec, h)
+            if g0 is not None and math.isfinite(err):
+                gap_err, closing = self._gap_check(g0, y_new, err_vec, h)
                 err = max(err, gap_err)
             turn = self.model.largest_turn(y, y_new)
             accepted = err <= 1.0 and math.isfinite(err)
@@ -285,7 +287,6 @@ class AdaptiveIntegrator(Integrator):
             if h <= self.dt_min * (1 + 1e-12):
                 raise StepFailure(self._failure_message(t, err))
             self._h = max(proposal, self.dt_min)
-
 
     def _failure_message(self, t: float, err: float) -> str:
         """What stopped the step at ``dt_min``, and one thing that helps this method."""

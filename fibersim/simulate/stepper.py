@@ -107,11 +107,12 @@ class Stepper:
             if turn > MAX_ROTATION_PER_STEP:
                 raise UnstableError(_unstable_message(
                     integ, self.t, f"a bead turned {turn:.2f} rad in one step (blow-up)"))
-        if model.params.wall.enabled and model.wall_clearance(y_new) <= self._wall_floor:
-            raise UnstableError(_unstable_message(
-                integ, self.t, f"a bead surface reached the wall (gap "
-                f"{model.wall_clearance(y_new):.2g})", wall=True,
-                roughness=model.params.wall.roughness))
+        if model.params.wall.enabled:
+            clearance = model.wall_clearance(y_new)
+            if clearance <= self._wall_floor:
+                raise UnstableError(_unstable_message(
+                    integ, self.t, f"a bead surface reached the wall (gap {clearance:.2g})",
+                    wall=True, roughness=model.params.wall.roughness))
         self.strain += 0.5 * (self._rate(self.y) + self._rate(y_new)) * (t_new - self.t)
         self.t, self.y = t_new, y_new
         self.observer.update(self.t, self.strain, model.end_to_end(y_new))
