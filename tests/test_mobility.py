@@ -106,7 +106,7 @@ def test_elastic_stiffness_matches_finite_difference_of_full_torques(rng):
                 q = q0.copy()
                 q[j] = kernels._rotate_quat(q0[j], rv)
                 e, u = kernels._axes(q)
-                cols.append(kernels._elastic_torques(q, e, u, *model._kargs[3:8]))
+                cols.append(kernels._model_torques(q, e, u, model._kargs))
             dcol = (cols[0] - cols[1]) / (2 * delta)
             for i in range(n):
                 d = j - i + 1

@@ -142,12 +142,6 @@ def _model_torques(q, e, u, k):
 
 
 @njit(cache=True)
-def _elastic_torques(q, e, u, kb, kt, beq, teq, twist_code):
-    """Elastic torque per bead of a straight fiber (rest direction ``e_j``)."""
-    return _joint_torques(q, e, u, e, kb, kt, beq, teq, twist_code)
-
-
-@njit(cache=True)
 def _joint_torques(q, e, u, rest, kb, kt, beq, teq, twist_code):
     """Bending about ``rest[j] x e[j+1]`` (``rest[j]`` carried by bead ``j``) and twist."""
     n = e.shape[0]
