@@ -1,5 +1,5 @@
 """The class map of a slightly curved fiber: class of motion against k_b* and the intrinsic
-curvature (issue 11; docs/VALIDATION.md "Imperfect fibers").
+curvature (docs/VALIDATION.md "Imperfect fibers").
 
     PYTHONPATH=. python benchmarks/curvature_map.py [--out DIR] [--periods P] [--quick]
         [--jobs J]
