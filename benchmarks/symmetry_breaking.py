@@ -1,4 +1,5 @@
-"""How much a straight start breaks its 180-degree symmetry, by twist definition (docs/VALIDATION.md "Imperfect fibers").
+"""How much a straight start breaks its 180-degree symmetry, by twist definition
+(docs/VALIDATION.md "Imperfect fibers").
 
     PYTHONPATH=. python benchmarks/symmetry_breaking.py [--strain S] [--out DIR]
         [--cells KB:C0 ...] [--twist projection swing-twist] [--curvature DEG]
