@@ -18,6 +18,7 @@ from typing import Any
 import viser
 from viser._messages import RunJavascriptMessage
 
+from fibersim.science.orbits import fmt_orbit
 from fibersim.studies.cases import CURVATURE_SLIDER_DEG
 
 from .panels import help_markdown, stylesheet_html
@@ -76,10 +77,6 @@ def parse_c0(text: str) -> float:
     if math.isnan(value) or value < 0:
         raise ValueError(f"orbit_constant must be in [0, inf], got {text!r}")
     return value
-
-
-def c0_str(c0: float) -> str:
-    return "inf" if math.isinf(c0) else f"{c0:g}"
 
 
 KEYS_TEXT = "Keys: **Space** play/pause, **right arrow** one step, **R** reset."
@@ -356,9 +353,9 @@ class Controls:
                     return
             except ValueError:
                 pass
-            self.c0_text.value = c0_str(slider_to_c0(u))
+            self.c0_text.value = fmt_orbit(slider_to_c0(u))
 
-        self.c0_text = gui.add_text(LABELS["c0_text"], c0_str(s.orbit_constant),
+        self.c0_text = gui.add_text(LABELS["c0_text"], fmt_orbit(s.orbit_constant),
                                     hint="a number from 0 up, or inf (restarts)")
 
         @self.c0_text.on_update
@@ -443,7 +440,7 @@ class Controls:
         self.wall_shift.value = s.wall_shift
         self.curvature.value = s.curvature
         self.beads.value = s.beads
-        self.c0_text.value = c0_str(s.orbit_constant)
+        self.c0_text.value = fmt_orbit(s.orbit_constant)
         self.wall.value = s.wall
         self.wall_distance.value = s.wall_distance
 

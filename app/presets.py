@@ -20,6 +20,7 @@ from fibersim.params import (
     WallParams,
     default_channel_height,
 )
+from fibersim.science.orbits import fmt_orbit
 from fibersim.simulate import RunConfig
 from fibersim.studies.cases import (
     CURVATURE_SLIDER_DEG,
@@ -245,7 +246,7 @@ def matching_preset(s: AppSettings) -> str | None:
 
 def describe_settings(s: AppSettings) -> str:
     """The parameters in one line, for titles and file headers."""
-    c0 = "inf" if math.isinf(s.orbit_constant) else f"{s.orbit_constant:g}"
+    c0 = fmt_orbit(s.orbit_constant)
     wall = (f"wall on (d_cm = {s.wall_distance:g}, H = {s.channel_height():g})" if s.wall
             else "no wall")
     curved = f", curved {s.curvature:g} deg per joint" if s.curvature else ""

@@ -19,7 +19,7 @@ APPARENT_INF = 100.0
 0.05 degrees of 90 (the fiber turns in the flow plane) and ``tan`` of it is noise."""
 
 
-def fmt_orbit_constant(c: float) -> str:
+def fmt_apparent_orbit_constant(c: float) -> str:
     if c is not None and not math.isnan(c) and c > APPARENT_INF:
         return "inf (turning in the flow plane)"
     return fmt_number(c, 3)
@@ -58,7 +58,7 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
         ("last period (strain)", fmt_number(r.last_period)),
         ("rigid Jeffery period", f"{r.rigid_period:.1f} (a_re = "
                                  f"{r.equivalent_aspect_ratio:.2f})"),
-        ("apparent orbit constant", fmt_orbit_constant(r.apparent_orbit_constant)),
+        ("apparent orbit constant", fmt_apparent_orbit_constant(r.apparent_orbit_constant)),
         ("class of motion", r.class_label),
         ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
         ("real-time factor", f"x{real_time_factor:.2f} of x{s.speed:g} requested"
