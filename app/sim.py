@@ -446,7 +446,8 @@ class Simulation:
         """The class of motion from ``fibersim.science.classify``, recomputed once per period."""
         total = self.crossing_count if crossing_total is None else crossing_total
         if self.settings.beads < MIN_CLASSIFY_BEADS:
-            return "rigid rotation (a 2-bead fiber has no joint that could bend)"
+            return ("rigid rotation as far as the classifier can tell (it needs three bead "
+                    "centres to see a bend; two beads have only one joint)")
         if total < 2:
             return "(after the first period)"
         if total // 2 != self._class_at_crossing:
