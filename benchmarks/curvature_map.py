@@ -64,6 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=1, help="processes (1)")
     p.add_argument("--stiffnesses", type=float, nargs="+", default=None,
                    help=f"k_b* values ({' '.join(f'{k:g}' for k in STIFFNESSES)})")
+    p.add_argument("--azimuths", type=float, nargs="+", default=None,
+                   help="curvature azimuths [deg] at every orbit (default: 0, and 90 at C0 = inf)")
     p.add_argument("--orbits", type=float, nargs="+", default=None,
                    help="orbit constants (inf 0.5 0.2 0.1)")
     args = p.parse_args(argv)
@@ -74,9 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     stiff = tuple(args.stiffnesses or ((20.0, 50.0, 100.0) if args.quick else STIFFNESSES))
     periods = 5.0 if args.quick else args.periods
     for c0 in tuple(args.orbits or ((math.inf, 0.5) if args.quick else ORBITS)):
-        for az in AZIMUTHS_DEG:
-            if az and (args.quick or not math.isinf(c0)):
-                continue  # azimuth 90 at C0 = inf only (the full grid)
+        for az in tuple(args.azimuths or AZIMUTHS_DEG):
+            if az and args.azimuths is None and (args.quick or not math.isinf(c0)):
+                continue  # by default azimuth 90 at C0 = inf only (the full grid)
             for deg in CURVATURES_DEG:
                 if az and deg == 0.0:
                     continue  # no direction without a curvature
