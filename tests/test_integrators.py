@@ -36,7 +36,7 @@ def reference():
     return _integrate_fixed("rk4", model, y0, 8000)
 
 
-CLAIMED = {"euler": 1, "rk4": 4, "dopri5": 5, "seulex2": 2, "seulex3": 3}
+CLAIMED = {"euler": 1, "rk4": 4, "dopri5": 5, "seulex2": 2, "seulex3": 3, "ros34pw2": 3}
 
 
 def test_every_method_declares_its_order():
@@ -50,7 +50,8 @@ def test_convergence_order(name, reference):
     model, y0 = _smooth_case()
     # step counts in each method's asymptotic range and above the reference's round-off
     # (1e-12); seulex3 reaches its order 3 only below h = 1/256 on this case (2.7 above)
-    base = {"euler": 64, "rk4": 32, "dopri5": 16, "seulex2": 16, "seulex3": 256}[name]
+    base = {"euler": 64, "rk4": 32, "dopri5": 16, "seulex2": 16, "seulex3": 256,
+            "ros34pw2": 16}[name]
     steps = [base, 2 * base, 4 * base]
     errors = [np.abs(_integrate_fixed(name, model, y0, n) - reference).max() for n in steps]
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]

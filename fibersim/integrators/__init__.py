@@ -4,7 +4,7 @@
 builds one. Importing this package registers every built-in method.
 """
 
-from fibersim.integrators import dopri5, explicit, extrapolation  # noqa: F401  (registration side effect)
+from fibersim.integrators import dopri5, explicit, extrapolation, rosenbrock  # noqa: F401  (registration side effect)
 from fibersim.integrators.base import (
     REGISTRY,
     Integrator,

@@ -10,6 +10,10 @@ substep; ``FiberModel`` is both) by one accepted step at a time:
     Raises ``StepFailure`` when no acceptable step exists (an adaptive method's
     step fell below ``dt_min``; never a hang).
 
+``interpolate(t) -> y`` (methods with ``dense_output``)
+    The state at any ``t`` within the last accepted step, to the method's order, so
+    that saved frames need not shorten steps.
+
 Class attributes declare what an integrator is: ``name``, ``order``,
 ``adaptive`` (error-controlled steps), ``implicit`` (uses a Jacobian), and for
 explicit methods ``stability_bound``: the largest ``dt |lambda|`` that is stable
@@ -68,6 +72,21 @@ class StiffOdeSystem(OdeSystem, Protocol):
 
 
 @runtime_checkable
+class RosenbrockSystem(OdeSystem, Protocol):
+    """What the Rosenbrock-W methods need in addition: the elastic Jacobian and the
+    system's own structured stage loop (one factorisation of ``I - h gamma W`` per step)."""
+
+    def elastic_stiffness(self, y: np.ndarray) -> np.ndarray:
+        """The Jacobian of the stiff (elastic) part, in the system's own block layout."""
+
+    def rosenbrock_stages(self, y: np.ndarray, stiffness: np.ndarray, h: float, gamma: float,
+                          stage_a: np.ndarray, stage_c: np.ndarray, weights: np.ndarray,
+                          error_weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """One step of the transformed Rosenbrock-W scheme: the new state, its error
+        estimate and the number of right-hand sides evaluated."""
+
+
+@runtime_checkable
 class GapSystem(OdeSystem, Protocol):
     """A system with gaps that must stay open (a fiber near a wall): optional.
 
@@ -115,6 +134,7 @@ class Integrator(ABC):
     adaptive: ClassVar[bool] = False
     implicit: ClassVar[bool] = False
     stability_bound: ClassVar[float | None] = None
+    dense_output: ClassVar[bool] = False
     description: ClassVar[str] = ""
     requires: ClassVar[type] = OdeSystem
     """The protocol the system must satisfy (checked once, at construction)."""
@@ -153,6 +173,10 @@ class Integrator(ABC):
     @abstractmethod
     def fixed_step(self, t: float, y: np.ndarray, h: float) -> np.ndarray:
         """One step of exactly ``h`` without error control (convergence tests, benchmarks)."""
+
+    def interpolate(self, t: float) -> np.ndarray:
+        """The state at ``t`` within the last accepted step (``dense_output`` methods)."""
+        raise NotImplementedError(f"method {self.name!r} has no dense output")
 
     def reset(self) -> None:  # noqa: B027  (a hook: most methods cache nothing)
         """Forget cached stage values (call after the state was changed from outside)."""
@@ -245,8 +269,8 @@ class AdaptiveIntegrator(Integrator):
     def _attempt(self, t: float, y: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
         """One trial step of size ``h``: the new state and its local error estimate."""
 
-    def _on_accept(self) -> None:
-        """After a trial step was accepted."""
+    def _on_accept(self, t: float, y: np.ndarray, t_new: float, y_new: np.ndarray) -> None:
+        """After a trial step from ``(t, y)`` to ``(t_new, y_new)`` (projected) was accepted."""
 
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
         self._begin_step(t, y)
@@ -281,8 +305,9 @@ class AdaptiveIntegrator(Integrator):
                 self.stats.steps += 1
                 if not last or proposal < self._h:
                     self._h = min(max(proposal, self.dt_min), self.dt_max)
-                self._on_accept()
-                return (t_stop if last else t + h), self.model.project(y_new)
+                t_new, y_new = (t_stop if last else t + h), self.model.project(y_new)
+                self._on_accept(t, y, t_new, y_new)
+                return t_new, y_new
             self.stats.nrejected += 1
             if h <= self.dt_min * (1 + 1e-12):
                 raise StepFailure(self._failure_message(t, err))

@@ -74,7 +74,7 @@ class DormandPrince(AdaptiveIntegrator):
         self._ks = self._stages(t, y, h, self._k_first)
         return y + h * (_B @ self._ks), h * (_E @ self._ks)
 
-    def _on_accept(self) -> None:
+    def _on_accept(self, t: float, y: np.ndarray, t_new: float, y_new: np.ndarray) -> None:
         # FSAL: the last stage is the derivative at the new state (before the projection,
         # which moves the quaternions by round-off only)
         self._k_first = self._ks[6]

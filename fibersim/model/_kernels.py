@@ -312,7 +312,8 @@ def _bead_terms(y, k):
 
 
 @njit(cache=True)
-def _inv3(m):
+def _inv3_into(m, out):
+    """``out = inverse(m)`` (3x3, by cofactors; ``out`` must not be ``m``)."""
     a, b, c = m[0, 0], m[0, 1], m[0, 2]
     d, e, f = m[1, 0], m[1, 1], m[1, 2]
     g, h, i = m[2, 0], m[2, 1], m[2, 2]
@@ -320,7 +321,6 @@ def _inv3(m):
     co1 = f * g - d * i
     co2 = d * h - e * g
     det = a * co0 + b * co1 + c * co2
-    out = np.empty((3, 3))
     out[0, 0] = co0 / det
     out[0, 1] = (c * h - b * i) / det
     out[0, 2] = (b * f - c * e) / det
@@ -396,8 +396,8 @@ def solve_velocities(e, free_v, free_w, mob_t, mob_r, ball, socket):
                 for c in range(3):
                     d[r, c] -= lt[r, 0] * u_prev[0, c] + lt[r, 1] * u_prev[1, c] \
                         + lt[r, 2] * u_prev[2, c]
-            _matvec(lt, rhs[j - 1].copy(), rhs[j], -1.0)
-        dinv[j] = _inv3(d)
+            _matvec(lt, rhs[j - 1], rhs[j], -1.0)
+        _inv3_into(d, dinv[j])
     x = np.zeros((m, 3))
     _matvec(dinv[m - 1], rhs[m - 1], x[m - 1], 1.0)
     tmp = np.empty(3)
@@ -535,21 +535,32 @@ def elastic_stiffness(y, k, delta=1e-7):
 
 
 @njit(cache=True)
-def _band_lu_solve(a, b, kl, ku):
-    """Solve a banded system without pivoting, in place; ``a[i, j - i + kl]``.
+def _band_lu_factor(a, kl, ku):
+    """LU-factorise a banded matrix without pivoting, in place; ``a[i, j - i + kl]``.
 
+    The multipliers are kept where the eliminated entries were (``_band_lu_apply``).
     Safe here: the unknowns are ordered (w_k, X_k) bead by bead, so every pivot
     block is a positive definite Schur complement (docs/INTEGRATORS.md).
     """
-    n = b.shape[0]
+    n = a.shape[0]
     for p in range(n):
         piv = a[p, kl]
         for i in range(p + 1, min(p + kl + 1, n)):
             f = a[i, p - i + kl] / piv
+            a[i, p - i + kl] = f
             if f != 0.0:
-                a[i, p - i + kl] = 0.0
                 for j in range(p + 1, min(p + ku + 1, n)):
                     a[i, j - i + kl] -= f * a[p, j - p + kl]
+
+
+@njit(cache=True)
+def _band_lu_apply(a, b, kl, ku):
+    """Solve with a factor of ``_band_lu_factor``, in place on ``b``."""
+    n = b.shape[0]
+    for p in range(n):
+        for i in range(p + 1, min(p + kl + 1, n)):
+            f = a[i, p - i + kl]
+            if f != 0.0:
                 b[i] -= f * b[p]
     for p in range(n - 1, -1, -1):
         s = b[p]
@@ -559,24 +570,18 @@ def _band_lu_solve(a, b, kl, ku):
     return b
 
 
-@njit(cache=True)
-def implicit_velocities(y, k, stiffness, h):
-    """Velocities from the balance with the elastic torque taken at the end of a step.
+BALANCE_BANDWIDTH = 8
+"""Half bandwidth of the (w_k, X_k) balance matrix (``_balance_matrix``)."""
 
-    Solves ``Zr (Omega - w) + T_el + h K w + T_c = 0`` (the elastic torque
-    linearised after a rotation ``h w``) together with the translational balance
-    and the joints. The bead velocities are eliminated first,
-    ``v_k = U_k + M_t,k (F_k + X_{k-1} - X_k)``, which leaves one banded system in
-    ``(w_k, X_k)`` per bead, bandwidth 8, ``O(N)``. ``h = 0`` gives ``velocities``.
-    """
-    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+
+@njit(cache=True)
+def _balance_matrix(e, mob_t, mob_r, stiffness, h, ball, socket):
+    """The banded matrix of the balance in ``(w_k, X_k)`` with the elastic torque taken
+    after a rotation ``h w`` (``implicit_velocities``): LAPACK-like ``a[i, j - i + kl]``."""
     n = e.shape[0]
-    ball, socket = k.ball_arm, k.socket_arm
     size = 6 * n - 3
-    kl = 8
-    ku = 8
-    a = np.zeros((size, kl + ku + 1))
-    b = np.zeros(size)
+    kl = BALANCE_BANDWIDTH
+    a = np.zeros((size, 2 * kl + 1))
     ex = np.zeros((n, 3, 3))
     for i in range(n):
         ex[i, 0, 1] = -e[i, 2]
@@ -589,9 +594,7 @@ def implicit_velocities(y, k, stiffness, h):
         iw, ix = 6 * i, 6 * i + 3
         # rotation of bead i: Zr w - h K w + b [e] X_i + c [e] X_{i-1} = Zr free_w
         for c in range(3):
-            rr = 1.0 / mob_r[i, c]
-            a[iw + c, kl] = rr
-            b[iw + c] = rr * free_w[i, c]
+            a[iw + c, kl] = 1.0 / mob_r[i, c]
         if h != 0.0:
             for d in range(3):
                 jb = i + d - 1
@@ -617,11 +620,17 @@ def implicit_velocities(y, k, stiffness, h):
                     a[row, 6 * (i + 1) + 3 + r - row + kl] = -mob_t[i + 1, r]
                 if i > 0:
                     a[row, 6 * (i - 1) + 3 + r - row + kl] = -mob_t[i, r]
-                b[row] = free_v[i, r] - free_v[i + 1, r]
                 for c in range(3):
                     a[row, iw + c - row + kl] += ball * ex[i, r, c]
                     a[row, 6 * (i + 1) + c - row + kl] += socket * ex[i + 1, r, c]
-    sol = _band_lu_solve(a, b, kl, ku)
+    return a
+
+
+@njit(cache=True)
+def _velocities_from_solution(sol, free_v, mob_t):
+    """Bead angular velocities (N, 3) and the centre-of-mass velocity (3,) from the
+    solution ``(w_k, X_k)`` of the banded balance."""
+    n = free_v.shape[0]
     w = np.empty((n, 3))
     vcm = np.zeros(3)
     for i in range(n):
@@ -633,7 +642,33 @@ def implicit_velocities(y, k, stiffness, h):
             if i > 0:
                 vi += mob_t[i, c] * sol[6 * (i - 1) + 3 + c]
             vcm[c] += vi
-    return vcm / n, w, q
+    return w, vcm / n
+
+
+@njit(cache=True)
+def implicit_velocities(y, k, stiffness, h):
+    """Velocities from the balance with the elastic torque taken at the end of a step.
+
+    Solves ``Zr (Omega - w) + T_el + h K w + T_c = 0`` (the elastic torque
+    linearised after a rotation ``h w``) together with the translational balance
+    and the joints. The bead velocities are eliminated first,
+    ``v_k = U_k + M_t,k (F_k + X_{k-1} - X_k)``, which leaves one banded system in
+    ``(w_k, X_k)`` per bead, bandwidth 8, ``O(N)``. ``h = 0`` gives ``velocities``.
+    """
+    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+    n = e.shape[0]
+    a = _balance_matrix(e, mob_t, mob_r, stiffness, h, k.ball_arm, k.socket_arm)
+    b = np.zeros(6 * n - 3)
+    for i in range(n):
+        for c in range(3):
+            b[6 * i + c] = (1.0 / mob_r[i, c]) * free_w[i, c]
+        if i < n - 1:
+            for r in range(3):
+                b[6 * i + 3 + r] = free_v[i, r] - free_v[i + 1, r]
+    _band_lu_factor(a, BALANCE_BANDWIDTH, BALANCE_BANDWIDTH)
+    sol = _band_lu_apply(a, b, BALANCE_BANDWIDTH, BALANCE_BANDWIDTH)
+    w, vcm = _velocities_from_solution(sol, free_v, mob_t)
+    return vcm, w, q
 
 
 @njit(cache=True)
@@ -694,3 +729,112 @@ def largest_turn(y0, y1):
         if angle > turn:
             turn = angle
     return turn
+
+
+# --- the Rosenbrock-W step ------------------------------------------------------------
+
+
+@njit(cache=True)
+def _rates(y, k, q, e, free_v, free_w, mob_t, mob_r):
+    """``dy/dt`` from the bead terms of ``y`` (``rhs`` without recomputing them)."""
+    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k.ball_arm, k.socket_arm)
+    out = np.empty(y.shape[0])
+    for c in range(3):
+        s = 0.0
+        for i in range(v.shape[0]):
+            s += v[i, c]
+        out[c] = s / v.shape[0]
+    out[3:] = _quat_rate(q, w)
+    return out
+
+
+@njit(cache=True)
+def _w_solve(lu, q, mob_t, stiffness, gh, r):
+    """``x`` with ``(I - gh W) x = r`` for the elastic W-matrix ``W = P A K R``.
+
+    ``R`` turns a quaternion increment into the bead's rotation vector, ``K`` is the
+    elastic stiffness, ``A`` the balance's map from torques to velocities (through the
+    factorised banded matrix ``lu`` of ``_balance_matrix`` at step ``gh``) and ``P``
+    turns angular velocities back into quaternion rates. With ``z = R x`` and
+    ``u = gh A K z``: ``u = A (gh K (R r) + gh K u)``, one banded solve with the free
+    torque ``gh K R r``, then ``x = r + (V_cm(u), P u)``.
+    """
+    n = q.shape[0]
+    rot = np.empty((n, 3))
+    for i in range(n):
+        qw, qx, qy, qz = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        dw, dx, dy, dz = r[3 + 4 * i], r[4 + 4 * i], r[5 + 4 * i], r[6 + 4 * i]
+        # 2 vec(dq * conj(q))
+        rot[i, 0] = 2.0 * (qw * dx - dw * qx - (dy * qz - dz * qy))
+        rot[i, 1] = 2.0 * (qw * dy - dw * qy - (dz * qx - dx * qz))
+        rot[i, 2] = 2.0 * (qw * dz - dw * qz - (dx * qy - dy * qx))
+    b = np.zeros(6 * n - 3)
+    for i in range(n):
+        for d in range(3):
+            j = i + d - 1
+            if j < 0 or j >= n:
+                continue
+            for row in range(3):
+                b[6 * i + row] += gh * (stiffness[i, d, row, 0] * rot[j, 0]
+                                        + stiffness[i, d, row, 1] * rot[j, 1]
+                                        + stiffness[i, d, row, 2] * rot[j, 2])
+    _band_lu_apply(lu, b, BALANCE_BANDWIDTH, BALANCE_BANDWIDTH)
+    u, vcm = _velocities_from_solution(b, np.zeros((n, 3)), mob_t)
+    x = r.copy()
+    for c in range(3):
+        x[c] += vcm[c]
+    x[3:] += _quat_rate(q, u)
+    return x
+
+
+@njit(cache=True)
+def rosenbrock_stages(y, k, stiffness, h, gamma, stage_a, stage_c, weights, error_weights,
+                      rate0):
+    """One Rosenbrock-W step in the transformed form (Hairer & Wanner IV.7, (7.25)).
+
+    ``(I / (h gamma) - W) U_i = f(y + sum_j stage_a[i, j] U_j) + sum_j stage_c[i, j] U_j / h``
+    with the elastic W-matrix at ``y`` (``_w_solve``), factorised once for every stage.
+    ``rate0`` is ``f(y)`` when known (the last step's end rate), else an empty array.
+    Returns the new state ``y + sum weights_i U_i``, the error estimate
+    ``sum error_weights_i U_i``, the number of right-hand sides evaluated, ``f(y)`` and
+    ``f`` at the new state (for dense output and the next step's first stage).
+    """
+    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+    gh = gamma * h
+    lu = _balance_matrix(e, mob_t, mob_r, stiffness, gh, k.ball_arm, k.socket_arm)
+    _band_lu_factor(lu, BALANCE_BANDWIDTH, BALANCE_BANDWIDTH)
+    stages = weights.shape[0]
+    size = y.shape[0]
+    u = np.zeros((stages, size))
+    nfev = 0
+    if rate0.shape[0] == size:
+        f0 = rate0.copy()
+    else:
+        f0 = _rates(y, k, q, e, free_v, free_w, mob_t, mob_r)
+        nfev += 1
+    for i in range(stages):
+        if i == 0:
+            f = f0.copy()
+        else:
+            yi = y.copy()
+            for j in range(i):
+                if stage_a[i, j] != 0.0:
+                    for m in range(size):
+                        yi[m] += stage_a[i, j] * u[j, m]
+            f = rhs(yi, k)
+            nfev += 1
+        for j in range(i):
+            if stage_c[i, j] != 0.0:
+                for m in range(size):
+                    f[m] += stage_c[i, j] / h * u[j, m]
+        for m in range(size):
+            f[m] *= gh
+        u[i] = _w_solve(lu, q, mob_t, stiffness, gh, f)
+    y_new = y.copy()
+    err = np.zeros(size)
+    for i in range(stages):
+        for m in range(size):
+            y_new[m] += weights[i] * u[i, m]
+            err[m] += error_weights[i] * u[i, m]
+    f1 = rhs(y_new, k)
+    return y_new, err, nfev + 1, f0, f1

@@ -25,10 +25,11 @@ from fibersim.model import _kernels as kernels
 from fibersim.model import flows, walls
 from fibersim.model.elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from fibersim.model.geometry import bead_positions, body_axes, joint_gaps, quat_multiply
-from fibersim.model.mobility import solve_bead_velocities
+from fibersim.model.mobility import generalised_resistance, solve_bead_velocities
 from fibersim.params import BEAD_RADIUS, ModelParams
 
 BACKENDS = ("numba", "numpy")
+_NO_RATE = np.empty(0)
 FREE_TRANSLATION_RESISTANCE = 3.0
 FREE_ROTATION_RESISTANCE = 1.0
 
@@ -211,6 +212,74 @@ class FiberModel:
         """
         return kernels.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
                                              self._kargs, stiffness, h, order)
+
+    def rosenbrock_stages(self, y: np.ndarray, stiffness: np.ndarray, h: float, gamma: float,
+                          stage_a: np.ndarray, stage_c: np.ndarray, weights: np.ndarray,
+                          error_weights: np.ndarray, rate0: np.ndarray | None = None
+                          ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, np.ndarray]:
+        """One Rosenbrock-W step over ``h`` with the elastic W-matrix (compiled).
+
+        The banded balance matrix with ``h gamma K`` is factorised once; each stage is one
+        right-hand side and one banded back-substitution, ``O(N)``. ``rate0``: ``f(y)`` if
+        known. Returns the new state, the error estimate, the number of right-hand sides,
+        ``f(y)`` and ``f(y_new)`` (``fibersim.integrators.rosenbrock``).
+        """
+        rate0 = _NO_RATE if rate0 is None else rate0
+        if self.backend == "numpy":
+            return self._rosenbrock_stages_numpy(y, stiffness, h, gamma, stage_a, stage_c,
+                                                 weights, error_weights, rate0)
+        return kernels.rosenbrock_stages(np.ascontiguousarray(y, dtype=float), self._kargs,
+                                         stiffness, h, gamma, stage_a, stage_c, weights,
+                                         error_weights, rate0)
+
+    def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+        """The elastic W-matrix ``dy/dt ~ W dy`` (size x size), dense, in numpy: the
+        reference for the compiled Rosenbrock stages (``P A K R``: quaternion increment to
+        rotation vector, elastic stiffness, the balance's torque-to-velocity map from the
+        dense generalised resistance, angular velocity to quaternion rate)."""
+        conf = self.configuration(y)
+        n, q = self.n_beads, conf.quaternions
+        res_t, res_r = self.resistances(conf.positions)
+        lhs, _ = generalised_resistance(conf.axes, res_t, res_r, self.ball_arm, self.socket_arm)
+        response = np.linalg.inv(lhs)[:, 3:]  # (V_cm, w) per unit torque, (3 + 3N, 3N)
+        stiff = np.zeros((3 * n, 3 * n))
+        for i in range(n):
+            for d in range(3):
+                j = i + d - 1
+                if 0 <= j < n:
+                    stiff[3 * i:3 * i + 3, 3 * j:3 * j + 3] = stiffness[i, d]
+        to_rotation = np.zeros((3 * n, 4 * n))
+        to_rate = np.zeros((4 * n, 3 * n))
+        for i in range(n):
+            qw, qv = q[i, 0], q[i, 1:]
+            qx = np.array([[0.0, -qv[2], qv[1]], [qv[2], 0.0, -qv[0]], [-qv[1], qv[0], 0.0]])
+            # rotation vector 2 vec(dq conj(q)) = 2 (qw dv - dw qv + [qv]_x dv)
+            to_rotation[3 * i:3 * i + 3, 4 * i] = -2.0 * qv
+            to_rotation[3 * i:3 * i + 3, 4 * i + 1:4 * i + 4] = 2.0 * (qw * np.eye(3) + qx)
+            # quaternion rate (1/2) (0, w) q = (1/2) (-w.qv, qw w + w x qv)
+            to_rate[4 * i, 3 * i:3 * i + 3] = -0.5 * qv
+            to_rate[4 * i + 1:4 * i + 4, 3 * i:3 * i + 3] = 0.5 * (qw * np.eye(3) - qx)
+        w_mat = np.zeros((self.size, self.size))
+        rotated = stiff @ to_rotation
+        w_mat[:3, 3:] = response[:3] @ rotated
+        w_mat[3:, 3:] = to_rate @ response[3:] @ rotated
+        return w_mat
+
+    def _rosenbrock_stages_numpy(self, y, stiffness, h, gamma, stage_a, stage_c, weights,
+                                 error_weights, rate0):
+        """``rosenbrock_stages`` with a dense numpy solve (the reference path)."""
+        y = np.asarray(y, dtype=float)
+        lhs = np.eye(self.size) - gamma * h * self.w_matrix(y, stiffness)
+        stages = np.zeros((len(weights), self.size))
+        known = rate0.shape[0] == self.size
+        rate_start = rate0 if known else self.rhs_numpy(y)
+        for i in range(len(weights)):
+            f = rate_start if i == 0 else self.rhs_numpy(y + stage_a[i, :i] @ stages[:i])
+            f = f + (stage_c[i, :i] / h) @ stages[:i]
+            stages[i] = np.linalg.solve(lhs, gamma * h * f)
+        y_new = y + weights @ stages
+        return (y_new, error_weights @ stages, len(weights) + (0 if known else 1), rate_start,
+                self.rhs_numpy(y_new))
 
     def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:
         """Largest rotation angle of any bead between two states [rad]; inf if non-finite."""

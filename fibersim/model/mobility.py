@@ -143,6 +143,17 @@ def velocity_jacobian(e: np.ndarray, ball_arm: float, socket_arm: float) -> np.n
     return jac
 
 
+def generalised_resistance(e: np.ndarray, res_t: np.ndarray, res_r: np.ndarray,
+                           ball_arm: float, socket_arm: float) -> tuple[np.ndarray, np.ndarray]:
+    """Dense resistance ``J^T Zt J + Zr`` in generalised coordinates ``(V_cm, w_1..w_N)``
+    (docs/MODEL.md form 1) and the velocity Jacobian ``J`` (``velocity_jacobian``)."""
+    n = e.shape[0]
+    jac = velocity_jacobian(e, ball_arm, socket_arm)
+    zr = np.zeros((3 + 3 * n, 3 + 3 * n))
+    zr[3:, 3:] = np.diag(res_r.reshape(-1))
+    return jac.T @ (res_t.reshape(-1)[:, None] * jac) + zr, jac
+
+
 def dense_generalised_solve(e: np.ndarray, flow_v: np.ndarray, flow_w: np.ndarray,
                             force: np.ndarray, torque: np.ndarray, res_t: np.ndarray,
                             res_r: np.ndarray, ball_arm: float, socket_arm: float
@@ -153,16 +164,12 @@ def dense_generalised_solve(e: np.ndarray, flow_v: np.ndarray, flow_w: np.ndarra
     Returns ``V_cm`` (3,) and ``w`` (N, 3).
     """
     n = e.shape[0]
-    jac = velocity_jacobian(e, ball_arm, socket_arm)
-    zt = np.diag(res_t.reshape(-1))
-    zr = np.zeros((3 + 3 * n, 3 + 3 * n))
-    zr[3:, 3:] = np.diag(res_r.reshape(-1))
-    lhs = jac.T @ zt @ jac + zr
+    lhs, jac = generalised_resistance(e, res_t, res_r, ball_arm, socket_arm)
     rhs = jac.T @ (res_t.reshape(-1) * flow_v.reshape(-1) + force.reshape(-1))
     rhs[3:] += res_r.reshape(-1) * flow_w.reshape(-1) + torque.reshape(-1)
     sol = np.linalg.solve(lhs, rhs)
     return sol[:3], sol[3:].reshape(n, 3)
 
 
-__all__ = ["solve_bead_velocities", "dense_generalised_solve", "velocity_jacobian",
-           "constraint_matrix_blocks", "bead_positions"]
+__all__ = ["solve_bead_velocities", "dense_generalised_solve", "generalised_resistance",
+           "velocity_jacobian", "constraint_matrix_blocks", "bead_positions"]

@@ -53,9 +53,10 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     status, message = "ok", ""
     start = _time.perf_counter()
 
-    def save() -> None:
-        frames_t.append(stepper.t)
-        frames_y.append(stepper.y.copy())
+    def save(t: float | None = None) -> None:
+        """Save the current state, or the interpolated one at ``t`` (dense output)."""
+        frames_t.append(stepper.t if t is None else t)
+        frames_y.append(stepper.y.copy() if t is None else integ.interpolate(t))
         frames_step.append(stepper.stats.steps)
 
     save()
@@ -65,6 +66,7 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
         bar = tqdm(total=t_end, unit="t", file=sys.stderr, leave=False,
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} [{elapsed}<{remaining}]")
     fixed = not integ.adaptive
+    dense = integ.dense_output  # frames interpolated: saving never shortens a step
     save_stride = max(1, round(save_every / dt)) if fixed else 0
     next_save = save_every
     done = t_end * (1 - 1e-12)
@@ -78,11 +80,17 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
                     f"use dt <= {0.8 * limit:.2g} or an adaptive/stiff method (method auto)")
         while stepper.t < done:
             t_before = stepper.t
-            stepper.step(t_end if fixed else min(next_save, t_end))
+            stepper.step(t_end if fixed or dense else min(next_save, t_end))
             if bar is not None:
                 bar.update(stepper.t - t_before)
             if fixed:
                 if stepper.stats.steps % save_stride == 0 or stepper.t >= done:
+                    save()
+            elif dense:
+                while next_save < stepper.t * (1 - 1e-12) and next_save < done:
+                    save(next_save)
+                    next_save += save_every
+                if stepper.t >= done:
                     save()
             elif stepper.t >= next_save * (1 - 1e-12) or stepper.t >= done:
                 save()
