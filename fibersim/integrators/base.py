@@ -217,6 +217,10 @@ be small while a step skips over the tumbling it should resolve, so adaptive met
 reject steps that turn a bead further than this (half the run guard's 0.25 rad)."""
 
 
+TURN_AHEAD_SAFETY = 0.9
+"""Fraction of the turn limit a ``turn_ahead`` method aims its next step at."""
+
+
 class AdaptiveIntegrator(Integrator):
     """Error-controlled stepping shared by every adaptive method.
 
@@ -229,12 +233,17 @@ class AdaptiveIntegrator(Integrator):
 
     adaptive = True
     failure_advice: ClassVar[str] = "loosen rtol/atol"
+    controller_name: ClassVar[str] = "PIController"
+    """The step-size controller (a class in ``fibersim.integrators.controller``)."""
+    turn_ahead: ClassVar[bool] = False
+    """Also cap the next step by the turn limit at the last step's turn rate (fewer steps
+    rejected for turning too far where the turn, not the error, limits the step)."""
 
     def __init__(self, model: OdeSystem, **kwargs) -> None:
         super().__init__(model, **kwargs)
-        from fibersim.integrators.controller import PIController
+        from fibersim.integrators import controller
 
-        self.controller = PIController(order=self.order)
+        self.controller = getattr(controller, self.controller_name)(order=self.order)
         self._h = self.dt
         # checked once: a system with gaps (GapSystem) gets them controlled
         self._gaps = model.wall_gaps if isinstance(model, GapSystem) else None
@@ -303,6 +312,8 @@ class AdaptiveIntegrator(Integrator):
                 self._rejected_for = "turn"
             if accepted:
                 self.stats.steps += 1
+                if self.turn_ahead and turn > 0.0:
+                    proposal = min(proposal, TURN_AHEAD_SAFETY * h * MAX_TURN_PER_STEP / turn)
                 if not last or proposal < self._h:
                     self._h = min(max(proposal, self.dt_min), self.dt_max)
                 t_new, y_new = (t_stop if last else t + h), self.model.project(y_new)

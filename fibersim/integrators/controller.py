@@ -45,3 +45,43 @@ class PIController:
         else:
             factor = min(factor, 1.0)
         return dt * factor
+
+
+@dataclass
+class PredictiveController:
+    """Gustafsson's predictive step-size controller (Hairer & Wanner IV.8, as in RADAU5).
+
+    Where the motion speeds up steadily (a fiber entering its flip), an elementary or PI
+    controller proposes a step a little longer than the last accepted one while the step
+    the error allows is shrinking, and every other step is rejected. The predictive
+    controller also extrapolates the trend of the last two accepted steps,
+    ``h_acc / h (err^2 / err_acc)^(1/order)``, and takes the shorter proposal.
+
+    Parameters
+    ----------
+    order, safety, min_factor, max_factor : as ``PIController``.
+    """
+
+    order: int
+    safety: float = 0.9
+    min_factor: float = 0.2
+    max_factor: float = 5.0
+    _h_accepted: float = 0.0
+    _err_accepted: float = 0.0
+
+    def propose(self, dt: float, err: float, accepted: bool) -> float:
+        """The next trial step after a step of size ``dt`` with error norm ``err``."""
+        if err == 0.0 or not math.isfinite(err):
+            factor = self.max_factor if err == 0.0 else self.min_factor
+        else:
+            factor = self.safety * err ** (-1.0 / self.order)
+            if accepted and self._h_accepted > 0.0:
+                trend = (self.safety * dt / self._h_accepted
+                         * (self._err_accepted / err ** 2) ** (1.0 / self.order))
+                factor = min(factor, trend)
+            factor = min(self.max_factor, max(self.min_factor, factor))
+        if accepted:
+            self._h_accepted, self._err_accepted = dt, max(err, 1e-2)
+        else:
+            factor = min(factor, 1.0)
+        return dt * factor

@@ -76,6 +76,8 @@ class RosenbrockW(AdaptiveIntegrator):
 
     implicit = True
     dense_output = True
+    turn_ahead = True
+    controller_name = "PredictiveController"
     requires = RosenbrockSystem
     tableau: RosenbrockTableau
 

@@ -836,5 +836,25 @@ def rosenbrock_stages(y, k, stiffness, h, gamma, stage_a, stage_c, weights, erro
         for m in range(size):
             y_new[m] += weights[i] * u[i, m]
             err[m] += error_weights[i] * u[i, m]
+    # the error estimate filtered through the step's matrix, (I - h gamma W)^-1 err: equal
+    # for the slow components, damped for the stiff elastic ones, whose raw estimate does
+    # not shrink with the step (Shampine; Hairer & Wanner IV.8)
+    err = _w_solve(lu, q, mob_t, stiffness, gh, err)
     f1 = rhs(y_new, k)
     return y_new, err, nfev + 1, f0, f1
+
+
+@njit(cache=True)
+def normalized_state(y):
+    """``y`` with every quaternion divided by its norm (``FiberModel.project``: the same
+    arithmetic as numpy's ``q / norm(q)``, compiled because it runs once per step)."""
+    out = y.copy()
+    n = (y.shape[0] - 3) // 4
+    for i in range(n):
+        s = 0.0
+        for c in range(4):
+            s += y[3 + 4 * i + c] * y[3 + 4 * i + c]
+        s = math.sqrt(s)
+        for c in range(4):
+            out[3 + 4 * i + c] = y[3 + 4 * i + c] / s
+    return out

@@ -104,9 +104,9 @@ class FiberModel:
         return y[:3], q / np.linalg.norm(q, axis=1, keepdims=True)
 
     def project(self, y: np.ndarray) -> np.ndarray:
-        """Renormalise the quaternions (after each accepted step)."""
-        r_cm, q = self.unpack(y)
-        return self.pack(r_cm, q)
+        """Renormalise the quaternions (after each accepted step; compiled, the same
+        arithmetic as ``pack(*unpack(y))``)."""
+        return kernels.normalized_state(np.ascontiguousarray(y, dtype=float))
 
     def configuration(self, y: np.ndarray) -> Configuration:
         r_cm, q = self.unpack(y)

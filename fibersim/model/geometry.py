@@ -70,21 +70,21 @@ def body_axes(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Parameters
     ----------
-    q : (N, 4) unit quaternions.
+    q : (..., N, 4) unit quaternions.
 
     Returns
     -------
-    e, u : (N, 3) unit vectors in the world frame.
+    e, u : (..., N, 3) unit vectors in the world frame.
     """
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     e = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=-1)
     u = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], axis=-1)
     return e, u
 
 
 def joint_vectors(e: np.ndarray, ball_arm: float, socket_arm: float) -> np.ndarray:
-    """Centre-to-centre vectors ``r_{j+1} - r_j = b e_j + c e_{j+1}`` (N-1, 3)."""
-    return ball_arm * e[:-1] + socket_arm * e[1:]
+    """Centre-to-centre vectors ``r_{j+1} - r_j = b e_j + c e_{j+1}`` (..., N-1, 3)."""
+    return ball_arm * e[..., :-1, :] + socket_arm * e[..., 1:, :]
 
 
 def bead_positions(r_cm: np.ndarray, e: np.ndarray, ball_arm: float,
@@ -93,18 +93,19 @@ def bead_positions(r_cm: np.ndarray, e: np.ndarray, ball_arm: float,
 
     The joints hold by construction (paper Eqs. 11-14): each centre is the base
     plus the sum of the joint vectors before it, shifted so the mean is ``r_cm``.
+    ``r_cm`` (..., 3) and ``e`` (..., N, 3): one fiber or a stack of frames.
     """
-    n = e.shape[0]
-    offsets = np.zeros((n, 3))
-    np.cumsum(joint_vectors(e, ball_arm, socket_arm), axis=0, out=offsets[1:])
-    return r_cm + offsets - offsets.mean(axis=0)
+    offsets = np.zeros(e.shape)
+    np.cumsum(joint_vectors(e, ball_arm, socket_arm), axis=-2, out=offsets[..., 1:, :])
+    return (np.asarray(r_cm)[..., None, :] + offsets
+            - offsets.mean(axis=-2, keepdims=True))
 
 
 def joint_gaps(positions: np.ndarray, e: np.ndarray, ball_arm: float,
                socket_arm: float) -> np.ndarray:
-    """Distance between ball ``r_j + b e_j`` and socket ``r_{j+1} - c e_{j+1}`` (N-1,)."""
-    ball = positions[:-1] + ball_arm * e[:-1]
-    socket = positions[1:] - socket_arm * e[1:]
+    """Distance between ball ``r_j + b e_j`` and socket ``r_{j+1} - c e_{j+1}`` (..., N-1)."""
+    ball = positions[..., :-1, :] + ball_arm * e[..., :-1, :]
+    socket = positions[..., 1:, :] - socket_arm * e[..., 1:, :]
     return np.linalg.norm(ball - socket, axis=-1)
 
 

@@ -18,7 +18,7 @@ from fibersim.integrators import StepFailure
 from fibersim.integrators.stability import stable_step_estimate
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
-from fibersim.model.geometry import joint_gaps
+from fibersim.model.geometry import bead_positions, body_axes, joint_gaps
 from fibersim.science.orbits import summarize_orbit
 from fibersim.simulate.choice import choose_method
 from fibersim.simulate.config import RunConfig
@@ -121,11 +121,13 @@ def frame_arrays(model: FiberModel, ys: Any) -> tuple[np.ndarray, np.ndarray, np
                                                        float]:
     """Saved states (T, 3 + 4N) -> bead positions (T, N, 3), unit quaternions (T, N, 4),
     rod directions (T, N, 3) and the largest joint gap (0 for exact joints): the arrays of
-    a ``SimulationResult`` (``run`` and the app's exporter)."""
+    a ``SimulationResult`` (``run`` and the app's exporter). All frames at once: the same
+    arithmetic as ``model.configuration`` frame by frame."""
     fib = model.params.fiber
-    confs = [model.configuration(y) for y in np.asarray(ys, dtype=float)]
-    gap = max((float(np.max(joint_gaps(c.positions, c.axes, fib.ball_arm, fib.socket_arm),
-                            initial=0.0)) for c in confs), default=0.0)
-    return (np.array([c.positions for c in confs]), np.array([c.quaternions for c in confs]),
-            np.array([c.axes for c in confs]), gap)
-
+    ys = np.asarray(ys, dtype=float).reshape(-1, model.size)
+    q = ys[:, 3:].reshape(len(ys), model.n_beads, 4)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    e, _ = body_axes(q)
+    positions = bead_positions(ys[:, :3], e, fib.ball_arm, fib.socket_arm)
+    gaps = joint_gaps(positions, e, fib.ball_arm, fib.socket_arm)
+    return positions, q, e, float(np.max(gaps, initial=0.0))
