@@ -12,12 +12,42 @@ so memory stays flat; only a bead-count change re-adds the fiber nodes.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
-import trimesh
 
 from fibersim.model import flows, jeffery
 
-from .panels import bend_colors
+from .panels import STATIC_DIR, bend_colors
+
+ICOSPHERE_ASSET = STATIC_DIR / "icosphere2.npz"
+"""``trimesh.creation.icosphere(subdivisions=2, radius=1)``, saved (``write_icosphere_asset``):
+importing trimesh (and the scipy modules it pulls in) costs ~1.4 s of CPU, a third of the
+app's start; the test suite checks the file against trimesh."""
+
+
+def write_icosphere_asset() -> None:
+    """Regenerate ``ICOSPHERE_ASSET`` with trimesh."""
+    import trimesh
+
+    from fibersim.io.atomic import atomic_path
+
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    with atomic_path(str(ICOSPHERE_ASSET), suffix=".npz") as tmp:
+        np.savez_compressed(tmp, vertices=np.asarray(mesh.vertices),
+                            faces=np.asarray(mesh.faces))
+
+
+@lru_cache(maxsize=1)
+def _unit_icosphere() -> tuple[np.ndarray, np.ndarray]:
+    with np.load(ICOSPHERE_ASSET) as data:
+        return data["vertices"], data["faces"]
+
+
+def icosphere(radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (162, 3) and faces (320, 3) of trimesh's subdivision-2 icosphere."""
+    vertices, faces = _unit_icosphere()
+    return radius * vertices, faces.copy()
 from .presets import AppSettings
 
 TRAIL_POINTS = 240
@@ -41,7 +71,7 @@ class FiberScene:
         self.beads = None
         self.backbone = None
         self.n_beads = 0
-        self._ico = trimesh.creation.icosphere(subdivisions=2, radius=0.5)
+        self._ico = icosphere(0.5)
         self._trail = np.zeros((TRAIL_POINTS, 3))
         self._trail_len = 0
         self._flow_key: tuple | None = None
@@ -59,7 +89,7 @@ class FiberScene:
         rel = positions - r_cm
         if n != self.n_beads:
             self.beads = scene.add_batched_meshes_simple(
-                "/fiber/beads", self._ico.vertices, self._ico.faces,
+                "/fiber/beads", self._ico[0], self._ico[1],
                 batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)), batched_positions=rel,
                 batched_colors=bend_colors(np.zeros(n)), lod="off", cast_shadow=False,
                 receive_shadow=False)
@@ -94,9 +124,9 @@ class FiberScene:
     def _build_sphere(self, L: float) -> None:
         self.sphere_centre = np.array([L + 3.0 + SPHERE_RADIUS, 0.0, 0.0])
         c = self.sphere_centre
-        ico = trimesh.creation.icosphere(subdivisions=2, radius=SPHERE_RADIUS)
+        vertices, faces = icosphere(SPHERE_RADIUS)
         self.sphere = self.scene.add_mesh_simple(
-            "/orient/sphere", ico.vertices, ico.faces, color=(180, 180, 200), wireframe=True,
+            "/orient/sphere", vertices, faces, color=(180, 180, 200), wireframe=True,
             opacity=0.25, position=tuple(c), visible=self.show_sphere)
         self.trail = self.scene.add_line_segments(
             "/orient/trail", np.tile(c, (TRAIL_POINTS - 1, 2, 1)), (220, 60, 40),

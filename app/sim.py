@@ -73,13 +73,13 @@ def label_in_words(code: str | None) -> str:
 def display_method(settings: AppSettings) -> tuple[str, float, float]:
     """Integrator, ``rtol`` and ``atol`` used for the live display.
 
-    The linearly implicit Euler extrapolation of order 3 (``seulex3``) is stable at
-    every stiffness, and with ``rtol = 1e-4`` it is the cheapest stable choice
-    measured at ``k_b*`` from 10 to 2500 (docs/APP.md). This is the one place to
-    swap in a smarter rule (e.g. ``fibersim.simulate.choose_method``) later.
+    The Rosenbrock-W method ``ros34pw2`` is stable at every stiffness, and with
+    ``rtol = 1e-4`` it is the cheapest stable choice measured at ``k_b*`` from 10 to
+    2500 (docs/APP.md). This is the one place to swap in a smarter rule (e.g.
+    ``fibersim.simulate.choose_method``) later.
     """
     del settings  # the choice does not depend on the parameters yet
-    return "seulex3", DISPLAY_RTOL, DISPLAY_ATOL
+    return "ros34pw2", DISPLAY_RTOL, DISPLAY_ATOL
 
 
 @dataclass(frozen=True)

@@ -282,7 +282,7 @@ def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
 
     A stiff chain's period equals Jeffery's for its rigid equivalent aspect ratio to 1e-4
     (tests/test_jeffery_rigid.py asserts that bound). The second full period is compared
-    (the first holds the start-up transient of the straight start, -3e-4): measured -1.6e-6.
+    (the first holds the start-up transient of the straight start, -3e-4).
     """
     app = make_app(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf, speed=8.0))
     while app.sim.crossing_count < 5:
@@ -293,7 +293,7 @@ def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
     assert r.periods_completed == 2
     assert math.isinf(r.apparent_orbit_constant) or r.apparent_orbit_constant > 5
     assert app.sim.stepper.integrator.dt_max == DISPLAY_DT_MAX
-    assert display_method(app.sim.settings)[0] == app.sim.stepper.method == "seulex3"
+    assert display_method(app.sim.settings)[0] == app.sim.stepper.method == "ros34pw2"
 
 
 def test_the_3d_scene_shows_the_simulated_fiber_frame_by_frame(make_app) -> None:

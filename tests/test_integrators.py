@@ -121,7 +121,9 @@ def test_stiff_solver_really_is_efficient():
     assert work["dopri5"] > 20 * 2.5 * work["seulex3"], work
 
 
-@pytest.mark.parametrize("kb,rtol,expected", [(2500.0, 1e-4, "seulex3"), (100.0, 1e-4, "seulex3"),
+@pytest.mark.parametrize("kb,rtol,expected", [(2500.0, 1e-4, "ros34pw2"),
+                                              (100.0, 1e-4, "ros34pw2"),
+                                              (20.0, 1e-6, "ros34pw2"), (10.0, 1e-6, "dopri5"),
                                               (10.0, 1e-7, "dopri5")])
 def test_auto_method_choice_is_stated(kb, rtol, expected):
     from fibersim.simulate import RunConfig, run

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 
 
 def jacobian_vector_product(model, y: np.ndarray, v: np.ndarray, eps: float = 1e-7
@@ -28,6 +27,8 @@ def jacobian_vector_product(model, y: np.ndarray, v: np.ndarray, eps: float = 1e
 def dominant_eigenvalue(model, y: np.ndarray, tol: float = 1e-3, seed: int = 0) -> complex:
     """Eigenvalue of largest modulus of the right-hand side's Jacobian at ``y``."""
     n = y.size
+    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs  # slow import
+
     op = LinearOperator((n, n), matvec=lambda v: jacobian_vector_product(model, y, v),
                         dtype=float)
     rng = np.random.default_rng(seed)

@@ -24,13 +24,15 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import h5py
 import numpy as np
 
 from fibersim._version import __version__
 from fibersim.io.atomic import atomic_path
+
+if TYPE_CHECKING:  # h5py is imported where a file is opened: it costs the app's start
+    import h5py
 
 H5MD_VERSION = (1, 1)
 
@@ -59,6 +61,8 @@ def _flatten(prefix: str, obj: Any, out: dict[str, Any]) -> None:
 
 def write_atomic(path: str | os.PathLike, writer) -> None:
     """Call ``writer(h5py.File)`` on a temporary file, then rename it to ``path``."""
+    import h5py
+
     with atomic_path(path, suffix=".h5") as tmp, h5py.File(tmp, "w") as f:
         writer(f)
 
@@ -110,6 +114,8 @@ def write_trajectory(path: str | os.PathLike, result, extra: dict[str, Any] | No
 
 def read_trajectory(path: str | os.PathLike) -> dict[str, Any]:
     """Read back what ``write_trajectory`` wrote (plain h5py, no fibersim classes)."""
+    import h5py
+
     with h5py.File(path, "r") as f:
         fiber = f["particles/fiber"]
         out = {name: {k: fiber[name][k][()] for k in ("step", "time", "value")}

@@ -278,7 +278,8 @@ class FiberModel:
             f = f + (stage_c[i, :i] / h) @ stages[:i]
             stages[i] = np.linalg.solve(lhs, gamma * h * f)
         y_new = y + weights @ stages
-        return (y_new, error_weights @ stages, len(weights) + (0 if known else 1), rate_start,
+        err = np.linalg.solve(lhs, error_weights @ stages)  # filtered, as compiled
+        return (y_new, err, len(weights) + (0 if known else 1), rate_start,
                 self.rhs_numpy(y_new))
 
     def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:

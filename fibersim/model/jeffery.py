@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import ellipk
 
 
 def _check_ratio(r: float) -> float:
@@ -102,6 +101,8 @@ def spin_count(aspect_ratio: float, orbit_constant: float) -> float:
     if math.isinf(c):
         return 0.0
     m = c * c * (r * r - 1.0) / (c * c * r * r + 1.0)
+    from scipy.special import ellipk  # here: scipy's import costs the app's start
+
     return (r + 1.0 / r) * float(ellipk(m)) / (math.pi * math.sqrt(c * c * r * r + 1.0))
 
 

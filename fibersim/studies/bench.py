@@ -10,11 +10,13 @@ Produces, in ``--out DIR``:
    ``flexible3d`` (k_b* = 10, C0 = 0.5; rock-angle error in degrees at the last
    XZ crossing within three periods). Errors are against a tight reference run
    (seulex3, rtol 1e-10) of the same case.
+   The stiff methods are ros34pw2 (Rosenbrock-W, auto's choice) and seulex3.
 2. ``stability.csv`` / ``.png``: the largest stable fixed step of each explicit
    method against k_b* and N, found by bisection, beside the linear estimate
-   ``beta / |lambda_max|`` from the Jacobian's spectrum.
+   ``beta / |lambda_max|`` from the Jacobian's spectrum; the stiff methods at fixed
+   steps of 10, 100 and 1000 times explicit Euler's limit.
 3. ``scaling.csv`` / ``.png``: cost of a right-hand side, of a stiff step and of a
-   period against N (15 to 200) with fitted exponents.
+   period against N (15 to 400) with fitted exponents, for both stiff methods.
 4. ``summary.md``: the tables printed on stdout, with the machine.
 
 Timings are medians of repeats for runs shorter than a second (single runs
@@ -38,6 +40,10 @@ from fibersim.io.atomic import atomic_path, save_figure, write_text
 
 CASES = ("stiff", "planar", "flexible3d")
 EXPLICIT = ("euler", "rk4")
+STIFF = ("ros34pw2", "seulex3")
+"""The stiff methods: the Rosenbrock-W method (auto's choice) and the extrapolation one."""
+IMPLICIT_STEP_FACTORS = (10.0, 100.0, 1000.0)
+"""Fixed steps tried on the stiff methods, in units of explicit Euler's linear limit."""
 
 
 # --- cases ---------------------------------------------------------------------------
@@ -167,7 +173,7 @@ def work_precision(quick: bool = False, log=print) -> list[dict[str, Any]]:
         log(f"[work-precision] {case}: reference done ({ref.wall:.2f} s)")
         plans: list[tuple[str, dict[str, Any]]] = []
         tols_adaptive = [1e-3, 1e-5] if quick else [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
-        for method in ("seulex3", "seulex2", "dopri5"):
+        for method in (*STIFF, "seulex2", "dopri5"):
             tols = tols_adaptive if method != "seulex2" else tols_adaptive[:4]
             if method == "dopri5" and case == "stiff" and not quick:
                 tols = [1e-3, 1e-6]  # stability-limited: the cost barely moves
@@ -292,6 +298,25 @@ def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
                              "unstable_over_estimate": hi / estimate})
                 log(f"[stability] {method} N={beads} k_b={kb:g}: limit in [{lo:.4g}, {hi:.4g}] "
                     f"(estimate {estimate:.4g})")
+    euler_bound = get_integrator("euler").stability_bound
+    for method in STIFF:
+        for kb in kbs:
+            fiber = FiberParams(beads=15, bending_stiffness=kb)
+            model = FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind="none")))
+            estimate = stable_step_estimate(model, _perturbed(fiber, initial), euler_bound)
+            stable = [f * estimate for f in IMPLICIT_STEP_FACTORS
+                      if _is_stable(method, 15, kb, f * estimate, steps=200)]
+            failed = [f * estimate for f in IMPLICIT_STEP_FACTORS
+                      if f * estimate not in stable]
+            lo = max(stable, default=math.nan)
+            hi = min(failed, default=math.nan)
+            rows.append({"method": method, "beads": 15, "bending_stiffness": kb,
+                         "dt_stable_measured": lo, "dt_unstable_measured": hi,
+                         "dt_linear_estimate": estimate,
+                         "measured_over_estimate": lo / estimate,
+                         "unstable_over_estimate": hi / estimate})
+            log(f"[stability] {method} N=15 k_b={kb:g}: stable at {lo / estimate:g}x Euler's "
+                f"limit{'' if math.isnan(hi) else f', unstable at {hi / estimate:g}x'}")
     return rows
 
 
@@ -320,30 +345,42 @@ def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
     from fibersim.params import FiberParams, ModelParams
     from fibersim.simulate import RunConfig, run
 
-    beads_list = [15, 50, 200] if quick else [15, 30, 50, 100, 200]
+    beads_list = [15, 50, 200] if quick else [15, 30, 50, 100, 200, 400]
     rows = []
     for beads in beads_list:
         fiber = FiberParams(beads=beads, bending_stiffness=2500.0)
         model = FiberModel(ModelParams(fiber=fiber))
         ref_model = FiberModel(ModelParams(fiber=fiber), backend="numpy")
         y = initial.arc(fiber, 0.01, 0.005)
-        integ = make_integrator("seulex3", model, dt=0.1, rtol=1e-4, atol=1e-6)
+        row: dict[str, Any] = {"beads": beads}
         # the lambdas run right here, inside this iteration (B023 does not apply)
-        rhs_fast = _time_call(lambda: model.rhs(0.0, y))  # noqa: B023
-        rhs_numpy = _time_call(lambda: ref_model.rhs_numpy(y))  # noqa: B023
-        step = _time_call(lambda: integ.fixed_step(0.0, y, 0.1))  # noqa: B023
-        period_time = initial.rigid_period(fiber)
-        fraction = 0.25 if beads > 50 else 1.0
-        cfg = RunConfig(model=ModelParams(fiber=fiber), periods=fraction, method="seulex3",
-                        rtol=1e-4, atol=1e-6, save_every=1e9)
-        res = run(cfg, model=model)
-        rows.append({"beads": beads, "rhs_compiled_s": rhs_fast, "rhs_numpy_s": rhs_numpy,
-                     "seulex3_step_s": step, "period_s": res.wall_time / fraction,
-                     "steps_per_period": res.counters["steps"] / fraction,
-                     "rigid_period": period_time})
-        log(f"[scaling] N={beads}: rhs {rhs_fast * 1e6:.1f} us (numpy {rhs_numpy * 1e6:.0f} us),"
-            f" step {step * 1e6:.0f} us, period {res.wall_time / fraction:.3g} s")
+        row["rhs_compiled_s"] = _time_call(lambda: model.rhs(0.0, y))  # noqa: B023
+        row["rhs_numpy_s"] = _time_call(lambda: ref_model.rhs_numpy(y))  # noqa: B023
+        # a whole period up to N = 100; a quarter (N <= 200) or a twentieth beyond, scaled
+        fraction = 1.0 if beads <= 100 else 0.25 if beads <= 200 else 0.05
+        for method in STIFF:
+            integ = make_integrator(method, model, dt=0.1, rtol=1e-4, atol=1e-6)
+            row[f"{method}_step_s"] = _time_call(
+                lambda: integ.fixed_step(0.0, y, 0.1))  # noqa: B023
+            cfg = RunConfig(model=ModelParams(fiber=fiber), periods=fraction, method=method,
+                            rtol=1e-4, atol=1e-6, save_every=1e9)
+            res = run(cfg, model=model)
+            row[f"{method}_period_s"] = res.wall_time / fraction
+            row[f"{method}_steps_per_period"] = res.counters["steps"] / fraction
+        row["rigid_period"] = initial.rigid_period(fiber)
+        rows.append(row)
+        log(f"[scaling] N={beads}: rhs {row['rhs_compiled_s'] * 1e6:.1f} us (numpy "
+            f"{row['rhs_numpy_s'] * 1e6:.0f} us), ros34pw2 step "
+            f"{row['ros34pw2_step_s'] * 1e6:.0f} us, period {row['ros34pw2_period_s']:.3g} s "
+            f"(seulex3: {row['seulex3_step_s'] * 1e6:.0f} us, {row['seulex3_period_s']:.3g} s)")
     return rows
+
+
+SCALING_COLUMNS = (("rhs_compiled_s", "rhs (compiled)"), ("rhs_numpy_s", "rhs (numpy)"),
+                   ("ros34pw2_step_s", "ros34pw2 step"), ("seulex3_step_s", "seulex3 step"),
+                   ("ros34pw2_period_s", "ros34pw2 period (k_b*=2500, rtol 1e-4)"),
+                   ("seulex3_period_s", "seulex3 period (k_b*=2500, rtol 1e-4)"))
+"""The timed columns of ``scaling.csv`` [s] and their labels."""
 
 
 def fitted_exponent(ns, values) -> float:
@@ -402,7 +439,8 @@ def plot_stability(rows, path: str) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for method, color in zip(EXPLICIT, ("C0", "C3")):
-        for beads, marker in zip(sorted({r["beads"] for r in rows}), "os^"):
+        for beads, marker in zip(sorted({r["beads"] for r in rows if r["method"] == method}),
+                                 "os^"):
             pts = sorted((r["bending_stiffness"], r["dt_stable_measured"],
                           r["dt_linear_estimate"]) for r in rows
                          if r["method"] == method and r["beads"] == beads)
@@ -410,9 +448,16 @@ def plot_stability(rows, path: str) -> None:
             ax.loglog(kb, meas, marker=marker, color=color, ls="none",
                       label=f"{method} N={beads} measured")
             ax.loglog(kb, est, color=color, alpha=0.5, lw=1)
+    for method, color in zip(STIFF, ("C2", "C4")):
+        pts = sorted((r["bending_stiffness"], r["dt_stable_measured"]) for r in rows
+                     if r["method"] == method and math.isfinite(r["dt_stable_measured"]))
+        if pts:
+            kb, meas = zip(*pts)
+            ax.loglog(kb, meas, marker="^", color=color, ls="none",
+                      label=f"{method} N=15: stable at the largest step tried")
     ax.set_xlabel("bending stiffness k_b*")
     ax.set_ylabel("largest stable fixed step")
-    ax.set_title("Explicit stability limits (lines: beta / |lambda_max|)")
+    ax.set_title("Stability limits of fixed steps (lines: explicit beta / |lambda_max|)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     save_figure(fig, path, bbox_inches="tight")
@@ -425,8 +470,9 @@ def plot_scaling(rows, path: str) -> None:
 
     ns = [r["beads"] for r in rows]
     fig, ax = plt.subplots(figsize=(7, 5))
-    for key, label in (("rhs_compiled_s", "rhs (compiled)"), ("rhs_numpy_s", "rhs (numpy)"),
-                       ("seulex3_step_s", "seulex3 step"), ("period_s", "period (k_b*=2500)")):
+    for key, label in SCALING_COLUMNS:
+        if key not in rows[0]:
+            continue  # a CSV from before the column existed (--replot)
         vals = [r[key] for r in rows]
         ax.loglog(ns, vals, marker="o", label=f"{label}: N^{fitted_exponent(ns, vals):.2f}")
     ax.set_xlabel("beads N")
@@ -453,12 +499,15 @@ def summary_tables(wp, stab, scal) -> str:
             setting = f"rtol {r['rtol']:g}" if r["rtol"] != "" else f"dt {r['dt']:.3g}"
             lines.append(f"| {method} | {setting} | {r['error']:.2g} | "
                          f"{r['wall_per_period_s']:.4g} | {r['nfev']} | {r['steps']} |")
-        if "seulex3" in best:
-            for other in ("scipy-bdf (numpy rhs)", "euler", "rk4", "dopri5"):
-                if other in best:
-                    ratio = best[other]["wall_s"] / best["seulex3"]["wall_s"]
-                    lines.append(f"\nseulex3 is {ratio:.0f}x faster than {other} at period "
-                                 "error <= 1e-4.")
+        fastest = next((m for m in sorted(best, key=lambda m: best[m]["wall_s"])
+                        if m in STIFF), None)
+        if fastest is not None:
+            for other in ("seulex3", "scipy-bdf (numpy rhs)", "scipy-bdf (compiled rhs)",
+                          "euler", "rk4", "dopri5"):
+                if other in best and other != fastest:
+                    ratio = best[other]["wall_s"] / best[fastest]["wall_s"]
+                    lines.append(f"\n{fastest} is {ratio:.1f}x faster than {other} at period "
+                                 "error <= 1e-4 (same run).")
         lines += ["", "## Flexible planar (k_b*=20, C=inf): cheapest run with position error "
                   "<= 1e-3", "", "| method | setting | error | wall per period (s) |",
                   "|---|---|---|---|"]
@@ -479,14 +528,16 @@ def summary_tables(wp, stab, scal) -> str:
                          f"{r['dt_unstable_measured'] / r['dt_linear_estimate']:.3f}] |")
     if scal:
         ns = [r["beads"] for r in scal]
-        lines += ["", "## Cost against N", "", "| N | rhs compiled (us) | rhs numpy (us) | "
-                  "seulex3 step (us) | one stiff period (s) |", "|---|---|---|---|---|"]
+        columns = [(k, label) for k, label in SCALING_COLUMNS if k in scal[0]]
+        lines += ["", "## Cost against N (k_b* = 2500; steps in us, periods in s)", "",
+                  "| N | " + " | ".join(label for _, label in columns) + " |",
+                  "|---|" + "---|" * len(columns)]
         for r in scal:
-            lines.append(f"| {r['beads']} | {r['rhs_compiled_s'] * 1e6:.1f} | "
-                         f"{r['rhs_numpy_s'] * 1e6:.0f} | {r['seulex3_step_s'] * 1e6:.0f} | "
-                         f"{r['period_s']:.3g} |")
+            cells = [f"{r[k]:.3g}" if k.endswith("period_s") else f"{r[k] * 1e6:.1f}"
+                     for k, _ in columns]
+            lines.append(f"| {r['beads']} | " + " | ".join(cells) + " |")
         lines.append("")
-        for key in ("rhs_compiled_s", "rhs_numpy_s", "seulex3_step_s", "period_s"):
+        for key, _ in columns:
             lines.append(f"fitted exponent of {key} in N: "
                          f"{fitted_exponent(ns, [r[key] for r in scal]):.2f}")
     return "\n".join(lines) + "\n"
@@ -518,12 +569,12 @@ def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str
 
 PARTS = ("work-precision", "stability", "scaling", "targets")
 
-TARGETS = (("stiff", 1e-4, 0.1), ("planar", 1e-3, 0.05))
+TARGETS = (("stiff", 1e-4, 0.015), ("planar", 1e-3, 0.05))
 """(case, error bound, wall-time target per period in s): docs/INTEGRATORS.md's targets."""
 
 
 def targets(log=print) -> list[dict[str, Any]]:
-    """seulex3 on a fine tolerance grid: the cheapest setting that meets each error bound.
+    """Each stiff method on a fine tolerance grid: the cheapest setting meeting each bound.
 
     Medians of 7 repeats (these runs take tens of milliseconds).
     """
@@ -531,27 +582,32 @@ def targets(log=print) -> list[dict[str, Any]]:
     for case, bound, budget in TARGETS:
         ref = measure_fibersim(case, "seulex3", repeats=1, rtol=1e-9, atol=1e-11)
         periods = case_config(case).periods
-        for rtol in (1e-3, 7e-4, 5e-4, 3e-4, 2e-4, 1e-4, 5e-5):
-            m = measure_fibersim(case, "seulex3", repeats=7, rtol=rtol, atol=rtol * 1e-2)
-            err = error_of(case, m.quantity, ref.quantity)
-            rows.append({"case": case, "rtol": rtol, "error": err, "error_bound": bound,
-                         "wall_per_period_s": m.wall / periods, "target_s": budget,
-                         "meets_bound": bool(err <= bound), "status": m.status})
-            log(f"[targets] {case} rtol={rtol:g}: error {err:.3g}, "
-                f"{m.wall / periods:.4f} s per period")
+        for method in STIFF:
+            for rtol in (1e-3, 7e-4, 5e-4, 3e-4, 2e-4, 1e-4, 5e-5):
+                m = measure_fibersim(case, method, repeats=7, rtol=rtol, atol=rtol * 1e-2)
+                err = error_of(case, m.quantity, ref.quantity)
+                rows.append({"case": case, "method": method, "rtol": rtol, "error": err,
+                             "error_bound": bound, "wall_per_period_s": m.wall / periods,
+                             "target_s": budget, "meets_bound": bool(err <= bound),
+                             "status": m.status})
+                log(f"[targets] {case} {method} rtol={rtol:g}: error {err:.3g}, "
+                    f"{m.wall / periods:.4f} s per period")
     return rows
 
 
 def targets_table(rows) -> str:
-    lines = ["## Speed targets (seulex3, median of 7)", "",
-             "| case | error bound | cheapest rtol meeting it | error | wall per period (s) | "
-             "target (s) |", "|---|---|---|---|---|---|"]
+    lines = ["## Speed targets (median of 7)", "",
+             "| case | method | error bound | cheapest rtol meeting it | error | "
+             "wall per period (s) | target (s) |", "|---|---|---|---|---|---|---|"]
     for case, bound, budget in TARGETS:
-        ok = [r for r in rows if r["case"] == case and r["meets_bound"] and r["status"] == "ok"]
-        if ok:
-            best = min(ok, key=lambda r: r["wall_per_period_s"])
-            lines.append(f"| {case} | {bound:g} | {best['rtol']:g} | {best['error']:.2g} | "
-                         f"{best['wall_per_period_s']:.4f} | {budget:g} |")
+        for method in STIFF:
+            ok = [r for r in rows if r["case"] == case and r.get("method", "seulex3") == method
+                  and r["meets_bound"] and r["status"] == "ok"]
+            if ok:
+                best = min(ok, key=lambda r: r["wall_per_period_s"])
+                lines.append(f"| {case} | {method} | {bound:g} | {best['rtol']:g} | "
+                             f"{best['error']:.2g} | {best['wall_per_period_s']:.4f} | "
+                             f"{budget:g} |")
     return "\n".join(lines) + "\n"
 
 

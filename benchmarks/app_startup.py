@@ -1,0 +1,100 @@
+"""Time from starting the app to the first fiber frame in a visitor's tab (docs/APP.md).
+
+    .venv/bin/python benchmarks/app_startup.py              # warm cache, median of 3
+    .venv/bin/python benchmarks/app_startup.py --cold       # first run after install too
+
+Each start is a fresh ``python -m app`` process on a free port. Measured: seconds until
+the server prints its address, and until a visitor (``app.wsclient.HeadlessClient``: the
+websocket protocol a browser speaks, without the browser's own start-up) has received
+the first frame of the fiber. ``--cold`` first empties this checkout's numba cache (the
+``__pycache__`` files of the compiled kernels), so the first start compiles them, which is
+what a first run after install pays, and shows the app's message while it compiles.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from app.wsclient import FIBER_NODE, HeadlessClient  # noqa: E402
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def clear_numba_cache() -> int:
+    """Remove the compiled-kernel cache files of this checkout; the number removed."""
+    removed = 0
+    for path in (ROOT / "fibersim").rglob("__pycache__/*.nb[ic]"):
+        path.unlink()
+        removed += 1
+    return removed
+
+
+def one_start(timeout: float = 600.0) -> dict[str, float | str]:
+    """Start the app, connect a visitor, time both; stop the app."""
+    port = _free_port()
+    start = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    try:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            lines.append(line.rstrip())
+            if "fibersim app at" in line:
+                break
+        else:
+            raise RuntimeError("the app stopped before serving:\n" + "\n".join(lines))
+        served = time.perf_counter() - start
+        client = HeadlessClient(port)
+        try:
+            client.wait_for(lambda: bool(client.frame_times), timeout=timeout,
+                            what=f"a first frame of {FIBER_NODE}")
+            first_frame = client.frame_times[0] - start
+        finally:
+            client.close()
+    finally:
+        proc.terminate()
+        try:
+            proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return {"served_s": served, "first_frame_s": first_frame, "output": " | ".join(lines)}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3, help="warm starts (median)")
+    parser.add_argument("--cold", action="store_true",
+                        help="empty the numba cache first and time that start too")
+    args = parser.parse_args()
+    print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}")
+    if args.cold:
+        print(f"removed {clear_numba_cache()} numba cache files")
+        cold = one_start()
+        print(f"cold start (compiles the kernels): served after {cold['served_s']:.1f} s, "
+              f"first frame after {cold['first_frame_s']:.1f} s")
+        print(f"  app output: {cold['output']}")
+    warm = [one_start() for _ in range(args.repeats)]
+    served = statistics.median(r["served_s"] for r in warm)
+    first = statistics.median(r["first_frame_s"] for r in warm)
+    print(f"warm start, median of {args.repeats}: served after {served:.2f} s, first frame "
+          f"after {first:.2f} s (target 3 s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
