@@ -19,6 +19,7 @@ import numpy as np
 from fibersim.model import flows, jeffery
 
 from .panels import STATIC_DIR, bend_colors
+from .presets import AppSettings
 
 ICOSPHERE_ASSET = STATIC_DIR / "icosphere2.npz"
 """``trimesh.creation.icosphere(subdivisions=2, radius=1)``, saved (``write_icosphere_asset``):
@@ -48,7 +49,7 @@ def icosphere(radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (162, 3) and faces (320, 3) of trimesh's subdivision-2 icosphere."""
     vertices, faces = _unit_icosphere()
     return radius * vertices, faces.copy()
-from .presets import AppSettings
+
 
 TRAIL_POINTS = 240
 """End-to-end vectors kept for the trail on the orientation sphere (8 s at 30 Hz)."""

@@ -557,3 +557,16 @@ def test_ctrl_c_shuts_down_cleanly(tmp_path) -> None:
             proc.kill()
     assert proc.returncode == 0, out
     assert "fibersim app stopped" in out and "Traceback" not in out
+
+
+def test_the_icosphere_asset_is_trimesh_s_icosphere() -> None:
+    """The app loads its bead and orientation-sphere mesh from static/ (trimesh's import
+    would cost a third of the start); it must be exactly what trimesh builds."""
+    import trimesh
+
+    from app.scene import icosphere
+
+    mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.5)
+    vertices, faces = icosphere(0.5)
+    assert np.allclose(vertices, mesh.vertices, rtol=0, atol=1e-15)
+    assert np.array_equal(faces, mesh.faces)
