@@ -27,6 +27,7 @@ from .controls import c0_to_slider, round_sig, slider_to_c0
 from .export import EXPORT_DIR
 from .presets import PRESETS, AppSettings
 from .session import Session, initial_camera
+from .sim import warm_up
 from .visitors import (
     FRAME_BUDGET,
     IDLE_SECONDS,
@@ -135,8 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     # a tab that closes mid-frame: viser warns that the frame's messages went nowhere
     warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
-    server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
     settings = PRESETS[args.preset]
+    warm_up(settings)  # compiles the kernels on the first start, with a message
+    server = viser.ViserServer(host=args.host, port=args.port, label="fibersim")
     app: PresenterSession | VisitorSessions
     if args.shared:
         app = PresenterSession(server, settings, args.presenter_key,

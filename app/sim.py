@@ -488,6 +488,42 @@ class Simulation:
 
 
 
+COMPILE_NOTICE_AFTER = 1.5
+"""Seconds of warm-up after which ``warm_up`` says it is compiling (loading the cached
+kernels takes well under a second; compiling them about half a minute here)."""
+
+
+def warm_up(settings: AppSettings, log: Any = print,
+            notice_after: float = COMPILE_NOTICE_AFTER) -> float:
+    """Load (or, on the first start after an install, compile) the kernels the live view
+    runs, by taking one display step of ``settings``; returns the seconds it took.
+
+    Numba compiles the kernels once per machine and caches them; without this the first
+    visitor would wait for that with a blank scene. A message says so while it happens
+    (when it takes longer than ``notice_after`` seconds) and when it is done.
+    """
+    done = threading.Event()
+    start = time.perf_counter()
+
+    def notice() -> None:
+        if not done.wait(notice_after):
+            log("compiling the simulation kernels (numba): the first start after an install "
+                "takes about half a minute, later starts load them from the cache ...", flush=True)
+
+    watcher = threading.Thread(target=notice, daemon=True, name="fibersim-compile-notice")
+    watcher.start()
+    try:
+        sim = Simulation(settings)
+        sim.advance_time(0.01 * sim.rigid_period)
+        sim.frame()
+    finally:
+        done.set()
+    elapsed = time.perf_counter() - start
+    if elapsed > notice_after:
+        log(f"simulation kernels ready after {elapsed:.0f} s", flush=True)
+    return elapsed
+
+
 def build_result(settings: AppSettings, frames: list[tuple[float, float, int, np.ndarray]],
                  crossings: list[Crossing], counters: dict[str, int], method: str
                  ) -> SimulationResult:
