@@ -164,7 +164,7 @@ def add_parser(sub) -> None:
                      help="duration in rigid Jeffery periods of this fiber (2)")
     dur.add_argument("--time", type=_float, default=None, help="duration in 1/shear rate")
     run.add_argument("--method", default="auto",
-                     help="integrator: auto, euler, rk4, dopri5, seulex2, seulex3 (auto)")
+                     help="integrator: auto, euler, rk4, dopri5, seulex2, seulex3, ros34pw2 (auto)")
     run.add_argument("--dt", type=_float, default=None,
                      help="fixed step (euler, rk4) or first trial step")
     run.add_argument("--rtol", type=_float, default=1e-5, help="relative tolerance (1e-5)")
