@@ -35,7 +35,18 @@ def default_channel_height(wall: bool) -> float:
     return CHANNEL_HEIGHT_WALL if wall else CHANNEL_HEIGHT_FREE
 
 
-FLOWS = ("shear", "parabolic", "none")
+FLOWS = ("shear", "parabolic", "none", "planar-extension", "uniaxial-extension", "linear")
+LINEAR_FLOWS = ("planar-extension", "uniaxial-extension", "linear")
+"""Flows given by a velocity gradient, ``U = shear_rate * G . r`` about the origin."""
+EXTENSION_GRADIENTS = {
+    "planar-extension": ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, 0.0)),
+    "uniaxial-extension": ((1.0, 0.0, 0.0), (0.0, -0.5, 0.0), (0.0, 0.0, -0.5)),
+}
+"""The extensional flows' gradient per unit strain rate: stretching along X, compression
+along Y (and Z for uniaxial); ``G_xx = 1``, so the rate is the stretching rate along X."""
+TRACE_TOLERANCE = 1e-9
+"""A velocity gradient counts as traceless when
+``|trace| <= TRACE_TOLERANCE * max(1, max |G_ij|)``."""
 TWIST_DEFINITIONS = ("projection", "swing-twist")
 C0_MAPPINGS = ("equivalent", "nominal")
 
@@ -230,22 +241,34 @@ class FiberParams:
 
 @dataclass(frozen=True)
 class FlowParams:
-    """Ambient flow: along X, gradient along Y, vorticity along Z.
+    """Ambient flow: simple shear and parabolic along X with the gradient along Y, or a
+    general linear flow ``U_i = shear_rate * G_ij r_j`` (docs/MODEL.md, "Flows").
 
     Parameters
     ----------
-    kind : {"shear", "parabolic", "none"}
+    kind : {"shear", "parabolic", "none", "planar-extension", "uniaxial-extension", "linear"}
         Simple shear ``U = (y + H/2, 0, 0)``, pressure-driven
-        ``U = (H (1/4 - (y/H)^2), 0, 0)`` or quiescent fluid.
+        ``U = (H (1/4 - (y/H)^2), 0, 0)``, quiescent fluid, or a linear flow about the
+        origin: planar extension ``G = diag(1, -1, 0)`` (stretching along X, compression
+        along Y), uniaxial extension ``G = diag(1, -1/2, -1/2)``, or ``linear`` with the
+        user's ``velocity_gradient``.
     channel_height : float
         ``H`` (> 0): sets the wall position ``y = -H/2`` and the parabola's curvature.
     shear_rate : float
-        Scale factor on the velocity (default 1, the unit of time).
+        Scale factor on the velocity (default 1, the unit of time): the shear rate, the
+        strain rate ``dU_x/dx`` of the extensional flows, the factor on ``G`` of ``linear``.
+    velocity_gradient : 3x3 or 9 numbers, or None
+        ``G_ij = dU_i/dr_j`` per unit ``shear_rate`` (row-major: ``G12 = dU_x/dy``, so
+        simple shear is ``[[0, 1, 0], [0, 0, 0], [0, 0, 0]]``). Required for ``linear``,
+        traceless within ``TRACE_TOLERANCE`` (incompressible); filled from
+        ``EXTENSION_GRADIENTS`` for the extensional kinds (a given value must equal it);
+        None for the other kinds. Stored read-only, shape (3, 3).
     """
 
     kind: str = "shear"
     channel_height: float = 25.0
     shear_rate: float = 1.0
+    velocity_gradient: Any = None
 
     def __post_init__(self) -> None:
         if self.kind not in FLOWS:
@@ -254,9 +277,72 @@ class FlowParams:
                            _finite("channel_height", self.channel_height, 0.0, 1e9, lo_open=True))
         object.__setattr__(self, "shear_rate",
                            _finite("shear_rate", self.shear_rate, 0.0, 1e6, lo_open=True))
+        object.__setattr__(self, "velocity_gradient", _velocity_gradient(
+            self.kind, self.velocity_gradient))
+
+    @property
+    def linear(self) -> bool:
+        """Whether the flow is given by a velocity gradient (``LINEAR_FLOWS``)."""
+        return self.kind in LINEAR_FLOWS
+
+    @property
+    def gradient(self) -> np.ndarray:
+        """The velocity gradient ``shear_rate * G`` (3, 3); zeros for a non-linear kind."""
+        if self.velocity_gradient is None:
+            return np.zeros((3, 3))
+        return self.shear_rate * self.velocity_gradient
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        d = asdict(self)
+        if self.velocity_gradient is not None:
+            d["velocity_gradient"] = self.velocity_gradient.tolist()
+        return d
+
+
+def _velocity_gradient(kind: str, value: Any) -> np.ndarray | None:
+    """Check ``velocity_gradient`` for ``kind``; the (3, 3) read-only gradient or None."""
+    if kind in EXTENSION_GRADIENTS:
+        g = np.array(EXTENSION_GRADIENTS[kind], dtype=float)
+        if value is not None:
+            given = _gradient_array(value)
+            if not np.allclose(given, g, rtol=0.0, atol=1e-12):
+                raise ValueError(f"velocity_gradient is fixed by flow {kind!r} "
+                                 f"({g.reshape(-1).tolist()}); give a gradient only with flow "
+                                 f"'linear', got {given.reshape(-1).tolist()}")
+    elif kind == "linear":
+        if value is None:
+            raise ValueError("flow 'linear' needs a velocity_gradient: 9 numbers G11, G12, "
+                             "G13, G21, ..., G33 (row-major, G12 = dU_x/dy, traceless)")
+        g = _gradient_array(value)
+        trace = float(np.trace(g))
+        if abs(trace) > TRACE_TOLERANCE * max(1.0, float(np.abs(g).max())):
+            raise ValueError(f"velocity_gradient must be traceless (an incompressible flow), "
+                             f"got {g.reshape(-1).tolist()} with trace {trace:g}")
+    else:
+        if value is not None:
+            raise ValueError(f"velocity_gradient is only for flow 'linear' (flow {kind!r} "
+                             f"defines its own velocity field), got {value!r}")
+        return None
+    g.setflags(write=False)
+    return g
+
+
+def _gradient_array(value: Any) -> np.ndarray:
+    try:
+        g = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"velocity_gradient must be 9 numbers or a 3x3 array, got {value!r}"
+                         ) from None
+    if g.size != 9 or g.shape not in ((9,), (3, 3)):
+        raise ValueError(f"velocity_gradient must be 9 numbers (G11, G12, ..., G33, row-major) "
+                         f"or a 3x3 array, got shape {g.shape}")
+    g = g.reshape(3, 3)
+    if not np.all(np.isfinite(g)):
+        raise ValueError(f"velocity_gradient must be finite, got {g.reshape(-1).tolist()}")
+    if float(np.abs(g).max()) > 1e6:
+        raise ValueError(f"velocity_gradient entries must be in [-1e6, 1e6], "
+                         f"got {g.reshape(-1).tolist()}")
+    return g
 
 
 @dataclass(frozen=True)
@@ -306,6 +392,10 @@ class ModelParams:
     wall: WallParams = field(default_factory=WallParams)
 
     def __post_init__(self) -> None:
+        if self.wall.enabled and self.flow.linear:
+            raise ValueError(f"wall must be off with flow {self.flow.kind!r}: the linear flows "
+                             "are unbounded about the origin (the wall at y = -H/2 is for "
+                             "shear and parabolic flow)")
         if self.wall.enabled and self.flow.channel_height < 2.0 * 1.0:
             raise ValueError("channel_height must be >= 2 bead diameters when a wall is modelled")
 
@@ -334,6 +424,7 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "flow": ("flow", "kind"),
     "channel_height": ("flow", "channel_height"),
     "shear_rate": ("flow", "shear_rate"),
+    "velocity_gradient": ("flow", "velocity_gradient"),
     # wall
     "wall": ("wall", "enabled"),
     "wall_hydrodynamics": ("wall", "hydrodynamics"),

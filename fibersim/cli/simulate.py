@@ -11,7 +11,7 @@ from typing import Any
 from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE, EXIT_WRITE_FAILED
 from fibersim.cli.common import float_arg as _float
 from fibersim.io.jsonsafe import to_json_safe
-from fibersim.params import DEFAULT_WALL_ROUGHNESS
+from fibersim.params import DEFAULT_WALL_ROUGHNESS, LINEAR_FLOWS
 
 
 def _add_model_options(p: argparse.ArgumentParser) -> None:
@@ -35,7 +35,14 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
                    help="direction of the permanent curvature about the rod, degrees; 0 bends "
                         "a straight start towards +Y (0)")
     f = p.add_argument_group("flow and wall")
-    f.add_argument("--flow", default="shear", help="shear, parabolic or none (shear)")
+    f.add_argument("--flow", default="shear",
+                   help="shear, parabolic, none, planar-extension (stretching along X, "
+                        "compression along Y), uniaxial-extension (stretching along X) or "
+                        "linear (with --velocity-gradient) (shear)")
+    f.add_argument("--velocity-gradient", type=_gradient, default=None,
+                   metavar="G11,G12,...,G33",
+                   help="flow linear: U_i = G_ij r_j about the origin, 9 numbers row-major "
+                        "(G12 = dU_x/dy: simple shear is 0,1,0,0,0,0,0,0,0), traceless")
     f.add_argument("--channel-height", type=_float, default=None,
                    help="H, > 0 (25; 50 with a wall)")
     f.add_argument("--wall", action=argparse.BooleanOptionalAction, default=False,
@@ -49,6 +56,16 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
                         f"0..0.5 (0: smooth wall) ({DEFAULT_WALL_ROUGHNESS:g})")
     f.add_argument("--wall-distance", type=_float, default=None,
                    help="initial centre-of-mass distance from the wall (half the fiber length)")
+
+
+def _gradient(text: str) -> list[float]:
+    """argparse type: ``G11,G12,...,G33``, nine comma-separated numbers (row-major)."""
+    parts = [p for p in text.replace(" ", ",").split(",") if p]
+    if len(parts) != 9:
+        raise argparse.ArgumentTypeError(
+            f"needs 9 comma-separated numbers G11,G12,G13,G21,...,G33, got {len(parts)}: "
+            f"{text!r}")
+    return [_float(p) for p in parts]
 
 
 def _model_params(args: argparse.Namespace):
@@ -70,7 +87,9 @@ def _model_params(args: argparse.Namespace):
                         twist_definition=args.twist_definition,
                         intrinsic_curvature=math.radians(args.intrinsic_curvature),
                         curvature_azimuth=math.radians(args.curvature_azimuth))
-    return ModelParams(fiber=fiber, flow=FlowParams(kind=args.flow, channel_height=height),
+    flow = FlowParams(kind=args.flow, channel_height=height,
+                      velocity_gradient=args.velocity_gradient)
+    return ModelParams(fiber=fiber, flow=flow,
                        wall=WallParams(enabled=args.wall, hydrodynamics=args.wall_hydrodynamics,
                                        shift=args.wall_shift, roughness=args.wall_roughness))
 
@@ -79,6 +98,9 @@ def _run_config(args: argparse.Namespace):
     from fibersim.simulate import RunConfig
 
     if args.periods is None and args.time is None:
+        if args.flow in LINEAR_FLOWS:
+            raise ValueError(f"flow {args.flow} has no Jeffery period: give --time "
+                             "(in 1/rate, the strain)")
         args.periods = 2.0
     for name in ("init_bend", "init_twist", "theta0", "phi0"):
         value = getattr(args, name)
@@ -161,8 +183,10 @@ def add_parser(sub) -> None:
     run = sim.add_argument_group("integration")
     dur = run.add_mutually_exclusive_group()
     dur.add_argument("--periods", type=_float, default=None,
-                     help="duration in rigid Jeffery periods of this fiber (2)")
-    dur.add_argument("--time", type=_float, default=None, help="duration in 1/shear rate")
+                     help="duration in rigid Jeffery periods of this fiber (2; shear and "
+                          "parabolic flow only)")
+    dur.add_argument("--time", type=_float, default=None,
+                     help="duration in 1/shear rate (the strain; required for the linear flows)")
     run.add_argument("--method", default="auto",
                      help="integrator: auto, euler, rk4, dopri5, seulex2, seulex3 (auto)")
     run.add_argument("--dt", type=_float, default=None,

@@ -25,7 +25,9 @@ from fibersim.model.walls import (
     GAP_FLOOR,
 )
 
-FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2}
+FLOW_CODES = {"shear": 0, "parabolic": 1, "none": 2, "planar-extension": 3,
+              "uniaxial-extension": 3, "linear": 3}
+"""Code 3: a linear flow ``U = G . r`` with ``G = KernelParams.velocity_gradient``."""
 TWIST_CODES = {"projection": 0, "swing-twist": 1}
 
 
@@ -56,6 +58,7 @@ class KernelParams(NamedTuple):
     shear_rate: float
     wall_contact: bool  # asperity contact below the roughness (a wall with delta_r > 0)
     wall_roughness: float  # delta_r: lubrication cut-off and asperity contact (walls.py)
+    velocity_gradient: np.ndarray  # (3, 3) shear_rate * G of a linear flow (code 3), else 0
 
 
 PAIR_CUTOFF_DISTANCE = 4.0
@@ -285,6 +288,7 @@ def _bead_terms(y, k):
     mob_r = np.ones((n, 3))
     flow_v = np.zeros((n, 3))
     flow_w = np.zeros((n, 3))
+    g = k.velocity_gradient
     for i in range(n):
         h = pos[i, 1] + 0.5 * height
         if k.wall_repulsion:
@@ -306,6 +310,12 @@ def _bead_terms(y, k):
         elif flow_code == 1:
             flow_v[i, 0] = rate * height * (0.25 - (pos[i, 1] / height) ** 2)
             flow_w[i, 2] = rate * pos[i, 1] / height
+        elif flow_code == 3:
+            for c in range(3):
+                flow_v[i, c] = g[c, 0] * pos[i, 0] + g[c, 1] * pos[i, 1] + g[c, 2] * pos[i, 2]
+            flow_w[i, 0] = 0.5 * (g[2, 1] - g[1, 2])
+            flow_w[i, 1] = 0.5 * (g[0, 2] - g[2, 0])
+            flow_w[i, 2] = 0.5 * (g[1, 0] - g[0, 1])
     free_v = flow_v + mob_t * force
     free_w = flow_w + mob_r * torque
     return q, e, pos, free_v, free_w, mob_t, mob_r

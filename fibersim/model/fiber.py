@@ -90,7 +90,8 @@ class FiberModel:
             wall_shift=float(params.wall.shift), flow_code=kernels.FLOW_CODES[params.flow.kind],
             shear_rate=float(params.flow.shear_rate),
             wall_contact=bool(self.use_wall_contact),
-            wall_roughness=float(params.wall.roughness if params.wall.enabled else 0.0))
+            wall_roughness=float(params.wall.roughness if params.wall.enabled else 0.0),
+            velocity_gradient=np.ascontiguousarray(params.flow.gradient, dtype=float))
 
     # State ------------------------------------------------------------------
     def pack(self, r_cm: np.ndarray, quaternions: np.ndarray) -> np.ndarray:

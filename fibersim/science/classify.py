@@ -31,10 +31,17 @@ CLASS_NAMES = {"rigid": "rigid rotation", "1": "flexible spin", "2": "flexible s
 """Each label's name in the paper (Arlov, Forgacs & Mason's classes, Sec. III C 3)."""
 
 
+NO_ROTATION = "no-rotation"
+"""The class of a run in a linear flow (extension, ...) whose fiber never completes a turn
+(fewer than three XZ crossings): the classes above describe turns in shear, so none applies."""
+
+
 def describe(label: str | None) -> str:
     """A label for people: ``"3A (springy rotation)"``, ``"undecided"`` for None."""
     if label is None:
         return "undecided"
+    if label == NO_ROTATION:
+        return "no rotation (the flow does not turn the fiber end over end)"
     return f"{label} ({CLASS_NAMES[label]})" if label in CLASS_NAMES else str(label)
 
 # --- thresholds (justified in docs/CLASSIFY.md) -------------------------------------------

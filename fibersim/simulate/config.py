@@ -39,8 +39,8 @@ class RunConfig:
         Initial centre-of-mass distance from the wall; None: half the fiber
         length with a wall, else the height where the local shear rate is 1.
     periods, time : float or None
-        Duration in rigid Jeffery periods of this fiber (at the local shear rate)
-        or in time units; exactly one.
+        Duration in rigid Jeffery periods of this fiber (at the local shear rate; shear and
+        parabolic flow only) or in time units; exactly one.
     method : str
         Integrator name or ``"auto"``.
     dt, rtol, atol : step (fixed-step methods; first trial for adaptive) and tolerances.
@@ -87,6 +87,10 @@ class RunConfig:
             if self.model.flow.kind == "none":
                 raise ValueError("periods needs a flow (flow 'none' has no Jeffery period); "
                                  "give time instead")
+            if self.model.flow.linear:
+                raise ValueError(f"periods is for shear and parabolic flow (rigid Jeffery "
+                                 f"periods of simple shear); flow {self.model.flow.kind!r} "
+                                 f"needs time instead (in 1/rate: strain)")
         if self.time is not None:
             set_(self, "time", _finite("time", self.time, 0.0, 1e9, lo_open=True))
         if self.method != "auto":

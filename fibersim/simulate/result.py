@@ -83,13 +83,16 @@ class SimulationResult:
         """The motion keys: drift of the orbit and the class of the last period (computed once)."""
         if self._motion is not None:
             return self._motion
-        from fibersim.science.classify import classify_run, drift_of_run
+        from fibersim.science.classify import NO_ROTATION, classify_run, drift_of_run
 
         drift = drift_of_run(self)
-        try:
-            label = classify_run(self).label
-        except ValueError:  # too few frames in the last period to classify
-            label = None
+        if self.config.model.flow.linear and len(self.orbit.crossing_times) < 3:
+            label = NO_ROTATION  # no turn to classify (extension aligns or buckles the fiber)
+        else:
+            try:
+                label = classify_run(self).label
+            except ValueError:  # too few frames in the last period to classify
+                label = None
         self._motion = {"drift": drift.direction,
                         "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
                         "classification": label}

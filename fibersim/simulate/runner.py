@@ -44,8 +44,8 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     t_end = config.duration()
     save_every = config.save_every
     if save_every is None:
-        save_every = (config.rigid_period_time() / 100.0 if flow.kind != "none"
-                      else t_end / 200.0)
+        save_every = (config.rigid_period_time() / 100.0
+                      if flow.kind in ("shear", "parabolic") else t_end / 200.0)
     stepper = Stepper(model, method, config.initial_state(), dt=dt, rtol=config.rtol,
                       atol=config.atol)
     integ = stepper.integrator
