@@ -258,3 +258,52 @@ def test_simple_shear_as_a_gradient_reproduces_flow_shear():
     offset[:, :, 0] = 0.5 * flow.channel_height * lin.times[:, None]
     assert np.allclose(lin.positions + offset, shear.positions, rtol=0.0, atol=1e-7)
     assert lin.summary()["classification"] == shear.summary()["classification"]
+
+
+# --- buckling along the compressional axis -----------------------------------------------
+
+def test_buckling_threshold_linear_continuum_and_nonlinear_agree():
+    """A straight N = 15 fiber along Y in planar extension: the C mode's linear growth rate
+    changes sign at k_b*/rate = 1764.2; the continuum rod (Euler-type balance, independent
+    code) gives 1770.8 (0.4%: the chain's discreteness, ~1/N^2, 1.3% at N = 8); the
+    nonlinear model grows 3% below and decays 3% above, at the linear rate (to 1.4e-5
+    measured, where the rate is +-0.12)."""
+    from fibersim.studies import buckling as bk
+
+    fib = FiberParams(beads=15)
+    crit = bk.critical_stiffness_linear(fib, rel=1e-5)
+    assert crit == pytest.approx(1764.2, rel=1e-3)
+    assert bk.critical_stiffness_continuum(fib) == pytest.approx(crit, rel=1e-2)
+    for factor, sign in ((0.97, 1.0), (1.03, -1.0)):
+        f = bk._with_stiffness(fib, factor * crit)
+        lin, num = bk.growth_rate_linear(f), bk.growth_rate_numerical(f)
+        assert sign * lin > 0.05 and sign * num > 0.05
+        assert num == pytest.approx(lin, abs=2e-4)
+
+
+def test_uniaxial_compression_buckles_at_a_lower_stiffness():
+    """Uniaxial extension squeezes the axis at half the rate: the threshold drops to 1096
+    (continuum 1104, 0.7%), and stays above half the planar one (the transverse stretching
+    is the same)."""
+    from fibersim.studies import buckling as bk
+
+    fib = FiberParams(beads=15)
+    crit = bk.critical_stiffness_linear(fib, "uniaxial-extension", rel=1e-4)
+    assert bk.critical_stiffness_continuum(fib, "uniaxial-extension") == pytest.approx(
+        crit, rel=1e-2)
+    assert 0.5 * 1764.2 < crit < 0.7 * 1764.2
+    with pytest.raises(ValueError, match="planar-extension"):
+        bk.critical_stiffness_linear(fib, "shear")
+
+
+def test_modes_cli_finds_the_buckling_threshold(tmp_path, capsys):
+    out = tmp_path / "b"
+    assert main(["modes", "--flow", "planar-extension", "--beads", "8", "--quick",
+                 "--bending-stiffness", "50", "400", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "critical k_b*/rate: linear (Jacobian) 141.3" in text
+    rows = (out / "buckling.csv").read_text().splitlines()
+    assert rows[0] == "beads,flow,bending_stiffness,growth_rate_linear,growth_rate_numerical"
+    grows, decays = (r.split(",") for r in rows[1:])
+    assert float(grows[3]) > 0 > float(decays[3]) and float(grows[4]) > 0 > float(decays[4])
+    assert (out / "buckling.png").stat().st_size > 1000

@@ -1,4 +1,6 @@
-"""`fibersim modes`: even (C, U-turn) and odd (S) deformations of a straight start's motion."""
+"""`fibersim modes`: even (C, U-turn) and odd (S) deformations of a straight start's motion
+in shear; with ``--flow planar-extension`` (or ``uniaxial-extension``) the buckling of a
+straight fiber along the compressional axis (``fibersim.studies.buckling``)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
     from fibersim.studies.modes import check_output_folder, format_row, sweep_modes, write_outputs
 
     out = check_output_folder(args.out)  # before any run: a bad folder fails at once
+    if args.flow != "shear":
+        return _cmd_buckling(args, out)
     stiffnesses = args.bending_stiffness or ([50.0] if args.quick else
                                              [10.0, 20.0, 30.0, 50.0, 70.0, 100.0, 200.0])
     for kb in stiffnesses:
@@ -36,12 +40,41 @@ def cmd_modes(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_buckling(args: argparse.Namespace, out: str) -> int:
+    """The compressional flows: critical stiffness of a straight fiber along Y."""
+    from fibersim.params import FiberParams
+    from fibersim.studies.buckling import buckling, write_outputs
+
+    for kb in args.bending_stiffness or ():
+        if not (kb > 0 and math.isfinite(kb)):
+            raise ValueError(f"bending-stiffness must be a finite number > 0, got {kb!r}")
+    results = []
+    for n in args.beads:
+        fiber = FiberParams(beads=n, twist_definition=args.twist_definition)
+        r = buckling(fiber, args.flow, stiffnesses=args.bending_stiffness,
+                     numerical_rel=1e-2 if args.quick else 1e-3)
+        print(r.text(), file=sys.stderr, flush=True)
+        results.append(r)
+    paths = write_outputs(results, out)
+    for r in results:
+        print(r.text())
+    print(f"wrote {paths['csv']} and {paths['png']}")
+    return 0
+
+
 def add_parser(sub) -> None:
     """Register ``fibersim modes``."""
     p = sub.add_parser("modes", help="linear stability of a straight start's motion: even "
                                      "(C, U-turn) and odd (S) deformations")
+    p.add_argument("--flow", choices=["shear", "planar-extension", "uniaxial-extension"],
+                   default="shear",
+                   help="shear: the deformations of a straight start's flips; an extensional "
+                        "flow: the buckling of a straight fiber along the compressional axis "
+                        "Y, its critical k_b* per unit strain rate (linear, nonlinear runs, "
+                        "continuum rod) and the growth rates around it (shear)")
     p.add_argument("--bending-stiffness", type=_float, nargs="+", default=None, metavar="KB",
-                   help="k_b* values (10 20 30 50 70 100 200; --quick: 50)")
+                   help="k_b* values (10 20 30 50 70 100 200; --quick: 50; extensional "
+                        "flows: 9 values from 1/4 to 4 times the critical one)")
     p.add_argument("--beads", type=int, nargs="+", default=[15], metavar="N",
                    help="bead counts (15)")
     p.add_argument("--orbit-constant", type=_float, nargs="+", default=[math.inf],

@@ -1,0 +1,296 @@
+"""Buckling of a straight fiber along the compressional axis of an extensional flow
+(``fibersim modes --flow planar-extension``, docs/VALIDATION.md "General linear flows").
+
+A straight fiber along Y, centred on the origin, in planar extension ``U = rate (x, -y, 0)``
+(or uniaxial, ``U = rate (x, -y/2, -z/2)``) is a fixed point: the flow squeezes it along
+its axis and nothing turns it. The compression grows from 0 at the ends to its largest at
+the middle; a stiff fiber stays straight, a soft one buckles. Two ways to find the critical
+stiffness ``k_b*`` (per unit strain rate; the dynamics depend on ``k_b*/rate`` only):
+
+* **linear**: the Jacobian of the shape dynamics at the straight state. Deformations are
+  the joints' relative rotation vectors ``d_j = w_{j+1} - w_j`` (``fibersim.studies.modes``);
+  their rate is ``w_{j+1} - w_j`` with ``w`` the beads' angular velocities of the balance,
+  differentiated by central differences. The straight state is symmetric under the
+  180-degree point symmetry ``S`` (bead ``i <-> N-1-i``, ``r -> -r``, which maps
+  ``U(r) -> -U(-r)``, a symmetry of every linear flow), so the even (C-shaped) deformations
+  evolve on their own, without the rigid tilt that the compressional axis is also unstable
+  to (the tilt is ``S``-invariant and turns the fiber towards X at Jeffery's rate whatever
+  its stiffness). The largest real part of the eigenvalues of the even block, ``sigma``
+  [per unit time], changes sign at the critical stiffness; ``sigma`` is affine in
+  ``k_b*`` at fixed twist ratio, so the crossing is found by bisection to any precision.
+* **continuum** (independent of the model's code): the chain as an inextensible elastic
+  rod of length ``L = N l`` (``l`` the bead spacing: each bead carries one spacing),
+  isotropic drag ``zeta = 3/l`` per length (the beads' ``3`` each), bending stiffness
+  ``B = k_b* l`` (a joint's torque ``k_b* theta`` with ``theta = l / radius``). Its
+  transverse displacement ``h(s)`` in the XY plane obeys
+  ``zeta h_t = zeta g h + (T h')' - B h''''``, ``g = dU_x/dx`` (the transverse stretching),
+  with the compression ``T(s) = zeta c (s^2 - L^2/4) / 2`` (``c = -dU_y/dy``, ``T = 0`` at
+  the free ends, where also ``h'' = h''' = 0``). The operator is self-adjoint; on the C
+  shapes with no translation (``h`` even in ``s``, ``int h = 0``) its largest eigenvalue
+  is 0 when ``B = max_h int(zeta g h^2 - T h'^2) / int(h''^2)``, an Euler-buckling
+  balance solved by Rayleigh-Ritz on even Legendre polynomials: the critical stiffness
+  ``k_b* = B / l``, i.e. buckling when ``zeta c L^4 / B`` exceeds a pure number.
+* **numerical**: the full nonlinear model from a straight fiber with a small symmetric
+  (C) bend in the XY plane, integrated over a fixed strain: the bend grows or decays; the
+  critical stiffness is bisected on the amplitude ratio between two times (after the
+  faster modes have died out).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fibersim.model import initial
+from fibersim.model.fiber import FiberModel
+from fibersim.params import FiberParams, FlowParams, ModelParams
+from fibersim.simulate import Stepper
+from fibersim.studies.modes import _perturbed, parity_bases
+
+COMPRESSION_FLOWS = ("planar-extension", "uniaxial-extension")
+CSV_COLUMNS = ("beads", "flow", "bending_stiffness", "growth_rate_linear",
+               "growth_rate_numerical")
+AXIS = np.array([0.0, 1.0, 0.0])
+"""The compressional axis the fiber lies along (Y in both extensional flows)."""
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in COMPRESSION_FLOWS:
+        raise ValueError(f"flow must be one of {COMPRESSION_FLOWS} for the buckling analysis, "
+                         f"got {kind!r}")
+    return kind
+
+
+def _model(fiber: FiberParams, kind: str, rate: float = 1.0) -> FiberModel:
+    return FiberModel(ModelParams(fiber=fiber, flow=FlowParams(kind=_check_kind(kind),
+                                                                shear_rate=rate)))
+
+
+def compressed_state(fiber: FiberParams) -> np.ndarray:
+    """The straight fiber along the compressional axis Y, centred on the origin."""
+    return initial.straight(fiber, AXIS)
+
+
+def even_shape_jacobian(fiber: FiberParams, kind: str = "planar-extension",
+                        epsilon: float = 1e-6) -> np.ndarray:
+    """``d(d_dot)/d(d)`` on the even (C) deformations at the straight compressed state.
+
+    Returns the (K, K) block on ``parity_bases(N)[0]`` [per unit time, unit rate].
+    """
+    if not (epsilon > 0 and math.isfinite(epsilon)):
+        raise ValueError(f"epsilon must be a positive finite number, got {epsilon!r}")
+    model = _model(fiber, kind)
+    y0 = compressed_state(fiber)
+    n = fiber.beads
+    even = parity_bases(n)[0]
+    flat = even.reshape(len(even), -1)
+
+    def shape_rate(y: np.ndarray) -> np.ndarray:
+        _, w, _ = model.velocities(y)
+        return np.diff(w, axis=0).reshape(-1)
+
+    cols = [(shape_rate(_perturbed(y0, epsilon * v, n))
+             - shape_rate(_perturbed(y0, -epsilon * v, n))) / (2.0 * epsilon) for v in even]
+    return flat @ np.array(cols).T
+
+
+def growth_rate_linear(fiber: FiberParams, kind: str = "planar-extension") -> float:
+    """Largest real part of the even block's eigenvalues [1/time at unit rate]: > 0 buckles."""
+    return float(np.max(np.linalg.eigvals(even_shape_jacobian(fiber, kind)).real))
+
+
+def _with_stiffness(fiber: FiberParams, kb: float) -> FiberParams:
+    from dataclasses import replace
+
+    return replace(fiber, bending_stiffness=float(kb), twisting_stiffness=None)
+
+
+def _bisect(grows, lo: float, hi: float, rel: float) -> float:
+    """The ``k_b*`` in [lo, hi] where ``grows(kb)`` turns False (geometric bisection)."""
+    if not grows(lo):
+        raise ValueError(f"the fiber does not buckle even at k_b* = {lo:g}; lower the bound")
+    if grows(hi):
+        raise ValueError(f"the fiber buckles even at k_b* = {hi:g}; raise the bound")
+    while hi / lo > 1.0 + rel:
+        mid = math.sqrt(lo * hi)
+        if grows(mid):
+            lo = mid
+        else:
+            hi = mid
+    return math.sqrt(lo * hi)
+
+
+def critical_stiffness_linear(fiber: FiberParams, kind: str = "planar-extension",
+                              lo: float = 1.0, hi: float = 1e6, rel: float = 1e-6) -> float:
+    """``k_b*`` (at unit strain rate) where the linear growth rate of the C mode crosses 0."""
+    return _bisect(lambda kb: growth_rate_linear(_with_stiffness(fiber, kb), kind) > 0.0,
+                   lo, hi, rel)
+
+
+def critical_stiffness_continuum(fiber: FiberParams, kind: str = "planar-extension",
+                                 terms: int = 12) -> float:
+    """``k_b*`` (unit strain rate) of the continuum rod's C-mode buckling (module docstring).
+
+    ``terms`` even Legendre polynomials ``P_2 .. P_2terms`` (each has zero mean); the
+    maximum converges from below, to 1e-12 by 6 terms.
+    """
+    from numpy.polynomial import legendre
+    from scipy.linalg import eigh
+
+    grad = FlowParams(kind=_check_kind(kind)).velocity_gradient
+    stretch, squeeze = float(grad[0, 0]), -float(grad[1, 1])
+    spacing = fiber.spacing
+    length = fiber.beads * spacing
+    zeta = 3.0 / spacing
+    x, w = legendre.leggauss(4 * terms + 8)
+    s, ws = 0.5 * length * x, 0.5 * length * w
+    tension = 0.5 * zeta * squeeze * (s * s - 0.25 * length * length)
+    h, h1, h2 = [], [], []
+    for k in range(1, terms + 1):
+        c = np.zeros(2 * k + 1)
+        c[-1] = 1.0
+        h.append(legendre.legval(x, c))
+        h1.append(legendre.legval(x, legendre.legder(c)) * (2.0 / length))
+        h2.append(legendre.legval(x, legendre.legder(c, 2)) * (2.0 / length) ** 2)
+    h, h1, h2 = np.array(h), np.array(h1), np.array(h2)
+    drive = zeta * stretch * (h * ws) @ h.T - (h1 * ws * tension) @ h1.T
+    bending = (h2 * ws) @ h2.T
+    return float(eigh(drive, bending, eigvals_only=True).max()) / spacing
+
+
+def bent_start(fiber: FiberParams, amplitude: float = 1e-4) -> np.ndarray:
+    """The straight compressed state with every joint bent by ``amplitude`` [rad] about Z: a
+    symmetric (C) arc in the XY plane, no net rotation."""
+    d = np.zeros((fiber.beads - 1, 3))
+    d[:, 2] = amplitude
+    return _perturbed(compressed_state(fiber), d, fiber.beads)
+
+
+def bend_amplitude(model: FiberModel, y: np.ndarray) -> float:
+    """Root-mean-square joint bend angle of a state [rad]."""
+    return float(np.sqrt(np.mean(model.bend_angles(y) ** 2)))
+
+
+def growth_rate_numerical(fiber: FiberParams, kind: str = "planar-extension",
+                          amplitude: float = 1e-4, t1: float = 1.0, t2: float = 4.0,
+                          rtol: float = 1e-9) -> float:
+    """``log(A(t2)/A(t1)) / (t2 - t1)`` of the rms bend ``A`` of the nonlinear model from
+    ``bent_start`` [1/time at unit rate]; > 0: the bend grows (buckling).
+
+    ``t1`` lets the faster C modes die out (their rates are tens of times larger near the
+    threshold, docs/VALIDATION.md); the start is symmetric, so the fiber does not tilt.
+    """
+    model = _model(fiber, kind)
+    stepper = Stepper(model, "seulex3", bent_start(fiber, amplitude), rtol=rtol,
+                      atol=rtol * amplitude)
+    stepper.advance_to(t1)
+    a1 = bend_amplitude(model, stepper.y)
+    stepper.advance_to(t2)
+    a2 = bend_amplitude(model, stepper.y)
+    return math.log(a2 / a1) / (t2 - t1)
+
+
+def critical_stiffness_numerical(fiber: FiberParams, kind: str = "planar-extension",
+                                 lo: float = 100.0, hi: float = 1e5, rel: float = 1e-3,
+                                 **kw) -> float:
+    """``k_b*`` (unit strain rate) where the nonlinear model's bend stops growing."""
+    return _bisect(lambda kb: growth_rate_numerical(_with_stiffness(fiber, kb), kind, **kw)
+                   > 0.0, lo, hi, rel)
+
+
+@dataclass
+class BucklingResult:
+    """Critical stiffness both ways and the growth rates on a grid of ``k_b*``."""
+
+    beads: int
+    kind: str
+    critical_linear: float
+    critical_numerical: float
+    critical_continuum: float
+    stiffnesses: np.ndarray
+    growth_linear: np.ndarray
+    growth_numerical: np.ndarray
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def agreement(self) -> float:
+        """Relative difference of the two critical stiffnesses."""
+        return abs(self.critical_numerical - self.critical_linear) / self.critical_linear
+
+    def text(self) -> str:
+        return (f"N={self.beads} {self.kind}: critical k_b*/rate: linear (Jacobian) "
+                f"{self.critical_linear:.5g}, numerical (nonlinear runs) "
+                f"{self.critical_numerical:.5g} (relative difference {self.agreement:.1e}), "
+                f"continuum rod {self.critical_continuum:.5g}")
+
+
+def buckling(fiber: FiberParams, kind: str = "planar-extension",
+             stiffnesses=None, numerical_rel: float = 1e-3) -> BucklingResult:
+    """Both critical stiffnesses of ``fiber`` (its ``k_b*`` only sets the grid's centre when
+    ``stiffnesses`` is None) and the two growth rates on the grid."""
+    crit_lin = critical_stiffness_linear(fiber, kind)
+    crit_num = critical_stiffness_numerical(fiber, kind, lo=0.5 * crit_lin, hi=2.0 * crit_lin,
+                                            rel=numerical_rel)
+    grid = (np.geomspace(0.25 * crit_lin, 4.0 * crit_lin, 9) if stiffnesses is None
+            else np.asarray(stiffnesses, dtype=float))
+    lin = np.array([growth_rate_linear(_with_stiffness(fiber, kb), kind) for kb in grid])
+    # a window of about 1.5 e-foldings keeps the bend small and above the tolerances
+    num = np.array([growth_rate_numerical(_with_stiffness(fiber, kb), kind,
+                                          t2=1.0 + min(3.0, 1.5 / max(abs(g), 0.1)))
+                    for kb, g in zip(grid, lin, strict=True)])
+    return BucklingResult(fiber.beads, kind, crit_lin, crit_num,
+                          critical_stiffness_continuum(fiber, kind), grid, lin, num,
+                          {"kappa1": fiber.kappa1, "kappa2": fiber.kappa2,
+                           "twist_ratio": fiber.twist_ratio})
+
+
+def write_outputs(results: list[BucklingResult], out: str | os.PathLike) -> dict[str, str]:
+    """``buckling.csv`` and ``buckling.png`` in ``out``, each written atomically."""
+    from fibersim.io.atomic import save_figure, write_text
+    from fibersim.studies.modes import check_output_folder
+
+    out = check_output_folder(out)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for r in results:
+        for kb, gl, gn in zip(r.stiffnesses, r.growth_linear, r.growth_numerical, strict=True):
+            writer.writerow({"beads": r.beads, "flow": r.kind, "bending_stiffness": f"{kb:.6g}",
+                             "growth_rate_linear": f"{gl:.6g}",
+                             "growth_rate_numerical": f"{gn:.6g}"})
+    csv_path = os.path.join(out, "buckling.csv")
+    write_text(csv_path, buf.getvalue())
+    png_path = os.path.join(out, "buckling.png")
+    save_figure(plot_buckling(results), png_path)
+    return {"csv": csv_path, "png": png_path}
+
+
+def plot_buckling(results: list[BucklingResult]):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for r in results:
+        line, = ax.plot(r.stiffnesses, r.growth_linear, "o-",
+                        label=f"N={r.beads}, {r.kind}: linear (Jacobian)")
+        ax.plot(r.stiffnesses, r.growth_numerical, "x", color=line.get_color(), ms=9,
+                label=f"N={r.beads}, {r.kind}: nonlinear runs")
+        ax.axvline(r.critical_linear, color=line.get_color(), lw=0.8, ls=":")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set_xlabel("k_b* / strain rate")
+    ax.set_ylabel("growth rate of the C bend [strain rate]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("A straight fiber along the compressional axis: buckling", fontsize=10)
+    fig.tight_layout()
+    return fig
