@@ -51,7 +51,9 @@ LABELS = {
     "curvature": "fiber curvature (imperfection), degrees per joint",
 }
 """The labels of the controls (tests and headless clients find widgets by label)."""
-FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
+FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic",
+               "planar extension (squeezed along Y)": "planar-extension",
+               "uniaxial extension (squeezed along Y and Z)": "uniaxial-extension"}
 
 
 def round_sig(x: float, digits: int = 3) -> float:
@@ -313,7 +315,9 @@ class Controls:
                                      initial_value=flow_label(s.flow),
                                      hint="simple shear: the liquid's speed grows evenly "
                                           "with height; parabolic: a channel flow, fastest "
-                                          "in the middle")
+                                          "in the middle; extension: the liquid is stretched "
+                                          "along X and squeezed along Y (no wall; a fiber "
+                                          "along Y buckles if it is soft enough)")
         self.flow.on_update(lambda _: self._submit(flow=FLOW_LABELS[self.flow.value]))
 
         self.wall_shift = gui.add_slider(LABELS["wall_shift"], 0.0, 0.5, 0.01,

@@ -39,7 +39,18 @@ BASE_RATE = 8.0
 The standard fiber (N = 15) has a rigid Jeffery period of about 80 strain units, so
 x1 shows one period in about 10 s and x8 in about 1.25 s."""
 
-FLOW_KINDS = ("shear", "parabolic")
+FLOW_KINDS = ("shear", "parabolic", "planar-extension", "uniaxial-extension")
+EXTENSION_FLOWS = ("planar-extension", "uniaxial-extension")
+"""The flows without rotation: no Jeffery period, their own start and pace (docs/APP.md).
+The general ``linear`` flow (nine numbers) is for the command line and Python only."""
+EXTENSION_BASE_RATE = 1.0
+"""Strain per wall second at x1 in the extensional flows: growth and alignment take a few
+strain units there (rates ~1-3), not the ~80 of a Jeffery period, so x1 shows them in
+seconds."""
+EXTENSION_START_BEND_DEG = 0.2
+"""The extensional flows' start: a straight fiber along the compressional axis Y, bent this
+much per joint into a symmetric C in the XY plane (the imperfection that seeds buckling;
+the chord stays on Y, so only round-off tilts it towards the stretching axis X)."""
 
 GUI_RANGES: dict[str, tuple[float, float]] = {
     "bending_stiffness": (10.0, 10000.0),
@@ -77,7 +88,9 @@ class AppSettings:
         ``k_t*/k_b*`` (>= 0).
     orbit_constant : float
         Initial orbit constant ``C0`` in [0, inf].
-    flow : {"shear", "parabolic"}
+    flow : {"shear", "parabolic", "planar-extension", "uniaxial-extension"}
+        The extensional flows start the fiber along the compressional axis Y
+        (``EXTENSION_START_BEND_DEG``), not on orbit ``orbit_constant``, and refuse the wall.
     wall : bool
         Lower wall at ``y = -H/2`` with repulsion and wall hydrodynamics.
     wall_distance : float
@@ -164,8 +177,19 @@ class AppSettings:
         wall = WallParams(enabled=self.wall, hydrodynamics=True, shift=self.wall_shift)
         return ModelParams(fiber=fiber, flow=flow, wall=wall)
 
+    @property
+    def extension(self) -> bool:
+        """Whether the flow is extensional (no rotation, ``EXTENSION_FLOWS``)."""
+        return self.flow in EXTENSION_FLOWS
+
     def run_config(self) -> RunConfig:
         """The validated run this settings record starts (duration is irrelevant here)."""
+        if self.extension:
+            bend = math.radians(EXTENSION_START_BEND_DEG)
+            # the arc turns from its first rod towards -X: start that rod at half the total
+            # turn on the +X side of Y, so that the chord lies along Y (phi0 is from Y to X)
+            return RunConfig(model=self.model_params(), initial="angles", theta0=0.5 * math.pi,
+                             phi0=0.5 * (self.beads - 1) * bend, init_bend=bend, time=1.0)
         return RunConfig(model=self.model_params(), orbit_constant=self.orbit_constant,
                          wall_distance=self.wall_distance if self.wall else None,
                          periods=1.0)
@@ -184,6 +208,10 @@ class AppSettings:
         return replace(self, **changes)
 
 
+BUCKLING_PRESET = ("buckling in compression (classroom): planar extension, k_b*=500, below "
+                   "the critical 1764")
+STRAIGHT_COMPRESSION_PRESET = ("no buckling in compression: planar extension, k_b*=2500, "
+                               "above the critical 1764")
 U_TURN_PRESET = "U-turn (a slightly curved fiber: k_b*=50, C0=inf, 0.5 deg per joint)"
 CURVED_BOW_PRESET = "springy bow of a curved fiber (k_b*=500, C0=inf, 2 deg per joint)"
 U_TURN_OUT_OF_PLANE_PRESET = ("U-turn out of the shear plane, the paper's Fig. 16 with a curved "
@@ -220,6 +248,8 @@ PRESETS: dict[str, AppSettings] = {
         bending_stiffness=CURVED_BOW_CASE["bending_stiffness"],
         orbit_constant=CURVED_BOW_CASE["orbit_constant"],
         curvature=round(math.degrees(CURVED_BOW_CASE["intrinsic_curvature"]), 6)),
+    BUCKLING_PRESET: AppSettings(bending_stiffness=500.0, flow="planar-extension"),
+    STRAIGHT_COMPRESSION_PRESET: AppSettings(bending_stiffness=2500.0, flow="planar-extension"),
 }
 """The paper's cases (Skjetne et al. 1997: Figs. 7, 11-16), N = 15, kappas 0.1,
 ``k_t*/k_b* = 2/3``, and two cases where this model shows a class the paper's case does not
@@ -231,6 +261,11 @@ Group 2 from period 8. No perfectly straight fiber makes a U-turn (docs/VALIDATI
 the paper's U-turn case it shows an out-of-plane S. A slightly curved fiber does
 (``fibersim.studies.cases``): the U-turn preset (3B every period) and a curved springy bow
 (3A). The
+two compression presets start a straight fiber along the compressional axis of planar
+extension (``EXTENSION_START_BEND_DEG``): below the critical ``k_b*/rate = 1764`` of N = 15
+(``fibersim modes --flow planar-extension``, docs/VALIDATION.md) it buckles into a C, above
+it stays straight; either way round-off tilts it after ~15 strain units and the stretching
+axis X takes it over. The
 pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall with ``H = 50`` and
 ``delta_shift = 0.05`` (the paper's third wall treatment)."""
 

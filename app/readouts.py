@@ -49,6 +49,24 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     r = sim.readouts()
     s = sim.settings
     wall = f"on, d_cm start {s.wall_distance:g}" if s.wall else "off"
+    if s.extension:  # no rotation: no period, no orbit (the start is along Y, not on C0)
+        none = "none: the extensional flow does not turn the fiber"
+        return [
+            ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+            ("beads N, C0", f"{s.beads}, not used (the start is along the compressional "
+                            "axis Y)"),
+            ("flow, wall", f"{s.flow}, {wall}"),
+            ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
+            ("periods completed", none),
+            ("last period (strain)", "undefined (no rotation)"),
+            ("rigid Jeffery period", f"undefined in extension (in shear {r.rigid_period:.1f}, "
+                                     f"a_re = {r.equivalent_aspect_ratio:.2f})"),
+            ("apparent orbit constant", "undefined (no rotation)"),
+            ("class of motion", r.class_label),
+            ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
+            ("real-time factor", f"x{real_time_factor:.2f} of x{s.speed:g} requested"
+             if sim.playing and sim.error is None else "paused"),
+        ]
     return [
         ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
         ("beads N, C0", f"{s.beads}, {fmt_number(s.orbit_constant)}"),

@@ -170,7 +170,8 @@ class FrameLoop(BackgroundLoop):
             wall = sum(w for w, _, _, _ in self._window)
             achieved = sum(a for _, _, a, _ in self._window)
             requested = sum(r for _, r, _, _ in self._window)
-            self.real_time_factor = achieved / wall / BASE_RATE if wall > 0 else 0.0
+            rate = getattr(sim, "base_rate", BASE_RATE)
+            self.real_time_factor = achieved / wall / rate if wall > 0 else 0.0
             self.keeping_up = achieved >= KEEP_UP_RATIO * requested
         else:
             self.real_time_factor, self.keeping_up = 0.0, True

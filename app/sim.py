@@ -33,11 +33,11 @@ from fibersim.model import flows, jeffery
 from fibersim.model.elastic import bend_angles
 from fibersim.model.fiber import FiberModel
 from fibersim.model.initial import rigid_equivalent_aspect_ratio
-from fibersim.science.classify import CLASS_NAMES
+from fibersim.science.classify import BENT_JOINT_ANGLE, CLASS_NAMES, NO_ROTATION
 from fibersim.science.orbits import Crossing, OrbitSummary, summarize_orbit
 from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
-from .presets import BASE_RATE, GUI_RANGES, PRESETS, AppSettings
+from .presets import BASE_RATE, EXTENSION_BASE_RATE, GUI_RANGES, PRESETS, AppSettings
 
 DISPLAY_RTOL = 1e-4
 """Relative tolerance of the display integrator: the error per step is far below a
@@ -59,6 +59,9 @@ ACTIONS = ("play", "pause", "toggle", "step", "reset")
 STEP_FRACTION = 1.0 / 40.0
 """One Step advances 1/40 of the rigid Jeffery period (about 2 time units for the
 standard fiber, up to ~40 degrees of a flip): a change a student can see."""
+EXTENSION_TIME_SCALE = 10.0
+"""The extensional flows' stand-in for a rigid period [strain]: frames every 1/100 of it,
+a Step 1/40 of it (growth and alignment rates there are ~1-3 per strain unit)."""
 MIN_CLASSIFY_BEADS = 3
 """The classifier needs at least three beads (one joint between two bonds)."""
 
@@ -273,6 +276,8 @@ class Simulation:
 
     def _replace_model(self, old: AppSettings, new: AppSettings) -> None:
         st = self.stepper
+        if new.extension != old.extension:
+            self._set_pace(new)
         # the curvature's azimuth follows how the running fiber was started (straight or
         # curved), so that a curvature switched on live also bends it towards +Y
         started_curved = bool(np.any(self.config.model.fiber.intrinsic_curvature != 0))
@@ -283,6 +288,8 @@ class Simulation:
             # where that rate is 1 (the paper's parabolic runs), so periods stay comparable.
             y = st.y.copy()
             y[1] = flows.unit_rate_height(model.params.flow)
+            if new.extension:  # U = G r about the origin: centre the fiber there, where the
+                y[:3] = 0.0  # flow does not carry it away (only the frame changes)
             st.y = y
         method, _, _ = display_method(new)
         st.replace_model(model, method=method, dt=st.integrator.current_dt)
@@ -304,7 +311,7 @@ class Simulation:
             self.crossing_count = 0
             self.rigid_ratio = rigid_equivalent_aspect_ratio(config.model.fiber)
             self.rigid_period = jeffery.period(self.rigid_ratio)
-            self.save_every = self.rigid_period / FRAMES_PER_PERIOD
+            self._set_pace(settings)
             self._next_save = 0.0
             self._save()
             self.error = None
@@ -314,6 +321,13 @@ class Simulation:
         self.restarts += 1
         self.version += 1
         self.settings_version += 1
+
+    def _set_pace(self, settings: AppSettings) -> None:
+        """Frames, Step and speed for the flow: a rigid period in shear, the extension's
+        own scale in the extensional flows (no period there)."""
+        self.time_scale = EXTENSION_TIME_SCALE if settings.extension else self.rigid_period
+        self.base_rate = EXTENSION_BASE_RATE if settings.extension else BASE_RATE
+        self.save_every = self.time_scale / FRAMES_PER_PERIOD
 
     def _act(self, action: str) -> None:
         if self.notice.startswith("change rejected"):
@@ -332,7 +346,7 @@ class Simulation:
         elif action == "step":
             self.playing = False
             self.error = None
-            self.advance_time(STEP_FRACTION * self.rigid_period)
+            self.advance_time(STEP_FRACTION * self.time_scale)
 
     def _save(self) -> None:
         st = self.stepper
@@ -374,14 +388,15 @@ class Simulation:
         return reached
 
     def advance(self, wall_dt: float, max_wall: float | None) -> AdvanceReport:
-        """Advance by ``speed * BASE_RATE * wall_dt`` within ``max_wall`` seconds.
+        """Advance by ``speed * base_rate * wall_dt`` within ``max_wall`` seconds
+        (``base_rate``: ``BASE_RATE``, ``EXTENSION_BASE_RATE`` in the extensional flows).
 
         Never raises for an unstable fiber: a ``SimulationError`` pauses the run and
         sets ``error`` (the state stays at the last good, finite step).
         """
         if not self.playing or self.error is not None:
             return AdvanceReport(0.0, 0.0, True, 0.0)
-        requested = self.settings.speed * BASE_RATE * wall_dt
+        requested = self.settings.speed * self.base_rate * wall_dt
         t0, w0 = self.stepper.t, time.perf_counter()
         reached = self.advance_time(requested, max_wall, stepping=False)
         return AdvanceReport(requested, self.stepper.t - t0, reached,
@@ -445,6 +460,8 @@ class Simulation:
     def class_label(self, crossing_total: int | None = None) -> str:
         """The class of motion from ``fibersim.science.classify``, recomputed once per period."""
         total = self.crossing_count if crossing_total is None else crossing_total
+        if self.settings.extension:
+            return self._extension_label()
         if self.settings.beads < MIN_CLASSIFY_BEADS:
             return ("rigid rotation as far as the classifier can tell (it needs three bead "
                     "centres to see a bend; two beads have only one joint)")
@@ -462,6 +479,23 @@ class Simulation:
             except Exception as exc:  # the classifier is another module: show, never crash
                 self._class_label = f"classifier error: {exc}"
         return self._class_label
+
+    def _extension_label(self) -> str:
+        """The state in an extensional flow, where the classes of turns in shear do not
+        apply: straight or buckled (a joint bent past the classifier's 2 degrees)."""
+        self.class_code = NO_ROTATION
+        bends = bend_angles(self.stepper.model.configuration(self.stepper.y).axes)[0]
+        largest = float(np.degrees(bends.max())) if bends.size else 0.0
+        shape = "buckled" if largest > math.degrees(BENT_JOINT_ANGLE) else "straight"
+        self.class_reason = f"largest joint bend {largest:.1f} deg"
+        return (f"no rotation (extensional flow): {shape}, largest joint bend "
+                f"{largest:.1f} deg, end-to-end {self.end_to_end_fraction():.2f} of the length")
+
+    def end_to_end_fraction(self) -> float:
+        """End-to-end distance of the bead centres over that of the straight fiber."""
+        pos = self.stepper.model.configuration(self.stepper.y).positions
+        straight = (self.settings.beads - 1) * self.config.model.fiber.spacing
+        return float(np.linalg.norm(pos[-1] - pos[0]) / straight) if straight > 0 else 1.0
 
     def positions_window(self, periods: float = 1.0) -> np.ndarray:
         """Bead positions (T, N, 3) of the saved frames over the last ``periods``."""

@@ -52,7 +52,7 @@ def _cmd_buckling(args: argparse.Namespace, out: str) -> int:
     for n in args.beads:
         fiber = FiberParams(beads=n, twist_definition=args.twist_definition)
         r = buckling(fiber, args.flow, stiffnesses=args.bending_stiffness,
-                     numerical_rel=1e-2 if args.quick else 1e-3)
+                     numerical_rel=1e-2 if args.quick else 1e-5)
         print(r.text(), file=sys.stderr, flush=True)
         results.append(r)
     paths = write_outputs(results, out)

@@ -225,13 +225,13 @@ class BucklingResult:
 
     def text(self) -> str:
         return (f"N={self.beads} {self.kind}: critical k_b*/rate: linear (Jacobian) "
-                f"{self.critical_linear:.5g}, numerical (nonlinear runs) "
-                f"{self.critical_numerical:.5g} (relative difference {self.agreement:.1e}), "
-                f"continuum rod {self.critical_continuum:.5g}")
+                f"{self.critical_linear:.6g}, numerical (nonlinear runs) "
+                f"{self.critical_numerical:.6g} (relative difference {self.agreement:.1e}), "
+                f"continuum rod {self.critical_continuum:.6g}")
 
 
 def buckling(fiber: FiberParams, kind: str = "planar-extension",
-             stiffnesses=None, numerical_rel: float = 1e-3) -> BucklingResult:
+             stiffnesses=None, numerical_rel: float = 1e-5) -> BucklingResult:
     """Both critical stiffnesses of ``fiber`` (its ``k_b*`` only sets the grid's centre when
     ``stiffnesses`` is None) and the two growth rates on the grid."""
     crit_lin = critical_stiffness_linear(fiber, kind)
