@@ -136,6 +136,17 @@ class FiberScene:
         self._flow_key = key
         flow = settings.model_params().flow
         L = self.half_length
+        if flow.linear:  # extension: U = G r about the centre, shown on a grid in the XY plane
+            xs = np.linspace(-L, L, 5)
+            base = np.array([(x, y, -L - 2.0) for x in xs for y in xs])
+            rel = base.copy()
+            rel[:, 2] = 0.0  # the flow in the plane of the fiber's start
+            tip = base + FLOW_ARROW_SCALE * (rel @ flow.gradient.T) + 1e-3
+            self.scene.add_arrows("/flow/arrows", np.stack([base, tip], axis=1), (90, 140, 200),
+                                  shaft_radius=0.06, head_radius=0.18, head_length=0.4)
+            self.scene.add_label("/flow/label", f"flow relative to the fiber ({settings.flow})",
+                                 position=(0.0, L + 1.0, -L - 2.0), font_screen_scale=0.7)
+            return
         heights = np.linspace(-L, L, FLOW_ARROWS)
         base = np.zeros((FLOW_ARROWS, 3))
         base[:, 1] = heights

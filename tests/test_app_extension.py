@@ -106,3 +106,14 @@ def test_the_flow_dropdown_applies_extension_live_and_back(make_app):
     assert app.sim.stepper.model.params.flow.kind == "shear"
     assert app.sim.base_rate > EXTENSION_BASE_RATE and "class of motion" in dict(
         readout_rows(app.sim, 1.0))
+
+
+def test_the_flow_arrows_show_the_extension(make_app):
+    """In planar extension the arrows point outwards along X and inwards along Y."""
+    app = make_app(PRESETS[BUCKLING_PRESET])
+    app.tick(FRAME, None)
+    arrows = app.server.scene._handle_from_node_name["/flow/arrows"].points
+    base, tip = arrows[:, 0], arrows[:, 1]
+    du = tip - base
+    assert np.all(du[:, 0] * base[:, 0] >= 0) and np.all(du[:, 1] * base[:, 1] <= 0)
+    assert np.max(np.abs(du[:, 0])) > 1.0 and np.max(np.abs(du[:, 1])) > 1.0
