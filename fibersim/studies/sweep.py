@@ -373,7 +373,9 @@ def resolved_parameters(config) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, (section, field) in PARAMETERS.items():
         value = sections[section][field]
-        if isinstance(value, list):
+        if name == "velocity_gradient" and value is not None:
+            value = json.dumps(value)  # a 3x3 gradient, never collapsed like per-joint values
+        elif isinstance(value, list):
             value = value[0] if value and all(v == value[0] for v in value) else json.dumps(value)
         out[name] = value
     return out
