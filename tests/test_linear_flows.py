@@ -136,6 +136,8 @@ def test_cli_extension_summary_has_no_period_and_says_no_rotation(capsys):
     assert data["periods"] == [] and data["period_mean"] is None
     assert data["equivalent_aspect_ratio"] is None
     assert data["classification"] == "no-rotation" and data["drift"] == "none"
+    assert data["flow"] == "planar-extension"
+    assert data["velocity_gradient"] == [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.0]]
 
 
 # --- the compiled path --------------------------------------------------------------------

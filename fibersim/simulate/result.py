@@ -57,6 +57,9 @@ class SimulationResult:
             "method_reason": self.method_reason,
             "beads": fib.beads,
             "aspect_ratio": fib.aspect_ratio,
+            "flow": self.config.model.flow.kind,
+            "velocity_gradient": (self.config.model.flow.gradient.tolist()
+                                  if self.config.model.flow.linear else None),
             "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
             "rigid_period": initial.rigid_period(fib),
             "periods": [float(p) for p in orbit.periods],
