@@ -157,3 +157,42 @@ def test_interpolation_reproduces_the_step_ends():
     assert np.allclose(integ.interpolate(t1), y1, atol=1e-15)
     with pytest.raises(ValueError, match="outside the last step"):
         integ.interpolate(2.0 * t1 + 1.0)
+
+
+def test_compiled_step_loop_takes_the_python_loops_steps():
+    """The compiled adaptive step (trials, norm, turn limit, controller in numba) against
+    ``AdaptiveIntegrator.step`` in Python: the same step sizes, states and counters."""
+    params = model_params(beads=12, kb=300.0)
+    model = FiberModel(params)
+    y0 = initial.arc(params.fiber, 0.2, 0.05, direction=(0.7, 0.7, 0.1))
+    assert model.compiled_rosenbrock
+    runs = []
+    for compiled in (True, False):
+        integ = make_integrator("ros34pw2", model, rtol=1e-5, atol=1e-7)
+        integ.use_compiled_step = compiled
+        t, y, times, states = 0.0, y0, [], []
+        while t < 15.0:
+            t, y = integ.step(t, y, 15.0)
+            times.append(t)
+            states.append(y)
+        runs.append((times, np.array(states), integ.stats.as_dict()))
+    (t_c, y_c, s_c), (t_p, y_p, s_p) = runs
+    assert len(t_c) > 50 and s_c["nrejected"] > 0  # the case exercises rejections too
+    assert t_c == t_p
+    assert s_c == s_p
+    assert np.allclose(y_c, y_p, rtol=0, atol=1e-13)
+
+
+def test_a_hard_wall_keeps_the_python_loop_with_its_gap_control():
+    """Near a hard wall (rough, the default, or lubricated) the step must control the gaps
+    (``GapSystem``), which only the Python loop does; a soft smooth wall has no gaps."""
+    from fibersim.params import ModelParams, WallParams
+
+    fiber = model_params(beads=9, kb=300.0).fiber
+    for wall, compiled in ((WallParams(enabled=True), False),
+                           (WallParams(enabled=True, hydrodynamics=True), False),
+                           (WallParams(enabled=True, roughness=0.0, hydrodynamics=False), True),
+                           (WallParams(enabled=False), True)):
+        model = FiberModel(ModelParams(fiber=fiber, wall=wall))
+        assert model.compiled_rosenbrock is compiled, wall
+        assert (model.wall_gaps(initial.straight_on_orbit(fiber, 1.0)).size == 0) is compiled

@@ -26,11 +26,11 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass
-from typing import ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from fibersim.integrators._compiled import weighted_rms_norm
+from fibersim.numerics import weighted_rms_norm
 
 
 class SimulationError(RuntimeError):
@@ -84,6 +84,20 @@ class RosenbrockSystem(OdeSystem, Protocol):
                           error_weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
         """One step of the transformed Rosenbrock-W scheme: the new state, its error
         estimate and the number of right-hand sides evaluated."""
+
+
+@runtime_checkable
+class CompiledRosenbrockSystem(RosenbrockSystem, Protocol):
+    """Optional: a system that runs a whole adaptive Rosenbrock-W step, trials and step
+    control included, in compiled code (``FiberModel``: ``fibersim.model._stepping``)."""
+
+    compiled_rosenbrock: bool
+    """Whether the compiled step applies to this system (False: use the Python loop)."""
+
+    def rosenbrock_step(self, y: np.ndarray, t: float, t_stop: float, h: float, tableau: Any,
+                        rate0: np.ndarray | None, control: tuple) -> tuple:
+        """``(status, t_new, y_new, h_next, f0, f1, trials, nfev, err, h_accepted,
+        err_accepted)``; ``status`` 0 accepted, 1/2 failed at ``dt_min`` for the error/turn."""
 
 
 @runtime_checkable

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from fibersim.numerics import predictive_factor
+
 
 @dataclass
 class PIController:
@@ -60,28 +62,24 @@ class PredictiveController:
     Parameters
     ----------
     order, safety, min_factor, max_factor : as ``PIController``.
+    h_accepted, err_accepted : float
+        The state: the last accepted step and its error norm (0 before the first).
     """
 
     order: int
     safety: float = 0.9
     min_factor: float = 0.2
     max_factor: float = 5.0
-    _h_accepted: float = 0.0
-    _err_accepted: float = 0.0
+    h_accepted: float = 0.0
+    err_accepted: float = 0.0
 
     def propose(self, dt: float, err: float, accepted: bool) -> float:
         """The next trial step after a step of size ``dt`` with error norm ``err``."""
-        if err == 0.0 or not math.isfinite(err):
-            factor = self.max_factor if err == 0.0 else self.min_factor
-        else:
-            factor = self.safety * err ** (-1.0 / self.order)
-            if accepted and self._h_accepted > 0.0:
-                trend = (self.safety * dt / self._h_accepted
-                         * (self._err_accepted / err ** 2) ** (1.0 / self.order))
-                factor = min(factor, trend)
-            factor = min(self.max_factor, max(self.min_factor, factor))
-        if accepted:
-            self._h_accepted, self._err_accepted = dt, max(err, 1e-2)
-        else:
-            factor = min(factor, 1.0)
+        factor, self.h_accepted, self.err_accepted = predictive_factor(
+            dt, err, accepted, self.order, self.safety, self.min_factor, self.max_factor,
+            self.h_accepted, self.err_accepted)
         return dt * factor
+
+    def settings(self) -> tuple[int, float, float, float]:
+        """``(order, safety, min_factor, max_factor)``: what a compiled loop needs."""
+        return self.order, self.safety, self.min_factor, self.max_factor

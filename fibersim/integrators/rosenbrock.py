@@ -20,7 +20,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fibersim.integrators.base import AdaptiveIntegrator, RosenbrockSystem, register
+from fibersim.integrators.base import (
+    MAX_TURN_PER_STEP,
+    TURN_AHEAD_SAFETY,
+    AdaptiveIntegrator,
+    CompiledRosenbrockSystem,
+    RosenbrockSystem,
+    StepFailure,
+    register,
+)
 
 
 @dataclass(frozen=True)
@@ -81,8 +89,14 @@ class RosenbrockW(AdaptiveIntegrator):
     requires = RosenbrockSystem
     tableau: RosenbrockTableau
 
+    use_compiled_step = True
+    """Run the whole step compiled where the system offers it (``CompiledRosenbrockSystem``;
+    the same loop as ``AdaptiveIntegrator.step``, tested to take the same steps)."""
+
     def __init__(self, model: RosenbrockSystem, **kwargs) -> None:
         super().__init__(model, **kwargs)
+        self._compiled = (isinstance(model, CompiledRosenbrockSystem)
+                          and model.compiled_rosenbrock)
         self._stiffness: np.ndarray | None = None
         self._rate: np.ndarray | None = None  # f at the start of the next step
         self._trial: tuple[np.ndarray, np.ndarray] | None = None  # (f(y), f(y_new))
@@ -93,6 +107,13 @@ class RosenbrockW(AdaptiveIntegrator):
     def reset(self) -> None:
         self._rate = None
         self._last = None
+
+    def _continues(self, t: float, y: np.ndarray) -> bool:
+        """Whether ``(t, y)`` is where the last accepted step ended (the very array it
+        returned: a state changed in place needs ``reset()``), so that its end rate is
+        this step's first stage."""
+        last = self._last
+        return last is not None and last[3] == t and last[4] is y
 
     def _stages(self, y: np.ndarray, stiffness: np.ndarray, h: float,
                 rate0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -113,8 +134,7 @@ class RosenbrockW(AdaptiveIntegrator):
         # one elastic Jacobian per step, kept for every trial (a W-method needs no more)
         self._stiffness = self.model.elastic_stiffness(y)
         self.stats.njev += 1
-        last = self._last
-        if last is None or last[3] != t or not np.array_equal(last[4], y):
+        if not self._continues(t, y):
             self._rate = None  # the state was changed from outside
 
     def _attempt(self, t: float, y: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -126,6 +146,32 @@ class RosenbrockW(AdaptiveIntegrator):
         f0, f1 = self._trial
         self._last = (t, y, f0, t_new, y_new, f1)
         self._rate = f1  # f is unchanged by the projection (it normalises quaternions)
+
+    def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:
+        if not (self._compiled and self.use_compiled_step):
+            return super().step(t, y, t_stop)
+        if self._h is None:
+            self._h = self._first_step(t, y)
+        rate = self._rate if self._continues(t, y) else None
+        ctrl = self.controller
+        control = (self.rtol, self.atol, self.dt_min, self.dt_max, MAX_TURN_PER_STEP,
+                   TURN_AHEAD_SAFETY, *ctrl.settings(), ctrl.h_accepted, ctrl.err_accepted)
+        (status, t_new, y_new, self._h, f0, f1, trials, nfev, err, ctrl.h_accepted,
+         ctrl.err_accepted) = self.model.rosenbrock_step(y, t, t_stop, self._h, self.tableau,
+                                                          rate, control)
+        stats = self.stats
+        stats.njev += 1
+        stats.nfev += nfev
+        stats.nlu += trials
+        if status != 0:
+            stats.nrejected += trials
+            self._rejected_for = "turn" if status == 2 else "error"
+            raise StepFailure(self._failure_message(t, err))
+        stats.steps += 1
+        stats.nrejected += trials - 1
+        self._last = (t, y, f0, t_new, y_new, f1)
+        self._rate = f1
+        return t_new, y_new
 
     def interpolate(self, t: float) -> np.ndarray:
         """Cubic Hermite interpolant of the last accepted step at ``t`` (projected)."""

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fibersim.model import _kernels as kernels
-from fibersim.model import flows, walls
+from fibersim.model import _stepping, flows, walls
 from fibersim.model.elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from fibersim.model.geometry import bead_positions, body_axes, joint_gaps, quat_multiply
 from fibersim.model.mobility import generalised_resistance, solve_bead_velocities
@@ -233,6 +233,30 @@ class FiberModel:
                                          stiffness, h, gamma, stage_a, stage_c, weights,
                                          error_weights, rate0)
 
+    @property
+    def compiled_rosenbrock(self) -> bool:
+        """Whether ``rosenbrock_step`` is available: the compiled backend and no hard wall
+        (the gap control near a wall stays in the integrators' Python loop)."""
+        return self.backend == "numba" and not self.hard_wall
+
+    @functools.cached_property
+    def hard_wall(self) -> bool:
+        """A wall the beads may not touch: rough, or with the diverging lubrication of wall
+        hydrodynamics (not the paper's soft smooth wall, which beads may overlap)."""
+        wall = self.params.wall
+        return wall.enabled and (wall.roughness > 0 or wall.hydrodynamics)
+
+    def rosenbrock_step(self, y: np.ndarray, t: float, t_stop: float, h: float, tableau,
+                        rate0: np.ndarray | None, control: tuple) -> tuple:
+        """One accepted adaptive Rosenbrock-W step, the trials and controller compiled
+        (``fibersim.model._stepping.rosenbrock_step``; ``control`` is ``(rtol, atol,
+        dt_min, dt_max, max_turn, turn_ahead_safety, order, safety, min_factor, max_factor,
+        h_accepted, err_accepted)``)."""
+        return _stepping.rosenbrock_step(
+            np.ascontiguousarray(y, dtype=float), float(t), float(t_stop), float(h),
+            self._kargs, tableau.gamma, tableau.stage_a, tableau.stage_c, tableau.weights,
+            tableau.error_weights, _NO_RATE if rate0 is None else rate0, *control)
+
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
         """The elastic W-matrix ``dy/dt ~ W dy`` (size x size), dense, in numpy: the
         reference for the compiled Rosenbrock stages (``P A K R``: quaternion increment to
@@ -327,8 +351,7 @@ class FiberModel:
         otherwise (no wall, or the paper's soft smooth wall, which beads may overlap). The
         adaptive methods control their error on these gaps and reject a step that closes
         one (``integrators.base.GapSystem``)."""
-        wall = self.params.wall
-        if not (wall.enabled and (wall.roughness > 0 or wall.hydrodynamics)):
+        if not self.hard_wall:
             return np.empty(0)
         h = kernels.bead_heights(np.ascontiguousarray(y, dtype=float), self.n_beads,
                                  self.ball_arm, self.socket_arm)
