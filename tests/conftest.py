@@ -20,6 +20,16 @@ def model_params(beads=15, kb=20.0, flow="shear", wall=False, hydro=True, shift=
                        wall=WallParams(enabled=wall, hydrodynamics=hydro, shift=shift))
 
 
+def smooth_case():
+    """A short, soft, bent 6-bead fiber in shear: the convergence-order fits' case."""
+    from fibersim.model import initial
+    from fibersim.model.fiber import FiberModel
+
+    params = model_params(beads=6, kb=5.0, flow="shear")
+    y0 = initial.arc(params.fiber, 0.2, 0.1, direction=(0.8, 0.6, 0.0))
+    return FiberModel(params), y0
+
+
 def random_state(fiber: FiberParams, rng: np.random.Generator, spread: float = 0.3,
                  r_cm=(0.0, 0.0, 0.0)) -> np.ndarray:
     """A random, bent and twisted (but not folded) chain."""

@@ -6,20 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from conftest import model_params
+from conftest import model_params, smooth_case
 
 from fibersim.integrators import REGISTRY, StepFailure, make_integrator
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
 
 T_END = 1.0
-
-
-def _smooth_case():
-    params = model_params(beads=6, kb=5.0, flow="shear")
-    model = FiberModel(params)
-    y0 = initial.arc(params.fiber, 0.2, 0.1, direction=(0.8, 0.6, 0.0))
-    return model, y0
 
 
 def _integrate_fixed(name, model, y0, steps):
@@ -32,7 +25,7 @@ def _integrate_fixed(name, model, y0, steps):
 
 @pytest.fixture(scope="module")
 def reference():
-    model, y0 = _smooth_case()
+    model, y0 = smooth_case()
     return _integrate_fixed("rk4", model, y0, 8000)
 
 
@@ -47,7 +40,7 @@ def test_every_method_declares_its_order():
 
 @pytest.mark.parametrize("name", sorted(CLAIMED))
 def test_convergence_order(name, reference):
-    model, y0 = _smooth_case()
+    model, y0 = smooth_case()
     # step counts in each method's asymptotic range and above the reference's round-off
     # (1e-12); seulex3 reaches its order 3 only below h = 1/256 on this case (2.7 above)
     base = {"euler": 64, "rk4": 32, "dopri5": 16, "seulex2": 16, "seulex3": 256,
@@ -64,7 +57,7 @@ def test_convergence_order(name, reference):
 
 @pytest.mark.parametrize("name", sorted(CLAIMED))
 def test_step_contract_and_counters(name):
-    model, y0 = _smooth_case()
+    model, y0 = smooth_case()
     integ = make_integrator(name, model, dt=0.01, rtol=1e-6, atol=1e-8)
     t, y = 0.0, y0
     while t < 0.3:
@@ -82,7 +75,7 @@ def test_step_contract_and_counters(name):
 
 
 def test_adaptive_step_failure_is_honest():
-    model, y0 = _smooth_case()
+    model, y0 = smooth_case()
     integ = make_integrator("dopri5", model, dt=0.2, rtol=1e-12, atol=1e-14, dt_min=0.2)
     with pytest.raises(StepFailure, match="dt_min"):
         integ.step(0.0, y0, 1.0)

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import model_params
+from conftest import model_params, smooth_case
 
 from fibersim.integrators import make_integrator
 from fibersim.integrators.rosenbrock import ROS34PW2, RosenbrockTableau
@@ -63,13 +63,6 @@ def test_order_and_l_stability_on_the_linear_test_equation():
     assert abs(_standard_amplification(-1e8)) < 1e-6
 
 
-def _smooth_case():
-    params = model_params(beads=6, kb=5.0, flow="shear")
-    model = FiberModel(params)
-    y0 = initial.arc(params.fiber, 0.2, 0.1, direction=(0.8, 0.6, 0.0))
-    return model, y0
-
-
 def _fixed_steps(model, y0, steps, stiffness_scale):
     tab, y, h = ROS34PW2, y0.copy(), 1.0 / steps
     for _ in range(steps):
@@ -83,7 +76,7 @@ def _fixed_steps(model, y0, steps, stiffness_scale):
 def test_w_method_keeps_its_order_with_a_wrong_jacobian():
     """The fiber's W-matrix is only the elastic part of the Jacobian; a W-method keeps its
     order 3 for any W, so halving the elastic stiffness in W must not change the slope."""
-    model, y0 = _smooth_case()
+    model, y0 = smooth_case()
     reference = _fixed_steps(model, y0, 2048, 1.0)
     for scale in (1.0, 0.5):
         steps = [16, 32, 64]
@@ -150,7 +143,7 @@ def test_dense_output_frames_are_on_time_and_accurate():
 
 
 def test_interpolation_reproduces_the_step_ends():
-    model, y0 = _smooth_case()
+    model, y0 = smooth_case()
     integ = make_integrator("ros34pw2", model, rtol=1e-6, atol=1e-8)
     t1, y1 = integ.step(0.0, y0, 1.0)
     assert np.allclose(integ.interpolate(0.0), model.project(y0), atol=1e-15)

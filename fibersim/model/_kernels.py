@@ -448,8 +448,13 @@ def _quat_rate(q, w):
 def rhs(y, k):
     """``dy/dt``: centre-of-mass velocity and quaternion rates."""
     q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
-    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k.ball_arm,
-                            k.socket_arm)
+    return _rates(y, k, q, e, free_v, free_w, mob_t, mob_r)
+
+
+@njit(cache=True)
+def _rates(y, k, q, e, free_v, free_w, mob_t, mob_r):
+    """``dy/dt`` from the bead terms of ``y`` (the Rosenbrock stages reuse them)."""
+    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k.ball_arm, k.socket_arm)
     out = np.empty(y.shape[0])
     for c in range(3):
         s = 0.0
@@ -742,20 +747,6 @@ def largest_turn(y0, y1):
 
 
 # --- the Rosenbrock-W step ------------------------------------------------------------
-
-
-@njit(cache=True)
-def _rates(y, k, q, e, free_v, free_w, mob_t, mob_r):
-    """``dy/dt`` from the bead terms of ``y`` (``rhs`` without recomputing them)."""
-    v, w = solve_velocities(e, free_v, free_w, mob_t, mob_r, k.ball_arm, k.socket_arm)
-    out = np.empty(y.shape[0])
-    for c in range(3):
-        s = 0.0
-        for i in range(v.shape[0]):
-            s += v[i, c]
-        out[c] = s / v.shape[0]
-    out[3:] = _quat_rate(q, w)
-    return out
 
 
 @njit(cache=True)

@@ -78,6 +78,8 @@ class Measurement:
     nfev: int
     steps: int
     status: str
+    cpu: float = math.nan
+    """Median CPU time of the whole ``run()`` [s]: what other jobs on the machine change least."""
 
 
 def _quantity(case: str, strains: np.ndarray, times: np.ndarray, rock: np.ndarray,
@@ -95,16 +97,18 @@ def measure_fibersim(case: str, method: str, repeats: int = 3, **settings) -> Me
     from fibersim.simulate import run
 
     cfg = case_config(case, method=method, **settings)
-    walls, res = [], None
+    walls, cpus, res = [], [], None
     for _ in range(repeats):
+        cpu = time.process_time()
         res = run(cfg)
+        cpus.append(time.process_time() - cpu)
         walls.append(res.wall_time)
         if res.wall_time > 1.0 or res.status != "ok":
             break
     q = _quantity(case, res.orbit.crossing_strains, res.orbit.crossing_times,
                   np.degrees(res.orbit.rock_angles), res.positions[-1])
     return Measurement(q, statistics.median(walls), res.counters["nfev"],
-                       res.counters["steps"], res.status)
+                       res.counters["steps"], res.status, statistics.median(cpus))
 
 
 def measure_scipy(case: str, method: str = "BDF", rtol: float = 1e-6, backend: str = "numpy",
@@ -588,6 +592,7 @@ def targets(log=print) -> list[dict[str, Any]]:
                 err = error_of(case, m.quantity, ref.quantity)
                 rows.append({"case": case, "method": method, "rtol": rtol, "error": err,
                              "error_bound": bound, "wall_per_period_s": m.wall / periods,
+                             "cpu_per_period_s": m.cpu / periods,
                              "target_s": budget, "meets_bound": bool(err <= bound),
                              "status": m.status})
                 log(f"[targets] {case} {method} rtol={rtol:g}: error {err:.3g}, "
@@ -598,16 +603,18 @@ def targets(log=print) -> list[dict[str, Any]]:
 def targets_table(rows) -> str:
     lines = ["## Speed targets (median of 7)", "",
              "| case | method | error bound | cheapest rtol meeting it | error | "
-             "wall per period (s) | target (s) |", "|---|---|---|---|---|---|---|"]
+             "wall per period (s) | CPU per period (s) | target (s) |",
+             "|---|---|---|---|---|---|---|---|"]
     for case, bound, budget in TARGETS:
         for method in STIFF:
             ok = [r for r in rows if r["case"] == case and r.get("method", "seulex3") == method
                   and r["meets_bound"] and r["status"] == "ok"]
             if ok:
                 best = min(ok, key=lambda r: r["wall_per_period_s"])
+                cpu = best.get("cpu_per_period_s", math.nan)
                 lines.append(f"| {case} | {method} | {bound:g} | {best['rtol']:g} | "
                              f"{best['error']:.2g} | {best['wall_per_period_s']:.4f} | "
-                             f"{budget:g} |")
+                             f"{cpu:.4f} | {budget:g} |")
     return "\n".join(lines) + "\n"
 
 
