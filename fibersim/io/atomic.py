@@ -61,6 +61,23 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
 
 
+def write_csv(path: str | os.PathLike, rows: list[dict], fieldnames: list[str] | None = None
+              ) -> None:
+    """Write ``rows`` (dicts) as CSV with a header atomically; columns ``fieldnames``
+    (default: the first row's keys). Nothing is written for no rows without columns."""
+    import csv
+    import io
+
+    columns = list(fieldnames) if fieldnames is not None else list(rows[0]) if rows else []
+    if not columns:
+        return
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(path, buf.getvalue())
+
+
 def save_figure(fig, path: str | os.PathLike, dpi: int = 110, close: bool = True,
                 **savefig_kwargs) -> None:
     """Save a matplotlib figure as PNG to ``path`` atomically, then close it (``close``).

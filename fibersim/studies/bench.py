@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from fibersim.io.atomic import atomic_path, save_figure, write_text
+from fibersim.io.atomic import save_figure, write_csv, write_text
 
 CASES = ("stiff", "planar", "flexible3d")
 EXPLICIT = ("euler", "rk4")
@@ -392,15 +392,6 @@ def fitted_exponent(ns, values) -> float:
 
 
 # --- output ----------------------------------------------------------------------------
-def _write_csv(path: str, rows: list[dict[str, Any]]) -> None:
-    if not rows:
-        return
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-
-
 def plot_work_precision(rows, path: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -552,20 +543,20 @@ def run_bench(out: str, parts: list[str], quick: bool = False, log=print) -> str
     wp = stab = scal = []
     if "work-precision" in parts:
         wp = work_precision(quick, log)
-        _write_csv(os.path.join(out, "work_precision.csv"), wp)
+        write_csv(os.path.join(out, "work_precision.csv"), wp)
         plot_work_precision(wp, os.path.join(out, "work_precision.png"))
     if "stability" in parts:
         stab = stability_map(quick, log)
-        _write_csv(os.path.join(out, "stability.csv"), stab)
+        write_csv(os.path.join(out, "stability.csv"), stab)
         plot_stability(stab, os.path.join(out, "stability.png"))
     if "scaling" in parts:
         scal = scaling(quick, log)
-        _write_csv(os.path.join(out, "scaling.csv"), scal)
+        write_csv(os.path.join(out, "scaling.csv"), scal)
         plot_scaling(scal, os.path.join(out, "scaling.png"))
     text = summary_tables(wp, stab, scal)
     if "targets" in parts:
         tg = targets(log)
-        _write_csv(os.path.join(out, "targets.csv"), tg)
+        write_csv(os.path.join(out, "targets.csv"), tg)
         text += "\n" + targets_table(tg)
     write_text(os.path.join(out, "summary.md"), text)
     return text

@@ -38,8 +38,6 @@ stiffness ``k_b*`` (per unit strain rate; the dynamics depend on ``k_b*/rate`` o
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import os
 from dataclasses import dataclass, field
@@ -252,20 +250,17 @@ def buckling(fiber: FiberParams, kind: str = "planar-extension",
 
 def write_outputs(results: list[BucklingResult], out: str | os.PathLike) -> dict[str, str]:
     """``buckling.csv`` and ``buckling.png`` in ``out``, each written atomically."""
-    from fibersim.io.atomic import save_figure, write_text
+    from fibersim.io.atomic import save_figure, write_csv
     from fibersim.studies.modes import check_output_folder
 
     out = check_output_folder(out)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for r in results:
-        for kb, gl, gn in zip(r.stiffnesses, r.growth_linear, r.growth_numerical, strict=True):
-            writer.writerow({"beads": r.beads, "flow": r.kind, "bending_stiffness": f"{kb:.6g}",
-                             "growth_rate_linear": f"{gl:.6g}",
-                             "growth_rate_numerical": f"{gn:.6g}"})
+    rows = [{"beads": r.beads, "flow": r.kind, "bending_stiffness": f"{kb:.6g}",
+             "growth_rate_linear": f"{gl:.6g}", "growth_rate_numerical": f"{gn:.6g}"}
+            for r in results
+            for kb, gl, gn in zip(r.stiffnesses, r.growth_linear, r.growth_numerical,
+                                  strict=True)]
     csv_path = os.path.join(out, "buckling.csv")
-    write_text(csv_path, buf.getvalue())
+    write_csv(csv_path, rows, CSV_COLUMNS)
     png_path = os.path.join(out, "buckling.png")
     save_figure(plot_buckling(results), png_path)
     return {"csv": csv_path, "png": png_path}

@@ -23,8 +23,6 @@ after period.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import os
 from dataclasses import dataclass, field
@@ -265,16 +263,11 @@ def check_output_folder(out: str | os.PathLike) -> str:
 
 def write_outputs(results: list[ModeResult], out: str | os.PathLike) -> dict[str, str]:
     """``modes.csv`` and ``modes.png`` in ``out``, each written atomically."""
-    from fibersim.io.atomic import save_figure, write_text
+    from fibersim.io.atomic import save_figure, write_csv
 
     out = check_output_folder(out)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for r in results:
-        writer.writerow(r.row())
     csv_path = os.path.join(out, "modes.csv")
-    write_text(csv_path, buf.getvalue())
+    write_csv(csv_path, [r.row() for r in results], CSV_COLUMNS)
     png_path = os.path.join(out, "modes.png")
     save_figure(plot_modes(results), png_path)
     return {"csv": csv_path, "png": png_path}
