@@ -443,13 +443,14 @@ def plot_stability(rows, path: str) -> None:
             ax.loglog(kb, meas, marker=marker, color=color, ls="none",
                       label=f"{method} N={beads} measured")
             ax.loglog(kb, est, color=color, alpha=0.5, lw=1)
-    for method, color in zip(STIFF, ("C2", "C4")):
+    # the stiff methods: the same steps tried, so shifted apart a little to be seen
+    for (method, color, marker), shift in zip(zip(STIFF, ("C2", "C4"), "^v"), (0.93, 1.07)):
         pts = sorted((r["bending_stiffness"], r["dt_stable_measured"]) for r in rows
                      if r["method"] == method and math.isfinite(r["dt_stable_measured"]))
         if pts:
             kb, meas = zip(*pts)
-            ax.loglog(kb, meas, marker="^", color=color, ls="none",
-                      label=f"{method} N=15: stable at the largest step tried")
+            ax.loglog([shift * x for x in kb], meas, marker=marker, color=color, ls="none",
+                      label=f"{method} N=15: stable at 1000x Euler's limit (largest tried)")
     ax.set_xlabel("bending stiffness k_b*")
     ax.set_ylabel("largest stable fixed step")
     ax.set_title("Stability limits of fixed steps (lines: explicit beta / |lambda_max|)")
