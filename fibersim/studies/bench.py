@@ -15,7 +15,7 @@ Produces, in ``--out DIR``:
    method against k_b* and N, found by bisection, beside the linear estimate
    ``beta / |lambda_max|`` from the Jacobian's spectrum; the stiff methods at fixed
    steps of 10, 100 and 1000 times explicit Euler's limit.
-3. ``scaling.csv`` / ``.png``: cost of a right-hand side, of a stiff step and of a
+3. ``scaling.csv`` / ``.png``: CPU cost of a right-hand side, of a stiff step and of a
    period against N (15 to 400) with fitted exponents, for both stiff methods.
 4. ``summary.md``: the tables printed on stdout, with the machine.
 
@@ -326,19 +326,20 @@ def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
 
 # --- 3. scaling ------------------------------------------------------------------------
 def _time_call(func, min_time: float = 0.2) -> float:
-    """Median seconds per call over batches lasting at least ``min_time``."""
+    """Median CPU seconds per call over batches lasting at least ``min_time`` (CPU time:
+    other jobs on a shared machine change it least)."""
     func()
-    count, start = 0, time.perf_counter()
-    while time.perf_counter() - start < min_time / 5:
+    count, start = 0, time.process_time()
+    while time.process_time() - start < min_time / 5:
         func()
         count += 1
     per_batch = max(1, count)
     samples = []
     for _ in range(5):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(per_batch):
             func()
-        samples.append((time.perf_counter() - t0) / per_batch)
+        samples.append((time.process_time() - t0) / per_batch)
     return statistics.median(samples)
 
 
@@ -368,8 +369,9 @@ def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
                 lambda: integ.fixed_step(0.0, y, 0.1))  # noqa: B023
             cfg = RunConfig(model=ModelParams(fiber=fiber), periods=fraction, method=method,
                             rtol=1e-4, atol=1e-6, save_every=1e9)
+            cpu = time.process_time()
             res = run(cfg, model=model)
-            row[f"{method}_period_s"] = res.wall_time / fraction
+            row[f"{method}_period_s"] = (time.process_time() - cpu) / fraction
             row[f"{method}_steps_per_period"] = res.counters["steps"] / fraction
         row["rigid_period"] = initial.rigid_period(fiber)
         rows.append(row)
