@@ -369,6 +369,9 @@ def scaling(quick: bool = False, log=print) -> list[dict[str, Any]]:
                 lambda: integ.fixed_step(0.0, y, 0.1))  # noqa: B023
             cfg = RunConfig(model=ModelParams(fiber=fiber), periods=fraction, method=method,
                             rtol=1e-4, atol=1e-6, save_every=1e9)
+            # warm-up: the first run loads the method's compiled step from numba's cache
+            run(RunConfig(model=ModelParams(fiber=fiber), periods=0.01, method=method,
+                          rtol=1e-4, atol=1e-6, save_every=1e9), model=model)
             cpu = time.process_time()
             res = run(cfg, model=model)
             row[f"{method}_period_s"] = (time.process_time() - cpu) / fraction
