@@ -38,6 +38,9 @@ def default_channel_height(wall: bool) -> float:
 FLOWS = ("shear", "parabolic", "none")
 TWIST_DEFINITIONS = ("projection", "swing-twist")
 C0_MAPPINGS = ("equivalent", "nominal")
+HYDRODYNAMICS = ("free-draining", "rpy")
+"""Bead-bead hydrodynamics: none (the paper's free-draining beads) or the Rotne-Prager-Yamakawa
+mobility of translation and rotation (docs/MODEL.md, "Hydrodynamic interactions")."""
 
 
 def _finite(name: str, value: float, lo: float | None = None, hi: float | None = None,
@@ -299,19 +302,43 @@ class WallParams:
 
 @dataclass(frozen=True)
 class ModelParams:
-    """Everything the right-hand side needs: fiber, flow and wall."""
+    """Everything the right-hand side needs: fiber, flow, wall and bead hydrodynamics.
+
+    Parameters
+    ----------
+    fiber, flow, wall : FiberParams, FlowParams, WallParams
+    hydrodynamics : {"free-draining", "rpy"}
+        ``free-draining`` (default, the paper's model): no bead disturbs the flow at another.
+        ``rpy``: the Rotne-Prager-Yamakawa grand mobility of the beads' translation and
+        rotation (no stresslets), dense, in free space only: it is refused with a wall
+        (the wall-corrected form of Swan & Brady is not implemented).
+    """
 
     fiber: FiberParams = field(default_factory=FiberParams)
     flow: FlowParams = field(default_factory=FlowParams)
     wall: WallParams = field(default_factory=WallParams)
+    hydrodynamics: str = "free-draining"
 
     def __post_init__(self) -> None:
         if self.wall.enabled and self.flow.channel_height < 2.0 * 1.0:
             raise ValueError("channel_height must be >= 2 bead diameters when a wall is modelled")
+        if self.hydrodynamics not in HYDRODYNAMICS:
+            raise ValueError(f"hydrodynamics must be one of {HYDRODYNAMICS}, "
+                             f"got {self.hydrodynamics!r}")
+        if self.hydrodynamics == "rpy" and self.wall.enabled:
+            raise ValueError("hydrodynamics 'rpy' cannot be combined with wall=True: the "
+                             "Rotne-Prager-Yamakawa mobility is that of unbounded fluid (the "
+                             "wall-corrected form of Swan & Brady is not implemented); use "
+                             "hydrodynamics 'free-draining' with the wall, or no wall")
+
+    @property
+    def interacting(self) -> bool:
+        """Whether beads interact hydrodynamically (``hydrodynamics != "free-draining"``)."""
+        return self.hydrodynamics != "free-draining"
 
     def to_dict(self) -> dict[str, Any]:
         return {"fiber": self.fiber.to_dict(), "flow": self.flow.to_dict(),
-                "wall": self.wall.to_dict()}
+                "wall": self.wall.to_dict(), "hydrodynamics": self.hydrodynamics}
 
 
 # Flat parameter names: one name per field, shared by sweeps, plots and their tables.
@@ -339,6 +366,8 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "wall_hydrodynamics": ("wall", "hydrodynamics"),
     "wall_shift": ("wall", "shift"),
     "wall_roughness": ("wall", "roughness"),
+    # bead hydrodynamics
+    "hydrodynamics": ("model", "hydrodynamics"),
     # run
     "initial": ("run", "initial"),
     "orbit_constant": ("run", "orbit_constant"),
@@ -358,9 +387,11 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "check_stability": ("run", "check_stability"),
 }
 """Flat parameter name -> (section, field): sections ``fiber``, ``flow``, ``wall`` are the
-dataclasses above, ``run`` is ``fibersim.simulate.RunConfig``."""
+dataclasses above, ``model`` is ``ModelParams`` itself, ``run`` is
+``fibersim.simulate.RunConfig``."""
 
 INT_PARAMETERS = frozenset({"beads"})
 BOOL_PARAMETERS = frozenset({"neighbour_repulsion", "wall", "wall_hydrodynamics",
                              "check_stability"})
-STR_PARAMETERS = frozenset({"twist_definition", "flow", "initial", "c0_mapping", "method"})
+STR_PARAMETERS = frozenset({"twist_definition", "flow", "initial", "c0_mapping", "method",
+                            "hydrodynamics"})

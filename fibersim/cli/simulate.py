@@ -11,7 +11,7 @@ from typing import Any
 from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE, EXIT_WRITE_FAILED
 from fibersim.cli.common import float_arg as _float
 from fibersim.io.jsonsafe import to_json_safe
-from fibersim.params import DEFAULT_WALL_ROUGHNESS
+from fibersim.params import DEFAULT_WALL_ROUGHNESS, HYDRODYNAMICS
 
 
 def _add_model_options(p: argparse.ArgumentParser) -> None:
@@ -49,6 +49,10 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
                         f"0..0.5 (0: smooth wall) ({DEFAULT_WALL_ROUGHNESS:g})")
     f.add_argument("--wall-distance", type=_float, default=None,
                    help="initial centre-of-mass distance from the wall (half the fiber length)")
+    f.add_argument("--hydrodynamics", choices=HYDRODYNAMICS, default="free-draining",
+                   help="bead-bead hydrodynamic interactions: free-draining (none, the "
+                        "paper's) or rpy (Rotne-Prager-Yamakawa; not with --wall) "
+                        "(free-draining)")
 
 
 def _model_params(args: argparse.Namespace):
@@ -72,7 +76,8 @@ def _model_params(args: argparse.Namespace):
                         curvature_azimuth=math.radians(args.curvature_azimuth))
     return ModelParams(fiber=fiber, flow=FlowParams(kind=args.flow, channel_height=height),
                        wall=WallParams(enabled=args.wall, hydrodynamics=args.wall_hydrodynamics,
-                                       shift=args.wall_shift, roughness=args.wall_roughness))
+                                       shift=args.wall_shift, roughness=args.wall_roughness),
+                       hydrodynamics=getattr(args, "hydrodynamics", "free-draining"))
 
 
 def _run_config(args: argparse.Namespace):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fibersim.model import _kernels as kernels
-from fibersim.model import flows, walls
+from fibersim.model import _rpy, flows, rpy, walls
 from fibersim.model.elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from fibersim.model.geometry import bead_positions, body_axes, joint_gaps, quat_multiply
 from fibersim.model.mobility import solve_bead_velocities
@@ -71,6 +71,8 @@ class FiberModel:
         self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
         min_sep = 1 if fib.neighbour_repulsion else 2
         self.use_flow = params.flow.kind != "none"
+        # bead-bead hydrodynamic interactions (RPY, dense): fibersim.model.rpy / _rpy
+        self.interacting = params.hydrodynamics == "rpy"
         self._kargs = kernels.KernelParams(
             n_beads=fib.beads, ball_arm=fib.ball_arm, socket_arm=fib.socket_arm,
             bending_stiffness=np.ascontiguousarray(fib.bending_stiffness, dtype=float),
@@ -175,6 +177,10 @@ class FiberModel:
         flow_v, flow_w = self.flow_at(pos)
         force = self.interparticle_forces(pos)
         torque = self.elastic_torques(conf)
+        if self.interacting:
+            v, w, _ = rpy.solve_velocities(conf.axes, pos, flow_v, flow_w, force, torque,
+                                           self.ball_arm, self.socket_arm)
+            return v.mean(axis=0), w, v
         mob_t, mob_r = 1.0 / res_t, 1.0 / res_r
         v, w, _ = solve_bead_velocities(conf.axes, flow_v + mob_t * force,
                                         flow_w + mob_r * torque, mob_t, mob_r,
@@ -184,6 +190,8 @@ class FiberModel:
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` at time ``t`` (the flow is steady, so ``t`` is unused)."""
         if self.backend == "numba":
+            if self.interacting:
+                return _rpy.rhs(np.ascontiguousarray(y, dtype=float), self._kargs)
             return kernels.rhs(np.ascontiguousarray(y, dtype=float), self._kargs)
         return self.rhs_numpy(y)
 
@@ -206,9 +214,13 @@ class FiberModel:
 
         Row ``j`` of the ``(order, size)`` result is the state after ``j + 1`` substeps;
         each substep takes the elastic torque at its end, linearised with ``stiffness``
-        (``elastic_stiffness``), and solves one banded ``O(N)`` balance. The integrator
+        (``elastic_stiffness``), and solves one banded ``O(N)`` balance (with RPY
+        interactions: two dense solves, ``_rpy.implicit_velocities``). The integrator
         extrapolates the column (``fibersim.integrators.extrapolation``).
         """
+        if self.interacting:
+            return _rpy.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
+                                              self._kargs, stiffness, h, order)
         return kernels.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
                                              self._kargs, stiffness, h, order)
 
@@ -219,6 +231,10 @@ class FiberModel:
 
     def implicit_velocities(self, y: np.ndarray, stiffness: np.ndarray, h: float
                             ) -> tuple[np.ndarray, np.ndarray]:
+        if self.interacting:
+            vcm, w, _ = _rpy.implicit_velocities(np.ascontiguousarray(y, dtype=float),
+                                                 self._kargs, stiffness, h)
+            return vcm, w
         vcm, w, _ = kernels.implicit_velocities(np.ascontiguousarray(y, dtype=float),
                                                 self._kargs, stiffness, h)
         return vcm, w

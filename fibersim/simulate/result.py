@@ -56,6 +56,7 @@ class SimulationResult:
             "method": self.method,
             "method_reason": self.method_reason,
             "beads": fib.beads,
+            "hydrodynamics": self.config.model.hydrodynamics,
             "aspect_ratio": fib.aspect_ratio,
             "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
             "rigid_period": initial.rigid_period(fib),

@@ -348,7 +348,8 @@ def build_config(params: dict[str, Any]):
     )
     from fibersim.simulate import RunConfig
 
-    parts: dict[str, dict[str, Any]] = {"fiber": {}, "flow": {}, "wall": {}, "run": {}}
+    parts: dict[str, dict[str, Any]] = {"fiber": {}, "flow": {}, "wall": {}, "model": {},
+                                        "run": {}}
     for name, value in params.items():
         section, field = PARAMETERS[canonical_name(name)]
         parts[section][field] = value
@@ -358,7 +359,7 @@ def build_config(params: dict[str, Any]):
     if "atol" not in run_kw and isinstance(run_kw.get("rtol"), float):
         run_kw["atol"] = run_kw["rtol"] * 1e-2
     model = ModelParams(fiber=FiberParams(**parts["fiber"]), flow=FlowParams(**parts["flow"]),
-                        wall=WallParams(**parts["wall"]))
+                        wall=WallParams(**parts["wall"]), **parts["model"])
     return RunConfig(model=model, **run_kw)
 
 
@@ -369,7 +370,7 @@ def resolved_parameters(config) -> dict[str, Any]:
     """
     d = config.to_dict()
     sections = {"fiber": d["model"]["fiber"], "flow": d["model"]["flow"],
-                "wall": d["model"]["wall"], "run": d}
+                "wall": d["model"]["wall"], "model": d["model"], "run": d}
     out: dict[str, Any] = {}
     for name, (section, field) in PARAMETERS.items():
         value = sections[section][field]

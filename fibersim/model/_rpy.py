@@ -1,0 +1,325 @@
+"""Compiled (numba) right-hand side and stiff substep with the RPY mobility.
+
+Same equations as ``fibersim.model.rpy`` (the numpy reference the tests compare with):
+the dense grand mobility ``M`` (6N, 6N; ``(v_1..v_N, w_1..w_N)``), the joint forces from
+``(G M G^T) X = -G u0`` with ``u0 = (U, Omega) + M (F, T)``. The per-bead terms (flow,
+elastic torques, repulsion, the free-draining self part of ``u0``) come from
+``_kernels._bead_terms``, so every flow the free-draining kernels know works here too.
+Imported only by ``fibersim.model`` (private, like ``_kernels``).
+
+The stiff substep (``implicit_velocities``) takes the elastic torque at the end of the
+substep, ``T_el + h K w``. With ``P = M G^T``, ``A = G P`` and ``Y = A^-1 P_r^T`` (``_r``:
+the rotation rows) the joint forces are eliminated,
+``X = X_0 - h Y K w``, which leaves one dense system in the angular velocities,
+``(I - h C K) w = w_0`` with the constrained rotational mobility ``C = M_rr - P_r Y``
+(3N, 3N), ``w_0`` the explicit angular velocities. Then
+``v = u0_v + P_v X + h M_vr K w``. Costs ``O(N^3)``: two dense LU solves per substep.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from fibersim.model._kernels import (
+    _axes,
+    _bead_terms,
+    _model_torques,
+    _pair_forces,
+    _quat_rate,
+    _rotate_quat,
+)
+
+
+@njit(cache=True)
+def grand_mobility(pos):
+    """Dense RPY grand mobility (6N, 6N) of beads at ``pos`` (see ``rpy.pair_blocks``)."""
+    n = pos.shape[0]
+    m = np.zeros((6 * n, 6 * n))
+    off = 3 * n
+    for i in range(3 * n):
+        m[i, i] = 1.0 / 3.0
+        m[off + i, off + i] = 1.0
+    for i in range(n):
+        for j in range(i + 1, n):
+            r0 = pos[i, 0] - pos[j, 0]
+            r1 = pos[i, 1] - pos[j, 1]
+            r2 = pos[i, 2] - pos[j, 2]
+            s = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+            e = (r0 / s, r1 / s, r2 / s)
+            if s >= 1.0:  # 2a
+                ct_i = (1.0 + 1.0 / (6.0 * s * s)) / (8.0 * s)  # 2a^2/3 = 1/6
+                ct_e = (1.0 - 0.5 / (s * s)) / (8.0 * s)  # 2a^2 = 1/2
+                cx = 1.0 / (8.0 * s * s)
+                cr_i = -1.0 / (16.0 * s * s * s)
+                cr_e = 3.0 / (16.0 * s * s * s)
+            else:  # overlap, a = 1/2: 6 pi eta a = 3, 16 pi eta a^2 = 4, 8 pi eta a^3 = 1
+                ct_i = (1.0 - 9.0 * s / 16.0) / 3.0
+                ct_e = (3.0 * s / 16.0) / 3.0
+                cx = (1.0 - 0.75 * s) * (2.0 * s) / 4.0
+                cr_i = 1.0 - 27.0 * s / 16.0 + 5.0 * s * s * s / 8.0
+                cr_e = 9.0 * s / 16.0 - 3.0 * s * s * s / 8.0
+            ti, tj, ri, rj = 3 * i, 3 * j, off + 3 * i, off + 3 * j
+            for a in range(3):
+                for b in range(3):
+                    ee = e[a] * e[b]
+                    tt = ct_e * ee
+                    rr = cr_e * ee
+                    if a == b:
+                        tt += ct_i
+                        rr += cr_i
+                    m[ti + a, tj + b] = tt
+                    m[tj + a, ti + b] = tt
+                    m[ri + a, rj + b] = rr
+                    m[rj + a, ri + b] = rr
+            # rt(i, j) = tr(i, j) = -cx [e]  (F x e), e = (r_i - r_j)/s; (j, i) has -e
+            x01, x02, x12 = cx * e[2], -cx * e[1], cx * e[0]
+            # -cx [e] = [[0, cx e2, -cx e1], [-cx e2, 0, cx e0], [cx e1, -cx e0, 0]]
+            for base_r, base_c, sign in ((ri, tj, 1.0), (ti, rj, 1.0),
+                                         (rj, ti, -1.0), (tj, ri, -1.0)):
+                m[base_r + 0, base_c + 1] = sign * x01
+                m[base_r + 0, base_c + 2] = sign * x02
+                m[base_r + 1, base_c + 0] = -sign * x01
+                m[base_r + 1, base_c + 2] = sign * x12
+                m[base_r + 2, base_c + 0] = -sign * x02
+                m[base_r + 2, base_c + 1] = -sign * x12
+    return m
+
+
+@njit(cache=True)
+def _constraint_products(mob, e, ball, socket):
+    """``P = M G^T`` (6N, 3(N-1)) and ``A = G P`` (3(N-1), 3(N-1)) with the sparse ``G``."""
+    n = e.shape[0]
+    nm = 3 * (n - 1)
+    size = 6 * n
+    off = 3 * n
+    p = np.zeros((size, nm))
+    # column block j of G^T: +I on v_{j+1}, -I on v_j, (b [e_j])^T = -b [e_j] on w_j,
+    # -c [e_{j+1}] on w_{j+1}; column col of -[e] is row col of [e] (antisymmetric)
+    for j in range(n - 1):
+        for col in range(3):
+            c = 3 * j + col
+            ea, eb = e[j], e[j + 1]
+            # row col of [e] (= column col of -[e])
+            if col == 0:
+                ga = (0.0, -ea[2], ea[1])
+                gb = (0.0, -eb[2], eb[1])
+            elif col == 1:
+                ga = (ea[2], 0.0, -ea[0])
+                gb = (eb[2], 0.0, -eb[0])
+            else:
+                ga = (-ea[1], ea[0], 0.0)
+                gb = (-eb[1], eb[0], 0.0)
+            vi, vj = 3 * (j + 1) + col, 3 * j + col
+            wa, wb = off + 3 * j, off + 3 * (j + 1)
+            for r in range(size):
+                p[r, c] = (mob[r, vi] - mob[r, vj]
+                           + ball * (mob[r, wa] * ga[0] + mob[r, wa + 1] * ga[1]
+                                     + mob[r, wa + 2] * ga[2])
+                           + socket * (mob[r, wb] * gb[0] + mob[r, wb + 1] * gb[1]
+                                       + mob[r, wb + 2] * gb[2]))
+    a = np.empty((nm, nm))
+    _apply_g(p, e, ball, socket, a)
+    return p, a
+
+
+@njit(cache=True)
+def _apply_g(u, e, ball, socket, out):
+    """``out = G u`` for a (6N, k) array ``u`` (row block ``j`` of the joint constraint)."""
+    n = e.shape[0]
+    off = 3 * n
+    k = u.shape[1]
+    for j in range(n - 1):
+        ea, eb = e[j], e[j + 1]
+        wa, wb = off + 3 * j, off + 3 * (j + 1)
+        for c in range(k):
+            for r in range(3):
+                if r == 0:
+                    ca = ea[1] * u[wa + 2, c] - ea[2] * u[wa + 1, c]
+                    cb = eb[1] * u[wb + 2, c] - eb[2] * u[wb + 1, c]
+                elif r == 1:
+                    ca = ea[2] * u[wa, c] - ea[0] * u[wa + 2, c]
+                    cb = eb[2] * u[wb, c] - eb[0] * u[wb + 2, c]
+                else:
+                    ca = ea[0] * u[wa + 1, c] - ea[1] * u[wa, c]
+                    cb = eb[0] * u[wb + 1, c] - eb[1] * u[wb, c]
+                out[3 * j + r, c] = (u[3 * (j + 1) + r, c] - u[3 * j + r, c]
+                                     + ball * ca + socket * cb)
+
+
+@njit(cache=True)
+def _terms(y, k):
+    """Rod directions, quaternions, the dense mobility and ``u0 = (U, Omega) + M (F, T)``."""
+    q, e, pos, free_v, free_w, mob_t, mob_r = _bead_terms(y, k)
+    n = e.shape[0]
+    _, u = _axes(q)
+    torque = _model_torques(q, e, u, k)
+    force = np.zeros((n, 3))
+    if k.use_pairs:
+        _pair_forces(pos, k.repulsion_strength, k.min_separation, force)
+    mob = grand_mobility(pos)
+    off = 3 * n
+    f = np.empty(6 * n)
+    u0 = np.empty(6 * n)
+    for i in range(n):
+        for c in range(3):
+            f[3 * i + c] = force[i, c]
+            f[off + 3 * i + c] = torque[i, c]
+            u0[3 * i + c] = free_v[i, c]  # U + F/3: the self part is already in
+            u0[off + 3 * i + c] = free_w[i, c]
+    # add the pair part of M f (the diagonal 3x3 self blocks are skipped)
+    for r in range(6 * n):
+        rb = r // 3
+        s = 0.0
+        for c in range(6 * n):
+            if c // 3 != rb:
+                s += mob[r, c] * f[c]
+        u0[r] += s
+    return q, e, mob, u0
+
+
+@njit(cache=True)
+def velocities(y, k):
+    """Bead velocities (N, 3), angular velocities (N, 3) and quaternions of a state."""
+    q, e, mob, u0 = _terms(y, k)
+    n = e.shape[0]
+    u = u0.copy()
+    if n > 1:
+        p, a = _constraint_products(mob, e, k.ball_arm, k.socket_arm)
+        rhs = np.empty((3 * (n - 1), 1))
+        _apply_g(u0.reshape(-1, 1), e, k.ball_arm, k.socket_arm, rhs)
+        x = np.linalg.solve(a, -rhs[:, 0])
+        u += p @ x
+    return u[:3 * n].reshape(n, 3).copy(), u[3 * n:].reshape(n, 3).copy(), q
+
+
+@njit(cache=True)
+def rhs(y, k):
+    """``dy/dt`` with hydrodynamic interactions: centre-of-mass velocity, quaternion rates."""
+    v, w, q = velocities(y, k)
+    n = v.shape[0]
+    out = np.empty(y.shape[0])
+    for c in range(3):
+        s = 0.0
+        for i in range(n):
+            s += v[i, c]
+        out[c] = s / n
+    out[3:] = _quat_rate(q, w)
+    return out
+
+
+@njit(cache=True)
+def implicit_velocities(y, k, stiffness, h):
+    """``V_cm`` (3,), ``w`` (N, 3) and quaternions with the elastic torque at the step's end.
+
+    ``stiffness`` is ``_kernels.elastic_stiffness`` (N, 3, 3, 3), block ``[i, d]`` the
+    derivative of bead ``i``'s torque by bead ``i + d - 1``'s rotation. ``h = 0`` gives
+    ``velocities``.
+    """
+    q, e, mob, u0 = _terms(y, k)
+    n = e.shape[0]
+    off = 3 * n
+    nr = 3 * n
+    if n == 1:
+        vcm = u0[:3].copy()
+        w = u0[3:].reshape(1, 3).copy()
+        if h != 0.0:
+            kk = np.eye(3) - h * (1.0 * stiffness[0, 1])
+            w[0] = np.linalg.solve(kk, u0[3:].copy())
+        return vcm, w, q
+    ball, socket = k.ball_arm, k.socket_arm
+    nm = 3 * (n - 1)
+    p, a = _constraint_products(mob, e, ball, socket)
+    g0 = np.empty((nm, 1))
+    _apply_g(u0.reshape(-1, 1), e, ball, socket, g0)
+    # one LU of A for the explicit joint forces and for Y = A^-1 P_r^T
+    rhs_cols = np.empty((nm, nr + 1))
+    for r in range(nm):
+        rhs_cols[r, 0] = -g0[r, 0]
+        for c in range(nr):
+            rhs_cols[r, c + 1] = p[off + c, r]
+    sol = np.linalg.solve(a, rhs_cols)
+    x0 = sol[:, 0].copy()
+    yy = sol[:, 1:].copy()
+    u_exp = u0 + p @ x0
+    w0 = u_exp[off:].copy()
+    kw = np.zeros(nr)
+    if h == 0.0:
+        wv = w0
+        x = x0
+    else:
+        # C = M_rr - P_r Y;  B = I - h C K (K block tridiagonal)
+        cmat = mob[off:, off:] - np.ascontiguousarray(p[off:, :]) @ yy
+        bmat = np.zeros((nr, nr))
+        for r in range(nr):
+            bmat[r, r] = 1.0
+        for jb in range(n):  # columns of bead jb: K[i, d] with i + d - 1 = jb
+            for d in range(3):
+                i = jb - d + 1
+                if i < 0 or i >= n:
+                    continue
+                for rr in range(nr):
+                    for c2 in range(3):
+                        s = 0.0
+                        for c1 in range(3):
+                            s += cmat[rr, 3 * i + c1] * stiffness[i, d, c1, c2]
+                        bmat[rr, 3 * jb + c2] -= h * s
+        wv = np.linalg.solve(bmat, w0)
+        for i in range(n):
+            for d in range(3):
+                jb = i + d - 1
+                if jb < 0 or jb >= n:
+                    continue
+                for c1 in range(3):
+                    s = 0.0
+                    for c2 in range(3):
+                        s += stiffness[i, d, c1, c2] * wv[3 * jb + c2]
+                    kw[3 * i + c1] += s
+        x = x0 - h * (yy @ kw)
+        # v = u0_v + P_v X + h M_vr K w
+    vcm = np.zeros(3)
+    for i in range(n):
+        for c in range(3):
+            r = 3 * i + c
+            s = u0[r]
+            for jx in range(nm):
+                s += p[r, jx] * x[jx]
+            if h != 0.0:
+                for cc in range(nr):
+                    s += h * mob[r, off + cc] * kw[cc]
+            vcm[c] += s
+    return vcm / n, wv.reshape(n, 3).copy(), q
+
+
+@njit(cache=True)
+def implicit_euler_substeps(y, k, stiffness, h, substeps):
+    """``substeps`` linearly implicit Euler steps of size ``h / substeps`` (as ``_kernels``)."""
+    n = k.n_beads
+    dt = h / substeps
+    cur = y.copy()
+    for _ in range(substeps):
+        vcm, w, q = implicit_velocities(cur, k, stiffness, dt)
+        nxt = np.empty_like(cur)
+        for c in range(3):
+            nxt[c] = cur[c] + dt * vcm[c]
+        for i in range(n):
+            qn = _rotate_quat(q[i], dt * w[i])
+            for c in range(4):
+                nxt[3 + 4 * i + c] = qn[c]
+        cur = nxt
+    return cur
+
+
+@njit(cache=True)
+def implicit_euler_column(y, k, stiffness, h, order):
+    """Rows ``j = 0 .. order-1``: ``implicit_euler_substeps`` with ``j + 1`` substeps."""
+    out = np.empty((order, y.shape[0]))
+    for j in range(order):
+        out[j] = implicit_euler_substeps(y, k, stiffness, h, j + 1)
+    return out
+
+
+__all__ = ["grand_mobility", "velocities", "rhs", "implicit_velocities",
+           "implicit_euler_column"]

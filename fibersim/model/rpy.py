@@ -1,0 +1,202 @@
+"""Bead-bead hydrodynamic interactions: the Rotne-Prager-Yamakawa grand mobility (numpy).
+
+With ``ModelParams.hydrodynamics == "rpy"`` each bead's velocity and angular velocity
+relative to the ambient flow is not its own force and torque over its own resistance
+(free-draining, ``fibersim.model.mobility``) but the dense grand mobility ``M`` applied
+to every bead's force and torque: ``(v, w) = (U, Omega) + M (F, T)``. ``M`` is the
+Rotne-Prager-Yamakawa tensor of equal spheres for translation and rotation (tt, tr, rt and
+rr blocks; Wajnryb, Mizerski, Zuk & Szymczak, J. Fluid Mech. 731, R3, 2013), with the
+overlapping form below one diameter. No stresslets: the beads are force and torque
+monopoles and rotlets only, so a rigid bead does not resist the straining part of the
+flow at the others (docs/MODEL.md, "Hydrodynamic interactions").
+
+Units are the project's (docs/MODEL.md): ``a = 1/2``, ``eta = 1/pi``, so
+``8 pi eta = 8``, ``6 pi eta a = 3`` and ``8 pi eta a^3 = 1``.
+
+Ordering of the generalised vectors here: ``(v_1 .. v_N, w_1 .. w_N)``, all
+translations first (``3N``), then all rotations (``3N``).
+
+The joint constraints are solved as in the free-draining model (docs/MODEL.md, form 2):
+the joint forces ``X`` satisfy ``(G M G^T) X = -G (U + M f)``, now a dense symmetric
+positive definite system of size ``3(N - 1)``; no inverse of ``M`` is needed. This module
+is the pure-numpy reference; the compiled path is ``fibersim.model._rpy``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fibersim.params import BEAD_RADIUS
+
+EIGHT_PI_ETA = 8.0
+"""``8 pi eta`` in project units (``eta = 1/pi``)."""
+SELF_TRANSLATION_MOBILITY = 1.0 / 3.0
+"""``1 / (6 pi eta a)``."""
+SELF_ROTATION_MOBILITY = 1.0
+"""``1 / (8 pi eta a^3)``."""
+
+
+def _cross_matrix(v: np.ndarray) -> np.ndarray:
+    """``[v]_x`` with ``[v]_x u = v x u`` (3, 3)."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def pair_blocks(r: np.ndarray, a: float = BEAD_RADIUS
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """RPY blocks between two distinct beads ``i`` and ``j`` with ``r = r_i - r_j``.
+
+    Parameters
+    ----------
+    r : (3,) centre separation ``r_i - r_j`` [bead diameters], nonzero.
+    a : bead radius (1/2).
+
+    Returns
+    -------
+    tt, tr, rt, rr : (3, 3) each
+        ``tt``: velocity of ``i`` per force on ``j``; ``tr``: velocity of ``i`` per torque
+        on ``j``; ``rt``: angular velocity of ``i`` per force on ``j``; ``rr``: angular
+        velocity of ``i`` per torque on ``j`` [project units of mobility].
+        For ``s = |r| >= 2a`` the far form, below it the overlapping one (continuous
+        at ``s = 2a``).
+    """
+    r = np.asarray(r, dtype=float)
+    s = float(np.linalg.norm(r))
+    e = r / s
+    ee = np.outer(e, e)
+    eye = np.eye(3)
+    ex = _cross_matrix(e)  # [e] F = e x F, so F x e = -[e] F
+    if s >= 2.0 * a:
+        tt = ((1.0 + 2.0 * a * a / (3.0 * s * s)) * eye
+              + (1.0 - 2.0 * a * a / (s * s)) * ee) / (EIGHT_PI_ETA * s)
+        rt = -ex / (EIGHT_PI_ETA * s * s)
+        rr = -(eye - 3.0 * ee) / (2.0 * EIGHT_PI_ETA * s**3)
+    else:
+        six_pi_eta_a = 0.75 * EIGHT_PI_ETA * a
+        tt = ((1.0 - 9.0 * s / (32.0 * a)) * eye + (3.0 * s / (32.0 * a)) * ee) / six_pi_eta_a
+        rt = -(1.0 - 3.0 * s / (8.0 * a)) * (s / a) * ex / (2.0 * EIGHT_PI_ETA * a * a)
+        rr = ((1.0 - 27.0 * s / (32.0 * a) + 5.0 * s**3 / (64.0 * a**3)) * eye
+              + (9.0 * s / (32.0 * a) - 3.0 * s**3 / (64.0 * a**3)) * ee) / (
+                  EIGHT_PI_ETA * a**3)
+    return tt, rt.copy(), rt, rr
+
+
+def grand_mobility(pos: np.ndarray, interactions: bool = True) -> np.ndarray:
+    """The dense RPY grand mobility ``M`` (6N, 6N) of beads at ``pos`` (N, 3).
+
+    Rows and columns are ordered ``(v_1 .. v_N, w_1 .. w_N)`` (forces first, then
+    torques). ``interactions=False`` keeps only the self blocks: the free-draining model.
+    """
+    n = pos.shape[0]
+    m = np.zeros((6 * n, 6 * n))
+    idx = np.arange(3 * n)
+    m[idx, idx] = SELF_TRANSLATION_MOBILITY
+    m[3 * n + idx, 3 * n + idx] = SELF_ROTATION_MOBILITY
+    if not interactions:
+        return m
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            tt, tr, rt, rr = pair_blocks(pos[i] - pos[j])
+            ti, tj, ri, rj = 3 * i, 3 * j, 3 * n + 3 * i, 3 * n + 3 * j
+            m[ti:ti + 3, tj:tj + 3] = tt
+            m[ti:ti + 3, rj:rj + 3] = tr
+            m[ri:ri + 3, tj:tj + 3] = rt
+            m[ri:ri + 3, rj:rj + 3] = rr
+    return m
+
+
+def constraint_matrix(e: np.ndarray, ball_arm: float, socket_arm: float) -> np.ndarray:
+    """Dense joint velocity constraint ``G`` (3(N-1), 6N): ``G (v, w) = 0`` when joints hold.
+
+    Row block ``j``: ``v_{j+1} - v_j + b e_j x w_j + c e_{j+1} x w_{j+1}``. Its transpose
+    maps the joint forces ``X`` to bead forces and torques (``X_j`` on bead ``j+1``,
+    ``-X_j`` on bead ``j``, at the joint).
+    """
+    n = e.shape[0]
+    g = np.zeros((3 * (n - 1), 6 * n))
+    eye = np.eye(3)
+    for j in range(n - 1):
+        rows = slice(3 * j, 3 * j + 3)
+        g[rows, 3 * (j + 1):3 * (j + 1) + 3] = eye
+        g[rows, 3 * j:3 * j + 3] = -eye
+        g[rows, 3 * n + 3 * j:3 * n + 3 * j + 3] = ball_arm * _cross_matrix(e[j])
+        g[rows, 3 * n + 3 * (j + 1):3 * n + 3 * (j + 1) + 3] = socket_arm * _cross_matrix(e[j + 1])
+    return g
+
+
+def solve_velocities(e: np.ndarray, pos: np.ndarray, flow_v: np.ndarray, flow_w: np.ndarray,
+                     force: np.ndarray, torque: np.ndarray, ball_arm: float, socket_arm: float,
+                     interactions: bool = True
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bead velocities that satisfy the joints with the RPY mobility (dense reference).
+
+    Parameters
+    ----------
+    e, pos : (N, 3) rod directions and bead centres.
+    flow_v, flow_w : (N, 3) ambient velocity and angular velocity at the centres.
+    force, torque : (N, 3) interparticle forces and elastic torques.
+    interactions : bool
+        False drops the pair blocks (the free-draining model, for tests).
+
+    Returns
+    -------
+    v, w : (N, 3) velocities and angular velocities; x : (N-1, 3) joint forces.
+    """
+    n = e.shape[0]
+    mob = grand_mobility(pos, interactions)
+    u0 = np.concatenate([flow_v.reshape(-1), flow_w.reshape(-1)]) + mob @ np.concatenate(
+        [force.reshape(-1), torque.reshape(-1)])
+    if n == 1:
+        return u0[:3].reshape(1, 3), u0[3:].reshape(1, 3), np.zeros((0, 3))
+    g = constraint_matrix(e, ball_arm, socket_arm)
+    mgt = mob @ g.T
+    x = np.linalg.solve(g @ mgt, -(g @ u0))
+    u = u0 + mgt @ x
+    return u[:3 * n].reshape(n, 3), u[3 * n:].reshape(n, 3), x.reshape(n - 1, 3)
+
+
+def dense_stiffness(stiffness: np.ndarray) -> np.ndarray:
+    """The block-tridiagonal elastic stiffness (N, 3, 3, 3) of ``_kernels.elastic_stiffness``
+    as a dense (3N, 3N) matrix (block ``[i, d]`` is ``dT_i/d alpha_{i+d-1}``)."""
+    n = stiffness.shape[0]
+    k = np.zeros((3 * n, 3 * n))
+    for i in range(n):
+        for d in range(3):
+            j = i + d - 1
+            if 0 <= j < n:
+                k[3 * i:3 * i + 3, 3 * j:3 * j + 3] = stiffness[i, d]
+    return k
+
+
+def implicit_velocities(e: np.ndarray, pos: np.ndarray, flow_v: np.ndarray,
+                        flow_w: np.ndarray, force: np.ndarray, torque: np.ndarray,
+                        ball_arm: float, socket_arm: float, stiffness: np.ndarray, h: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities with the elastic torque taken at the end of a step ``h`` (dense reference).
+
+    Solves the unreduced saddle-point system in ``(U, X)``, ``U = (v, w)``:
+    ``U = U_flow + M (f + G^T X + h [0; K w])`` and ``G U = 0``, with ``K`` the elastic
+    stiffness. The compiled substep (``_rpy.implicit_velocities``) eliminates ``X`` and
+    ``v`` first; this is the independent check. Returns ``V_cm`` (3,) and ``w`` (N, 3).
+    """
+    n = e.shape[0]
+    mob = grand_mobility(pos)
+    g = constraint_matrix(e, ball_arm, socket_arm)
+    kfull = np.zeros((6 * n, 6 * n))
+    kfull[3 * n:, 3 * n:] = dense_stiffness(stiffness)
+    m = 3 * (n - 1)
+    lhs = np.zeros((6 * n + m, 6 * n + m))
+    lhs[:6 * n, :6 * n] = np.eye(6 * n) - h * mob @ kfull
+    lhs[:6 * n, 6 * n:] = -mob @ g.T
+    lhs[6 * n:, :6 * n] = g
+    rhs = np.zeros(6 * n + m)
+    rhs[:6 * n] = np.concatenate([flow_v.reshape(-1), flow_w.reshape(-1)]) + mob @ np.concatenate(
+        [force.reshape(-1), torque.reshape(-1)])
+    sol = np.linalg.solve(lhs, rhs)
+    v = sol[:3 * n].reshape(n, 3)
+    return v.mean(axis=0), sol[3 * n:6 * n].reshape(n, 3)
+
+
+__all__ = ["pair_blocks", "grand_mobility", "constraint_matrix", "solve_velocities",
+           "implicit_velocities", "dense_stiffness"]
