@@ -7,6 +7,7 @@ import sys
 import time
 
 from fibersim.io.outpath import check_output_dir
+from fibersim.params import HYDRODYNAMICS
 from fibersim.studies.reproduce import (
     COMMANDS,
     DEFAULT_READING,
@@ -21,23 +22,30 @@ from fibersim.studies.reproduce_flex import SENSITIVITY_READINGS
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    name = args.name
-    if name != "all" and name not in NAMES:
-        raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
-    reading = reading_from_args(name, args)
+    names = args.name if isinstance(args.name, list) else [args.name]
+    for name in names:
+        if name != "all" and name not in NAMES:
+            raise ValueError(f"name must be one of {', '.join(NAMES)} or all, got {name!r}")
+    if "all" in names and len(names) > 1:
+        raise ValueError("name 'all' cannot be combined with other names")
+    readings = [reading_from_args(name, args) for name in names]
     check_output_dir(args.out, "--out")  # before the work: exit 2 naming the option
-    start = time.perf_counter()
-    try:
-        _dispatch(name, args, reading)
-    except RuntimeError as exc:  # a run went unstable: the core's message says what to change
-        print(f"fibersim reproduce: {exc}", file=sys.stderr)
-        return 3
-    print(f"wrote {name} to {args.out} in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+    for name, reading in zip(names, readings):
+        start = time.perf_counter()
+        try:
+            _dispatch(name, args, reading)
+        except RuntimeError as exc:  # a run went unstable: the core's message says what to do
+            print(f"fibersim reproduce: {exc}", file=sys.stderr)
+            return 3
+        print(f"wrote {name} to {args.out} in {time.perf_counter() - start:.1f} s",
+              file=sys.stderr)
     return 0
 
 
 def _dispatch(name: str, args: argparse.Namespace, reading: Reading) -> None:
-    if name == "all":
+    if name in ("fig4", "fig5") and reading.hydrodynamics != "free-draining":
+        COMMANDS[name](args.out, quick=args.quick, hydrodynamics=reading.hydrodynamics)
+    elif name == "all":
         results = reproduce_all(args.out, quick=args.quick, reading=reading)
         for k, v in results["wall_times_s"].items():
             print(f"{k:8s} {v:7.1f} s")
@@ -54,7 +62,7 @@ def add_parser(subparsers) -> None:
     """Register ``fibersim reproduce NAME --out DIR [--quick] [reading options]``."""
     p = subparsers.add_parser("reproduce", help="reproduce the paper's results",
                               description=__doc__.splitlines()[0])
-    p.add_argument("name", help=f"one of {', '.join(NAMES)}, all")
+    p.add_argument("name", nargs="+", help=f"one or more of {', '.join(NAMES)}; or all")
     p.add_argument("--out", required=True, help="output directory (created if missing)")
     p.add_argument("--quick", action="store_true", help="fewer points, shorter runs")
     g = p.add_argument_group("reading of the paper's open choices (flexible results only; "
@@ -71,4 +79,7 @@ def add_parser(subparsers) -> None:
                    default=None, metavar="DEG",
                    help="a permanently curved fiber, degrees per joint (default 0, the paper's "
                         "straight fiber); with sensitivity: one more factor")
+    g.add_argument("--hydrodynamics", choices=HYDRODYNAMICS, default=None,
+                   help="bead-bead hydrodynamic interactions (default free-draining, the "
+                        "paper's); also for fig4 and fig5 (outputs named NAME-rpy)")
     p.set_defaults(func=cmd_reproduce)

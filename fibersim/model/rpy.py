@@ -198,5 +198,44 @@ def implicit_velocities(e: np.ndarray, pos: np.ndarray, flow_v: np.ndarray,
     return v.mean(axis=0), sol[3 * n:6 * n].reshape(n, 3)
 
 
-__all__ = ["pair_blocks", "grand_mobility", "constraint_matrix", "solve_velocities",
-           "implicit_velocities", "dense_stiffness"]
+def rigid_equivalent_aspect_ratio(beads: int, spacing: float, interactions: bool = True
+                                  ) -> float:
+    """Equivalent aspect ratio of the rigid straight chain with RPY interactions.
+
+    The rigid chain (``beads`` beads, centre spacing ``spacing``, along X through the
+    origin) moves as one body, ``v_k = V + W x r_k``, ``w_k = W``, free of force and torque
+    in the shear ``U = (y, 0, 0)``, ``Omega = (0, 0, -1/2)``: ``(S^T R S) (V, W) =
+    S^T R (U, Omega)`` with the resistance ``R = M^-1``. Its angular velocity about Z is
+    ``-(1 - B)/2`` aligned with the flow and ``-(1 + B)/2`` along the gradient (Jeffery),
+    and ``a_re = sqrt((1 + B)/(1 - B))``. ``interactions=False`` gives the free-draining
+    closed form ``sqrt(1 + l^2 (N^2 - 1)/2)``.
+    """
+    rates = []
+    for axis in (0, 1):  # rod along the flow (X), then along the gradient (Y)
+        s = (np.arange(beads) - 0.5 * (beads - 1)) * spacing
+        pos = np.zeros((beads, 3))
+        pos[:, axis] = s
+        res = np.linalg.inv(grand_mobility(pos, interactions))
+        kin = np.zeros((6 * beads, 6))
+        for k in range(beads):
+            kin[3 * k:3 * k + 3, :3] = np.eye(3)
+            kin[3 * k:3 * k + 3, 3:] = -_cross_matrix(pos[k])
+            kin[3 * beads + 3 * k:3 * beads + 3 * k + 3, 3:] = np.eye(3)
+        amb = np.zeros(6 * beads)
+        amb[0:3 * beads:3] = pos[:, 1]
+        amb[3 * beads + 2::3] = -0.5
+        sol = np.linalg.lstsq(kin.T @ res @ kin, kin.T @ res @ amb, rcond=None)[0]
+        rates.append(sol[5])
+    b = rates[0] - rates[1]
+    return float(np.sqrt((1.0 + b) / (1.0 - b)))
+
+
+def rigid_period(beads: int, spacing: float, interactions: bool = True) -> float:
+    """Jeffery period ``2 pi (r + 1/r)`` of the rigid chain (``rigid_equivalent_aspect_ratio``)
+    [strain units]."""
+    r = rigid_equivalent_aspect_ratio(beads, spacing, interactions)
+    return float(2.0 * np.pi * (r + 1.0 / r))
+
+
+__all__ = ["rigid_equivalent_aspect_ratio", "rigid_period", "pair_blocks", "grand_mobility",
+           "constraint_matrix", "solve_velocities", "implicit_velocities", "dense_stiffness"]

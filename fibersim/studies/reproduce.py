@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from fibersim.io.atomic import save_figure
-from fibersim.model import initial, jeffery
+from fibersim.model import initial, jeffery, rpy
 from fibersim.params import DEFAULT_WALL_ROUGHNESS
 from fibersim.science.orbits import end_to_end, fmt_orbit
 from fibersim.studies.reproduce_core import (
@@ -111,8 +111,13 @@ def _num(x: float, fmt: str) -> str:
 
 
 # Fig. 4 and 5: period scan ------------------------------------------------------------
-def _period_scan(quick: bool) -> dict[str, Any]:
-    key = ("scan", quick)
+def _suffix(hydrodynamics: str) -> str:
+    """File-name suffix of a result with bead interactions (``fig4-rpy``); none without."""
+    return "" if hydrodynamics == "free-draining" else f"-{hydrodynamics}"
+
+
+def _period_scan(quick: bool, hydrodynamics: str = "free-draining") -> dict[str, Any]:
+    key = (f"scan{_suffix(hydrodynamics)}", quick)
     if key in _CACHE:
         return _CACHE[key]
     beads = (4, 12, 20) if quick else tuple(range(4, 21))
@@ -123,9 +128,13 @@ def _period_scan(quick: bool) -> dict[str, Any]:
         for n in beads:
             fiber = stiff_fiber(n, k1, k2)
             closed = initial.rigid_equivalent_aspect_ratio(fiber)
+            # run periods count the free-draining rigid period: cover as many of the model's
+            run_periods = periods if hydrodynamics == "free-draining" else periods * (
+                rpy.rigid_period(n, fiber.spacing) / initial.rigid_period(fiber))
             for c0 in orbits:
                 for flow in ("shear", "parabolic"):
-                    res = unbounded_run(fiber, flow, c0, periods)
+                    res = unbounded_run(fiber, flow, c0, run_periods,
+                                        hydrodynamics=hydrodynamics)
                     rows.append({"kappa1": k1, "kappa2": k2, "beads": n,
                                  "aspect_ratio": fiber.aspect_ratio, "orbit_constant": c0,
                                  "flow": flow, "period": measured_period(res),
@@ -159,16 +168,20 @@ def _per_fiber(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def fig4(out_dir: str, quick: bool = False) -> dict[str, Any]:
+def fig4(out_dir: str, quick: bool = False, hydrodynamics: str = "free-draining"
+         ) -> dict[str, Any]:
     """Orbit period against aspect ratio, N = 4..20, both kappa pairs, both flows.
 
-    Returns ``max_spread`` (largest relative spread of the period over C and flow
-    for one fiber), ``max_shear_vs_parabolic``, ``max_closed_form_error`` (relative
-    deviation from the closed-form rigid-chain period) and the per-fiber table.
+    ``hydrodynamics="rpy"`` runs the same scan with bead interactions and writes
+    ``fig4-rpy.*`` (the closed forms are then the free-draining references). Returns
+    ``max_spread`` (largest relative spread of the period over C and flow for one
+    fiber), ``max_shear_vs_parabolic``, ``max_closed_form_error`` (relative deviation
+    from the closed-form rigid-chain period) and the per-fiber table.
     """
     out_dir = _check_out(out_dir)
-    scan = _period_scan(quick)
+    scan = _period_scan(quick, hydrodynamics)
     fibers = _per_fiber(scan["rows"])
+    tag = _suffix(hydrodynamics)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     grid = np.linspace(3.5, 25, 200)
@@ -179,20 +192,21 @@ def fig4(out_dir: str, quick: bool = False) -> dict[str, Any]:
                 mfc="none", label=f"chain, kappas ({k1:g}, {k2:g})")
     ax.set_xlabel("aspect ratio a_r")
     ax.set_ylabel("period T gammadot (strain)")
-    ax.set_title("Fig. 4: orbit period (all C, shear and parabolic)")
+    ax.set_title(f"Fig. 4: orbit period (all C, shear and parabolic){tag}")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig4.png"), dpi=FIGURE_DPI)
+    save_figure(fig, os.path.join(out_dir, f"fig4{tag}.png"), dpi=FIGURE_DPI)
     header = ["kappa1", "kappa2", "beads", "aspect_ratio", "orbit_constant", "flow", "period",
               "closed_form_period", "wall_time_s"]
-    write_csv(os.path.join(out_dir, "fig4.csv"), header,
+    write_csv(os.path.join(out_dir, f"fig4{tag}.csv"), header,
               [[r[h] if not isinstance(r[h], float) or math.isfinite(r[h]) else "inf"
                 for h in header] for r in scan["rows"]])
     max_spread = max(f["spread"] for f in fibers)
     max_flow = max(f["shear_vs_parabolic"] for f in fibers)
     closed_err = max(abs(r["period"] - r["closed_form_period"]) / r["closed_form_period"]
                      for r in scan["rows"])
-    md = [f"# Fig. 4: orbit period against aspect ratio{' (quick)' if quick else ''}\n",
+    md = [f"# Fig. 4: orbit period against aspect ratio{' (quick)' if quick else ''}"
+          f"{_hydro_title(hydrodynamics)}\n",
           "Paper: \"The period is independent of orbit constant, and identical for simple "
           "shear and parabolic velocity profiles.\" Target: within 1e-4.\n",
           f"- runs: {len(scan['rows'])} ({scan['periods']} periods each, seulex3, rtol "
@@ -206,20 +220,26 @@ def fig4(out_dir: str, quick: bool = False) -> dict[str, Any]:
                     [[f"({f['kappa1']:g}, {f['kappa2']:g})", str(f["beads"]),
                       f"{f['aspect_ratio']:.2f}", f"{f['period_mean']:.4f}",
                       f"{f['spread']:.1e}", f"{f['a_re_over_a_r']:.4f}"] for f in fibers])]
-    write_text(os.path.join(out_dir, "fig4.md"), "\n".join(md))
+    if tag:
+        md.append(_rpy_note(fibers))
+    write_text(os.path.join(out_dir, f"fig4{tag}.md"), "\n".join(md))
     return {"max_spread": max_spread, "max_shear_vs_parabolic": max_flow,
             "max_closed_form_error": closed_err, "fibers": fibers,
             "runs": len(scan["rows"]), "wall_time_s": scan["wall_time_s"]}
 
 
-def fig5(out_dir: str, quick: bool = False) -> dict[str, Any]:
+def fig5(out_dir: str, quick: bool = False, hydrodynamics: str = "free-draining"
+         ) -> dict[str, Any]:
     """``a_re/a_r`` against ``a_r`` for both kappa pairs, with Burgers' and Cox's references.
+
+    ``hydrodynamics="rpy"``: the same from fig4's rpy scan, written as ``fig5-rpy.*``.
 
     Returns ``ratios`` {(kappa1, kappa2): [(a_r, a_re/a_r), ...]} sorted by a_r,
     ``min``/``max`` of all ratios and ``falling`` (True if each series decreases).
     """
     out_dir = _check_out(out_dir)
-    fibers = _per_fiber(_period_scan(quick)["rows"])
+    fibers = _per_fiber(_period_scan(quick, hydrodynamics)["rows"])
+    tag = _suffix(hydrodynamics)
     series = {}
     for pair in KAPPA_PAIRS:
         fs = sorted((f for f in fibers if (f["kappa1"], f["kappa2"]) == pair),
@@ -237,18 +257,19 @@ def fig5(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.set_ylim(0.69, 0.90)
     ax.set_xlabel("aspect ratio a_r")
     ax.set_ylabel("a_re / a_r")
-    ax.set_title("Fig. 5: equivalent aspect ratio")
+    ax.set_title(f"Fig. 5: equivalent aspect ratio{tag}")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    save_figure(fig, os.path.join(out_dir, "fig5.png"), dpi=FIGURE_DPI)
+    save_figure(fig, os.path.join(out_dir, f"fig5{tag}.png"), dpi=FIGURE_DPI)
     rows = [[pair[0], pair[1], a, r, c] for pair in KAPPA_PAIRS for a, r, c in series[pair]]
-    write_csv(os.path.join(out_dir, "fig5.csv"),
+    write_csv(os.path.join(out_dir, f"fig5{tag}.csv"),
               ["kappa1", "kappa2", "aspect_ratio", "a_re_over_a_r", "closed_form_ratio"], rows)
     values = [s[1] for pair in KAPPA_PAIRS for s in series[pair]]
     falling = all(all(b[1] < a[1] for a, b in zip(series[p], series[p][1:]))
                   for p in KAPPA_PAIRS)
     closed_dev = max(abs(s[1] - s[2]) for p in KAPPA_PAIRS for s in series[p])
-    md = [f"# Fig. 5: a_re/a_r against a_r{' (quick)' if quick else ''}\n",
+    md = [f"# Fig. 5: a_re/a_r against a_r{' (quick)' if quick else ''}"
+          f"{_hydro_title(hydrodynamics)}\n",
           "Paper: a_re/a_r about 0.71 to 0.75, decreasing with a_r; Burgers 0.74 for long "
           "cylinders.\n",
           f"- range measured: {min(values):.4f} to {max(values):.4f}",
@@ -259,9 +280,30 @@ def fig5(out_dir: str, quick: bool = False) -> dict[str, Any]:
           _md_table(["kappas", "a_r", "a_re/a_r", "closed form"],
                     [[f"({r[0]:g}, {r[1]:g})", f"{r[2]:.2f}", f"{r[3]:.5f}", f"{r[4]:.5f}"]
                      for r in rows])]
-    write_text(os.path.join(out_dir, "fig5.md"), "\n".join(md))
+    write_text(os.path.join(out_dir, f"fig5{tag}.md"), "\n".join(md))
     return {"ratios": series, "min": min(values), "max": max(values), "falling": falling,
             "max_closed_form_deviation": closed_dev}
+
+
+def _hydro_title(hydrodynamics: str) -> str:
+    return "" if hydrodynamics == "free-draining" else (
+        f", with {hydrodynamics} hydrodynamic interactions (not the paper's model: the "
+        "closed forms and verdicts are the free-draining references)")
+
+
+def _rpy_note(fibers: list[dict[str, Any]]) -> str:
+    """The change of the equivalent aspect ratio against the free-draining closed form."""
+    rows = [[f"({f['kappa1']:g}, {f['kappa2']:g})", str(f["beads"]), f"{f['aspect_ratio']:.2f}",
+             f"{f['a_re']:.4f}",
+             f"{rpy.rigid_equivalent_aspect_ratio(f['beads'], 1 + f['kappa1'] + f['kappa2']):.4f}",
+             f"{f['closed_form_a_re']:.4f}",
+             f"{f['a_re'] / f['closed_form_a_re'] - 1:+.4f}"] for f in fibers]
+    return ("\n## Equivalent aspect ratio with interactions against free-draining\n\n"
+            "Rigid RPY: the rigid straight chain's value from its RPY resistance "
+            "(`fibersim.model.rpy.rigid_equivalent_aspect_ratio`); relative change: measured "
+            "against the free-draining closed form.\n\n"
+            + _md_table(["kappas", "N", "a_r", "a_re (measured)", "a_re rigid RPY",
+                         "a_re free-draining (closed form)", "relative change"], rows))
 
 
 # Fig. 6 and Table I: orbits of the standard stiff fiber ---------------------------------------
@@ -713,7 +755,9 @@ def reproduce_all(out_dir: str, quick: bool = False,
 
 
 READING_OPTIONS = ("c0_mapping", "twist_definition", "neighbour_repulsion", "rtol",
-                   "intrinsic_curvature_deg")
+                   "intrinsic_curvature_deg", "hydrodynamics")
+HYDRODYNAMICS_NAMES = frozenset({"fig4", "fig5"}) | FLEX_NAMES
+"""The results that take ``--hydrodynamics`` (the period scan and the flexible results)."""
 
 
 def reading_from_args(name: str, args: argparse.Namespace) -> Reading:
@@ -721,6 +765,8 @@ def reading_from_args(name: str, args: argparse.Namespace) -> Reading:
     given = {k: getattr(args, k) for k in READING_OPTIONS if getattr(args, k, None) is not None}
     if name == "sensitivity" and set(given) == {"intrinsic_curvature_deg"}:
         # the curvature is one more factor of the sensitivity study (sensitivity_readings)
+        return Reading(**{**asdict(DEFAULT_READING), **given})
+    if name in HYDRODYNAMICS_NAMES - FLEX_NAMES and set(given) <= {"hydrodynamics"}:
         return Reading(**{**asdict(DEFAULT_READING), **given})
     if given and name not in FLEX_NAMES and name != "all":
         options = ", ".join("--" + k.replace("_", "-") for k in given)

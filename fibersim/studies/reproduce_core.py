@@ -113,14 +113,17 @@ def stiff_fiber(beads: int = 15, kappa1: float = 0.1, kappa2: float = 0.1,
 
 def unbounded_run(fiber: FiberParams, flow: str, orbit_constant: float, periods: float,
                   rtol: float = DEFAULT_RTOL, frames_per_period: int = 100,
-                  channel_height: float = 25.0) -> SimulationResult:
+                  channel_height: float = 25.0, hydrodynamics: str = "free-draining"
+                  ) -> SimulationResult:
     """One run without walls, started straight in the XZ plane on orbit ``C0``.
 
-    ``C0`` is mapped to the start angle with the fiber's rigid equivalent aspect
-    ratio, so it is the orbit the stiff chain really follows. Raises
-    ``RuntimeError`` with the core's message if the run is not ``ok``.
+    ``C0`` is mapped to the start angle with the fiber's rigid (free-draining) equivalent
+    aspect ratio, so it is the orbit the stiff chain really follows. ``hydrodynamics``:
+    ``ModelParams.hydrodynamics``. Raises ``RuntimeError`` with the core's message if the
+    run is not ``ok``.
     """
-    model = ModelParams(fiber=fiber, flow=FlowParams(kind=flow, channel_height=channel_height))
+    model = ModelParams(fiber=fiber, flow=FlowParams(kind=flow, channel_height=channel_height),
+                        hydrodynamics=hydrodynamics)
     period_time = initial.rigid_period(fiber)
     config = RunConfig(model=model, orbit_constant=orbit_constant, periods=periods,
                        method="seulex3", rtol=rtol, atol=rtol * 1e-2,

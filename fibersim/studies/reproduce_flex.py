@@ -30,7 +30,7 @@ import numpy as np
 from fibersim.io.atomic import save_figure
 from fibersim.io.jsonsafe import from_json_safe
 from fibersim.model import initial
-from fibersim.params import FiberParams
+from fibersim.params import HYDRODYNAMICS, FiberParams
 from fibersim.science.classify import classify_window
 from fibersim.science.orbits import end_to_end, fmt_orbit
 from fibersim.studies import sweep
@@ -170,6 +170,11 @@ class Reading:
         A permanent curvature of the fiber, degrees per joint, bent towards +Y at the start
         (azimuth 0; docs/MODEL.md). 0, the default: the paper's straight fiber. Not an open
         choice of the paper but an imperfection (docs/VALIDATION.md, "Imperfect fibers").
+    hydrodynamics : {"free-draining", "rpy"}
+        Bead-bead hydrodynamic interactions (``ModelParams.hydrodynamics``): the paper's
+        free-draining beads (default) or the Rotne-Prager-Yamakawa mobility. Not an open
+        choice of the paper but the question it ends with (docs/VALIDATION.md,
+        "Hydrodynamic interactions").
     """
 
     c0_mapping: str = "nominal"
@@ -177,8 +182,12 @@ class Reading:
     neighbour_repulsion: bool = False
     rtol: float = 1e-6
     intrinsic_curvature_deg: float = 0.0
+    hydrodynamics: str = "free-draining"
 
     def __post_init__(self) -> None:
+        if self.hydrodynamics not in HYDRODYNAMICS:
+            raise ValueError(f"hydrodynamics must be one of {HYDRODYNAMICS}, "
+                             f"got {self.hydrodynamics!r}")
         deg = float(self.intrinsic_curvature_deg)
         if not (math.isfinite(deg) and abs(deg) <= 90.0):
             raise ValueError(f"intrinsic-curvature must be in [-90, 90] degrees per joint, "
@@ -195,6 +204,7 @@ class Reading:
         return "_".join(d.replace("c0_mapping=", "").replace("twist_definition=", "")
                         .replace("neighbour_repulsion=True", "neighbour")
                         .replace("intrinsic_curvature_deg=", "curved")
+                        .replace("hydrodynamics=", "")
                         .replace("rtol=", "rtol") for d in diffs)
 
 
@@ -230,6 +240,8 @@ def _spec(name: str, reading: Reading, axes: dict[str, list[Any]], duration: dic
                  neighbour_repulsion=reading.neighbour_repulsion)
     if reading.intrinsic_curvature_deg:  # only then: the straight runs keep their ids
         fixed["intrinsic_curvature"] = math.radians(reading.intrinsic_curvature_deg)
+    if reading.hydrodynamics != "free-draining":  # likewise: free-draining ids unchanged
+        fixed["hydrodynamics"] = reading.hydrodynamics
     return {"name": f"{name}-{reading.tag}", "folder": name, "record": record, **duration,
             "fixed": fixed,
             "integrator": {"method": "auto", "rtol": reading.rtol, "atol": reading.rtol * 1e-2,
