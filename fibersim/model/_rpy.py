@@ -169,14 +169,11 @@ def _terms(y, k):
             f[off + 3 * i + c] = torque[i, c]
             u0[3 * i + c] = free_v[i, c]  # U + F/3: the self part is already in
             u0[off + 3 * i + c] = free_w[i, c]
-    # add the pair part of M f (the diagonal 3x3 self blocks are skipped)
-    for r in range(6 * n):
-        rb = r // 3
-        s = 0.0
-        for c in range(6 * n):
-            if c // 3 != rb:
-                s += mob[r, c] * f[c]
-        u0[r] += s
+    # add the pair part of M f: all of it less the self part (1/3 and 1), already in
+    mf = mob @ f
+    for r in range(3 * n):
+        u0[r] += mf[r] - f[r] / 3.0
+        u0[off + r] += mf[off + r] - f[off + r]
     return q, e, mob, u0
 
 
@@ -211,26 +208,22 @@ def rhs(y, k):
 
 
 @njit(cache=True)
-def implicit_velocities(y, k, stiffness, h):
-    """``V_cm`` (3,), ``w`` (N, 3) and quaternions with the elastic torque at the step's end.
+def _configuration_terms(y, k):
+    """Everything of a substep that depends on the state only (not on the step size).
 
-    ``stiffness`` is ``_kernels.elastic_stiffness`` (N, 3, 3, 3), block ``[i, d]`` the
-    derivative of bead ``i``'s torque by bead ``i + d - 1``'s rotation. ``h = 0`` gives
-    ``velocities``.
+    Returns the quaternions, ``u0``, ``P = M G^T``, the explicit joint forces ``x0``,
+    ``Y = A^-1 P_r^T``, the explicit angular velocities ``w0`` (3N,) and the constrained
+    rotational mobility ``C = M_rr - P_r Y`` (3N, 3N), and ``M`` itself.
     """
     q, e, mob, u0 = _terms(y, k)
     n = e.shape[0]
     off = 3 * n
     nr = 3 * n
-    if n == 1:
-        vcm = u0[:3].copy()
-        w = u0[3:].reshape(1, 3).copy()
-        if h != 0.0:
-            kk = np.eye(3) - h * (1.0 * stiffness[0, 1])
-            w[0] = np.linalg.solve(kk, u0[3:].copy())
-        return vcm, w, q
-    ball, socket = k.ball_arm, k.socket_arm
     nm = 3 * (n - 1)
+    if n == 1:
+        empty = np.zeros((6, 0))
+        return q, u0, empty, np.zeros(0), np.zeros((0, 3)), u0[3:].copy(), np.eye(3), mob
+    ball, socket = k.ball_arm, k.socket_arm
     p, a = _constraint_products(mob, e, ball, socket)
     g0 = np.empty((nm, 1))
     _apply_g(u0.reshape(-1, 1), e, ball, socket, g0)
@@ -243,81 +236,121 @@ def implicit_velocities(y, k, stiffness, h):
     sol = np.linalg.solve(a, rhs_cols)
     x0 = sol[:, 0].copy()
     yy = sol[:, 1:].copy()
-    u_exp = u0 + p @ x0
-    w0 = u_exp[off:].copy()
-    kw = np.zeros(nr)
+    pr = np.ascontiguousarray(p[off:, :])
+    w0 = u0[off:] + pr @ x0
+    cmat = mob[off:, off:] - pr @ yy
+    return q, u0, p, x0, yy, w0, cmat, mob
+
+
+@njit(cache=True)
+def _dense_stiffness(stiffness):
+    """The block-tridiagonal stiffness (N, 3, 3, 3) as a dense (3N, 3N) matrix."""
+    n = stiffness.shape[0]
+    kd = np.zeros((3 * n, 3 * n))
+    for i in range(n):
+        for d in range(3):
+            jb = i + d - 1
+            if jb < 0 or jb >= n:
+                continue
+            for r in range(3):
+                for c in range(3):
+                    kd[3 * i + r, 3 * jb + c] = stiffness[i, d, r, c]
+    return kd
+
+
+@njit(cache=True)
+def _substep_velocities(terms, kd, h):
+    """``V_cm`` (3,) and ``w`` (N, 3) of one substep ``h`` from ``_configuration_terms``."""
+    q, u0, p, x0, yy, w0, cmat, mob = terms
+    nr = w0.shape[0]
+    n = nr // 3
+    off = nr
+    nm = x0.shape[0]
     if h == 0.0:
-        wv = w0
-        x = x0
+        wv = w0.copy()
+        x = x0.copy()
+        kw = np.zeros(nr)
     else:
-        # C = M_rr - P_r Y;  B = I - h C K (K block tridiagonal)
-        cmat = mob[off:, off:] - np.ascontiguousarray(p[off:, :]) @ yy
-        bmat = np.zeros((nr, nr))
+        bmat = -h * (cmat @ kd)  # B = I - h C K
         for r in range(nr):
-            bmat[r, r] = 1.0
-        for jb in range(n):  # columns of bead jb: K[i, d] with i + d - 1 = jb
-            for d in range(3):
-                i = jb - d + 1
-                if i < 0 or i >= n:
-                    continue
-                for rr in range(nr):
-                    for c2 in range(3):
-                        s = 0.0
-                        for c1 in range(3):
-                            s += cmat[rr, 3 * i + c1] * stiffness[i, d, c1, c2]
-                        bmat[rr, 3 * jb + c2] -= h * s
+            bmat[r, r] += 1.0
         wv = np.linalg.solve(bmat, w0)
-        for i in range(n):
-            for d in range(3):
-                jb = i + d - 1
-                if jb < 0 or jb >= n:
-                    continue
-                for c1 in range(3):
-                    s = 0.0
-                    for c2 in range(3):
-                        s += stiffness[i, d, c1, c2] * wv[3 * jb + c2]
-                    kw[3 * i + c1] += s
-        x = x0 - h * (yy @ kw)
-        # v = u0_v + P_v X + h M_vr K w
+        kw = kd @ wv
+        x = x0 - h * (yy @ kw) if nm > 0 else x0.copy()
+    # v = u0_v + P_v X + h M_vr K w; only the mean is needed
     vcm = np.zeros(3)
+    hkw = h * kw
     for i in range(n):
         for c in range(3):
             r = 3 * i + c
             s = u0[r]
             for jx in range(nm):
                 s += p[r, jx] * x[jx]
-            if h != 0.0:
-                for cc in range(nr):
-                    s += h * mob[r, off + cc] * kw[cc]
+            for cc in range(nr):
+                s += mob[r, off + cc] * hkw[cc]
             vcm[c] += s
-    return vcm / n, wv.reshape(n, 3).copy(), q
+    return vcm / n, wv.reshape(n, 3).copy()
+
+
+@njit(cache=True)
+def implicit_velocities(y, k, stiffness, h):
+    """``V_cm`` (3,), ``w`` (N, 3) and quaternions with the elastic torque at the step's end.
+
+    ``stiffness`` is ``_kernels.elastic_stiffness`` (N, 3, 3, 3), block ``[i, d]`` the
+    derivative of bead ``i``'s torque by bead ``i + d - 1``'s rotation. ``h = 0`` gives
+    ``velocities``.
+    """
+    terms = _configuration_terms(y, k)
+    vcm, w = _substep_velocities(terms, _dense_stiffness(stiffness), h)
+    return vcm, w, terms[0]
+
+
+@njit(cache=True)
+def _advance(cur, q, vcm, w, dt):
+    """Move the centre by ``dt V_cm`` and turn each bead by ``dt w`` (exact exponential)."""
+    n = q.shape[0]
+    nxt = np.empty_like(cur)
+    for c in range(3):
+        nxt[c] = cur[c] + dt * vcm[c]
+    for i in range(n):
+        qn = _rotate_quat(q[i], dt * w[i])
+        for c in range(4):
+            nxt[3 + 4 * i + c] = qn[c]
+    return nxt
 
 
 @njit(cache=True)
 def implicit_euler_substeps(y, k, stiffness, h, substeps):
     """``substeps`` linearly implicit Euler steps of size ``h / substeps`` (as ``_kernels``)."""
-    n = k.n_beads
     dt = h / substeps
+    kd = _dense_stiffness(stiffness)
     cur = y.copy()
     for _ in range(substeps):
-        vcm, w, q = implicit_velocities(cur, k, stiffness, dt)
-        nxt = np.empty_like(cur)
-        for c in range(3):
-            nxt[c] = cur[c] + dt * vcm[c]
-        for i in range(n):
-            qn = _rotate_quat(q[i], dt * w[i])
-            for c in range(4):
-                nxt[3 + 4 * i + c] = qn[c]
-        cur = nxt
+        terms = _configuration_terms(cur, k)
+        vcm, w = _substep_velocities(terms, kd, dt)
+        cur = _advance(cur, terms[0], vcm, w, dt)
     return cur
 
 
 @njit(cache=True)
 def implicit_euler_column(y, k, stiffness, h, order):
-    """Rows ``j = 0 .. order-1``: ``implicit_euler_substeps`` with ``j + 1`` substeps."""
+    """Rows ``j = 0 .. order-1``: ``implicit_euler_substeps`` with ``j + 1`` substeps.
+
+    The first substep of every row starts from ``y``: its state-dependent terms (the dense
+    mobility and the constrained rotational mobility) are computed once for all rows.
+    """
     out = np.empty((order, y.shape[0]))
+    kd = _dense_stiffness(stiffness)
+    first = _configuration_terms(y, k)
     for j in range(order):
-        out[j] = implicit_euler_substeps(y, k, stiffness, h, j + 1)
+        dt = h / (j + 1)
+        vcm, w = _substep_velocities(first, kd, dt)
+        cur = _advance(y, first[0], vcm, w, dt)
+        for _ in range(j):
+            terms = _configuration_terms(cur, k)
+            vcm, w = _substep_velocities(terms, kd, dt)
+            cur = _advance(cur, terms[0], vcm, w, dt)
+        out[j] = cur
     return out
 
 

@@ -1,0 +1,108 @@
+"""Cost of the stiff standard fiber with RPY hydrodynamic interactions (docs/INTEGRATORS.md).
+
+    .venv/bin/python benchmarks/rpy_cost.py             # ~1 min
+    .venv/bin/python benchmarks/rpy_cost.py --repeats 3
+
+The case of ``fibersim bench``'s speed target ("stiff"): N = 15, k_b* = 2500, C = inf,
+started straight in the XZ plane, seulex3, no frames stored. Each model runs 1.6 of its own
+rigid periods; the measured period is the strain between the first and third XZ crossing
+after t = 1. For each tolerance: the period error against a seulex3 run at rtol 1e-9 and
+against the rigid chain's Jeffery period (``rpy.rigid_period``, the rigid-body RPY
+calculation; the closed form for free-draining), and the wall time per period (median of
+``--repeats``). Target: <= 0.2 s per period with rpy at a period error <= 1e-4. The load
+average of the machine is printed with the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+from pathlib import Path
+
+# this checkout's fibersim (not an installed one)
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from fibersim.model import rpy  # noqa: E402
+from fibersim.params import FiberParams, ModelParams  # noqa: E402
+from fibersim.simulate import RunConfig, run  # noqa: E402
+
+RTOLS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
+ERROR_BOUND = 1e-4
+TARGET_S = 0.2
+
+
+def _config(hydrodynamics: str, rtol: float) -> tuple[RunConfig, float]:
+    fiber = FiberParams(beads=15, bending_stiffness=2500.0)
+    period = rpy.rigid_period(15, fiber.spacing, interactions=hydrodynamics == "rpy")
+    cfg = RunConfig(model=ModelParams(fiber=fiber, hydrodynamics=hydrodynamics),
+                    orbit_constant=math.inf, time=1.6 * period, method="seulex3", rtol=rtol,
+                    atol=rtol * 1e-2, save_every=1e9, check_stability=False)
+    return cfg, period
+
+
+def measure(hydrodynamics: str, rtol: float, repeats: int) -> dict[str, float]:
+    """Measured period, wall time per period (median) and counters of one setting."""
+    cfg, period = _config(hydrodynamics, rtol)
+    walls, res = [], None
+    for _ in range(repeats):
+        res = run(cfg)
+        walls.append(res.wall_time)
+    s = res.orbit.crossing_strains[res.orbit.crossing_times > 1.0]
+    measured = float(s[2] - s[0]) if s.size >= 3 else math.nan
+    return {"period": measured, "rigid_period": period,
+            "wall_per_period_s": statistics.median(walls) / 1.6,
+            "steps_per_period": res.counters["steps"] / 1.6,
+            "substeps_per_period": res.counters["nfev"] / 1.6, "status": res.status}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=7, help="runs per setting (median) (7)")
+    args = p.parse_args(argv)
+    load = os.getloadavg()
+    print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
+          f"{load[2]:.2f} (before)")
+    run(_config("rpy", 1e-3)[0])  # warm-up: load the compiled kernels
+    rows = []
+    for hydro in ("free-draining", "rpy"):
+        ref = measure(hydro, 1e-9, 1)["period"]
+        for rtol in RTOLS:
+            m = measure(hydro, rtol, args.repeats)
+            m.update(hydrodynamics=hydro, rtol=rtol, error=abs(m["period"] - ref) / ref,
+                     error_rigid=abs(m["period"] - m["rigid_period"]) / m["rigid_period"],
+                     reference=ref)
+            rows.append(m)
+    print("\n| hydrodynamics | rtol | period | error vs rtol 1e-9 | error vs rigid | "
+          "wall per period (s) | steps | substeps |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['hydrodynamics']} | {r['rtol']:g} | {r['period']:.5f} | "
+              f"{r['error']:.1e} | {r['error_rigid']:.1e} | {r['wall_per_period_s']:.4f} | "
+              f"{r['steps_per_period']:.0f} | {r['substeps_per_period']:.0f} |")
+    print()
+    for hydro in ("free-draining", "rpy"):
+        ok = [r for r in rows if r["hydrodynamics"] == hydro and r["error"] <= ERROR_BOUND]
+        if ok:
+            best = min(ok, key=lambda r: r["wall_per_period_s"])
+            print(f"{hydro}: cheapest period error <= {ERROR_BOUND:g}: rtol {best['rtol']:g}, "
+                  f"error {best['error']:.1e}, {best['wall_per_period_s']:.4f} s per period"
+                  + (f" (target {TARGET_S:g} s)" if hydro == "rpy" else ""))
+        ref = next(r["reference"] for r in rows if r["hydrodynamics"] == hydro)
+        rigid = next(r["rigid_period"] for r in rows if r["hydrodynamics"] == hydro)
+        print(f"{hydro}: period at rtol 1e-9 {ref:.5f}, rigid chain {rigid:.5f}, "
+              f"a_re from it {_aspect(ref):.4f}")
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after)")
+    return 0
+
+
+def _aspect(period: float) -> float:
+    x = period / (2 * math.pi)
+    return (x + math.sqrt(x * x - 4)) / 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
