@@ -49,9 +49,18 @@ LABELS = {
     "wall": "wall below the fiber",
     "wall_distance": "start distance from the wall (d_cm)",
     "curvature": "fiber curvature (imperfection), degrees per joint",
+    "hydrodynamics": "hydrodynamic interactions between beads",
 }
 """The labels of the controls (tests and headless clients find widgets by label)."""
 FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
+HYDRODYNAMICS_LABELS = {"off (free-draining, the paper's)": "free-draining",
+                        "on (Rotne-Prager-Yamakawa)": "rpy"}
+"""The interactions dropdown's entries and the ``AppSettings.hydrodynamics`` each sets."""
+
+
+def hydrodynamics_label(value: str) -> str:
+    """The dropdown entry of an ``AppSettings.hydrodynamics`` value."""
+    return next(k for k, v in HYDRODYNAMICS_LABELS.items() if v == value)
 
 
 def round_sig(x: float, digits: int = 3) -> float:
@@ -223,8 +232,8 @@ class Controls:
         """The widgets that change the simulation (disabled in a read-only view)."""
         return [self.play_button, self.step_button, self.reset_button, self.speed,
                 self.preset, self.kb_slider, self.kb_number, self.twist, self.flow,
-                self.wall_shift, self.curvature, self.beads, self.c0_slider, self.c0_text,
-                self.wall, self.wall_distance, self.sphere_box]
+                self.hydrodynamics, self.wall_shift, self.curvature, self.beads,
+                self.c0_slider, self.c0_text, self.wall, self.wall_distance, self.sphere_box]
 
     def set_read_only(self, read_only: bool) -> None:
         self.read_only = read_only
@@ -315,6 +324,15 @@ class Controls:
                                           "with height; parabolic: a channel flow, fastest "
                                           "in the middle")
         self.flow.on_update(lambda _: self._submit(flow=FLOW_LABELS[self.flow.value]))
+
+        self.hydrodynamics = gui.add_dropdown(
+            LABELS["hydrodynamics"], tuple(HYDRODYNAMICS_LABELS),
+            initial_value=hydrodynamics_label(s.hydrodynamics),
+            hint="on: each bead stirs the liquid around the others (the fiber turns a "
+                 "little slower); off: every bead feels only the flow, as in the paper. "
+                 "Applied at once; not with the wall")
+        self.hydrodynamics.on_update(lambda _: self._submit(
+            hydrodynamics=HYDRODYNAMICS_LABELS[self.hydrodynamics.value]))
 
         self.wall_shift = gui.add_slider(LABELS["wall_shift"], 0.0, 0.5, 0.01,
                                          s.wall_shift, hint="how far from the wall its push "
@@ -437,6 +455,7 @@ class Controls:
         self.kb_number.value = s.bending_stiffness
         self.twist.value = round(s.twist_ratio, 2)
         self.flow.value = flow_label(s.flow)
+        self.hydrodynamics.value = hydrodynamics_label(s.hydrodynamics)
         self.wall_shift.value = s.wall_shift
         self.curvature.value = s.curvature
         self.beads.value = s.beads

@@ -14,6 +14,7 @@ from typing import Any
 
 from fibersim.model import initial
 from fibersim.params import (
+    HYDRODYNAMICS,
     FiberParams,
     FlowParams,
     ModelParams,
@@ -59,7 +60,8 @@ fibers: fibersim needs ``H`` above the fiber length)."""
 
 RESTART_FIELDS = ("beads", "orbit_constant", "wall", "wall_distance")
 """Changing any of these restarts the fiber from its initial condition."""
-LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift", "curvature")
+LIVE_FIELDS = ("bending_stiffness", "twist_ratio", "flow", "wall_shift", "curvature",
+               "hydrodynamics")
 """Changing any of these keeps the state and swaps the model (``Stepper.replace_model``)."""
 
 
@@ -89,6 +91,9 @@ class AppSettings:
     curvature : float
         The fiber's permanent curvature (imperfection) [degrees per joint], bent towards the
         flow gradient (``FiberParams.intrinsic_curvature``; 0: perfectly straight).
+    hydrodynamics : {"free-draining", "rpy"}
+        Bead-bead hydrodynamic interactions (``ModelParams.hydrodynamics``); ``rpy`` is
+        refused with the wall on (fibersim's own check).
     """
 
     beads: int = 15
@@ -101,6 +106,7 @@ class AppSettings:
     wall_shift: float = 0.05
     speed: float = 1.0
     curvature: float = 0.0
+    hydrodynamics: str = "free-draining"
 
     def __post_init__(self) -> None:
         for name in ("bending_stiffness", "twist_ratio", "orbit_constant", "wall_distance",
@@ -115,6 +121,9 @@ class AppSettings:
             raise ValueError(f"wall must be True or False, got {self.wall!r}")
         if self.flow not in FLOW_KINDS:
             raise ValueError(f"flow must be one of {FLOW_KINDS}, got {self.flow!r}")
+        if self.hydrodynamics not in HYDRODYNAMICS:
+            raise ValueError(f"hydrodynamics must be one of {HYDRODYNAMICS}, "
+                             f"got {self.hydrodynamics!r}")
         if not isinstance(self.beads, int) or not 2 <= self.beads <= 200:
             raise ValueError(f"beads must be an integer in [2, 200], got {self.beads!r}")
         if not (isinstance(self.speed, (int, float)) and 0 < self.speed <= 64):
@@ -162,7 +171,7 @@ class AppSettings:
                             curvature_azimuth=initial.azimuth_towards_gradient(curved))
         flow = FlowParams(kind=self.flow, channel_height=self.channel_height())
         wall = WallParams(enabled=self.wall, hydrodynamics=True, shift=self.wall_shift)
-        return ModelParams(fiber=fiber, flow=flow, wall=wall)
+        return ModelParams(fiber=fiber, flow=flow, wall=wall, hydrodynamics=self.hydrodynamics)
 
     def run_config(self) -> RunConfig:
         """The validated run this settings record starts (duration is irrelevant here)."""
