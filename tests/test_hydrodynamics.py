@@ -305,3 +305,17 @@ def test_sweeps_take_the_flat_name():
     assert config.model.hydrodynamics == "rpy"
     assert resolved_parameters(config)["hydrodynamics"] == "rpy"
     assert config.to_dict()["model"]["hydrodynamics"] == "rpy"
+
+
+def test_h5md_parameters_record_the_hydrodynamics(tmp_path):
+    import h5py
+
+    from fibersim.io.h5md import write_trajectory
+
+    res = run(RunConfig(model=ModelParams(fiber=FiberParams(beads=4), hydrodynamics="rpy"),
+                        periods=0.05))
+    path = tmp_path / "run.h5"
+    write_trajectory(str(path), res)
+    with h5py.File(path) as f:
+        assert f["parameters"].attrs["model.hydrodynamics"] == "rpy"
+        assert json.loads(f["parameters"].attrs["config"])["model"]["hydrodynamics"] == "rpy"
