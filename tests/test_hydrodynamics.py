@@ -319,3 +319,14 @@ def test_h5md_parameters_record_the_hydrodynamics(tmp_path):
     with h5py.File(path) as f:
         assert f["parameters"].attrs["model.hydrodynamics"] == "rpy"
         assert json.loads(f["parameters"].attrs["config"])["model"]["hydrodynamics"] == "rpy"
+
+
+def test_reproduce_takes_hydrodynamics_only_where_it_runs(capsys, tmp_path):
+    for name in ("all", "fig7"):
+        assert main(["reproduce", name, "--hydrodynamics", "rpy", "--out", str(tmp_path)]) == 2
+        assert "takes no --hydrodynamics rpy" in capsys.readouterr().err
+    from fibersim.studies.reproduce_flex import Reading
+
+    assert Reading(hydrodynamics="rpy").tag == "rpy" and Reading().tag == "default"
+    with pytest.raises(ValueError, match="hydrodynamics must be one of"):
+        Reading(hydrodynamics="oseen")

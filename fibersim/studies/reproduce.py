@@ -766,6 +766,12 @@ def reading_from_args(name: str, args: argparse.Namespace) -> Reading:
     if name == "sensitivity" and set(given) == {"intrinsic_curvature_deg"}:
         # the curvature is one more factor of the sensitivity study (sensitivity_readings)
         return Reading(**{**asdict(DEFAULT_READING), **given})
+    if given.get("hydrodynamics", "free-draining") != "free-draining" and (
+            name not in HYDRODYNAMICS_NAMES):
+        raise ValueError(f"{name} takes no --hydrodynamics {given['hydrodynamics']} (only the "
+                         "period scan and the flexible results run with bead interactions; "
+                         "the wall results refuse them): name the results that take it: "
+                         f"{', '.join(sorted(HYDRODYNAMICS_NAMES))}")
     if name in HYDRODYNAMICS_NAMES - FLEX_NAMES and set(given) <= {"hydrodynamics"}:
         return Reading(**{**asdict(DEFAULT_READING), **given})
     if given and name not in FLEX_NAMES and name != "all":
