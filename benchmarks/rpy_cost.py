@@ -61,7 +61,11 @@ def measure(hydrodynamics: str, rtol: float, repeats: int) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=7, help="runs per setting (median) (7)")
+    p.add_argument("--scaling", action="store_true",
+                   help="only the cost against N: one rhs and one seulex3 step (N = 15..100)")
     args = p.parse_args(argv)
+    if args.scaling:
+        return scaling()
     load = os.getloadavg()
     print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
           f"{load[2]:.2f} (before)")
@@ -96,6 +100,44 @@ def main(argv: list[str] | None = None) -> int:
               f"a_re from it {_aspect(ref):.4f}")
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after)")
+    return 0
+
+
+def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
+    """Median cost of one compiled right-hand side and of one seulex3 step (the elastic
+    Jacobian plus the column of 1 + 2 + 3 linearly implicit substeps) of a bent chain."""
+    import time
+
+    from fibersim.model.fiber import FiberModel
+
+    def timed(f, n):
+        samples = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(n):
+                f()
+            samples.append((time.perf_counter() - t0) / n)
+        return statistics.median(samples)
+
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    print("| N | hydrodynamics | rhs (us) | seulex3 step (us) |")
+    print("|---|---|---|---|")
+    for n in beads:
+        for hydro in ("free-draining", "rpy"):
+            params = ModelParams(fiber=FiberParams(beads=n, bending_stiffness=2500.0),
+                                 hydrodynamics=hydro)
+            y = RunConfig(model=params, orbit_constant=0.5, periods=1.0,
+                          init_bend=0.2).initial_state()
+            model = FiberModel(params)
+            k = model.elastic_stiffness(y)
+            model.implicit_euler_column(y, k, 0.1, 3)
+            model.rhs(0.0, y)
+            reps = max(1, int(2000 / n))
+            rhs = timed(lambda m=model, s=y: m.rhs(0.0, s), reps)
+            step = timed(lambda m=model, s=y: m.implicit_euler_column(
+                s, m.elastic_stiffness(s), 0.1, 3), max(1, reps // 10))
+            print(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
     return 0
 
 
