@@ -52,7 +52,9 @@ LABELS = {
     "hydrodynamics": "hydrodynamic interactions between beads",
 }
 """The labels of the controls (tests and headless clients find widgets by label)."""
-FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic"}
+FLOW_LABELS = {"simple shear": "shear", "parabolic": "parabolic",
+               "planar extension (squeezed along Y)": "planar-extension",
+               "uniaxial extension (squeezed along Y and Z)": "uniaxial-extension"}
 HYDRODYNAMICS_LABELS = {"off (free-draining, the paper's)": "free-draining",
                         "on (Rotne-Prager-Yamakawa)": "rpy"}
 """The interactions dropdown's entries and the ``AppSettings.hydrodynamics`` each sets."""
@@ -322,7 +324,9 @@ class Controls:
                                      initial_value=flow_label(s.flow),
                                      hint="simple shear: the liquid's speed grows evenly "
                                           "with height; parabolic: a channel flow, fastest "
-                                          "in the middle")
+                                          "in the middle; extension: the liquid is stretched "
+                                          "along X and squeezed along Y (no wall; a fiber "
+                                          "along Y buckles if it is soft enough)")
         self.flow.on_update(lambda _: self._submit(flow=FLOW_LABELS[self.flow.value]))
 
         self.hydrodynamics = gui.add_dropdown(

@@ -330,3 +330,36 @@ def test_reproduce_takes_hydrodynamics_only_where_it_runs(capsys, tmp_path):
     assert Reading(hydrodynamics="rpy").tag == "rpy" and Reading().tag == "default"
     with pytest.raises(ValueError, match="hydrodynamics must be one of"):
         Reading(hydrodynamics="oseen")
+
+
+def test_rosenbrock_torque_response_is_the_balance_linear_in_the_torque(rng):
+    # the W-matrix's balance part with RPY: (V_cm, w) per unit bead torque, against the
+    # numpy balance solved with and without an extra torque (linear: exact to round-off)
+    fiber = FiberParams(beads=7, bending_stiffness=40.0)
+    params = ModelParams(fiber=fiber, hydrodynamics="rpy")
+    y = random_state(fiber, rng)
+    ref = FiberModel(params, backend="numpy")
+    conf = ref.configuration(y)
+    flow_v, flow_w = ref.flow_at(conf.positions)
+    force = ref.interparticle_forces(conf.positions)
+    torque = ref.elastic_torques(conf)
+    extra = rng.standard_normal(torque.shape)
+    args = (conf.axes, conf.positions, flow_v, flow_w, force)
+    v0, w0, _ = rpy.solve_velocities(*args, torque, ref.ball_arm, ref.socket_arm)
+    v1, w1, _ = rpy.solve_velocities(*args, torque + extra, ref.ball_arm, ref.socket_arm)
+    expected = np.concatenate([(v1 - v0).mean(axis=0), (w1 - w0).reshape(-1)])
+    response = _rpy.torque_response(y, FiberModel(params)._kargs)
+    assert np.abs(response @ extra.reshape(-1) - expected).max() < 1e-12 * np.abs(expected).max()
+
+
+def test_rosenbrock_with_rpy_agrees_with_an_explicit_reference():
+    # ros34pw2 (the automatic stiff choice) on the RPY model, as seulex3 above
+    fiber = FiberParams(beads=10, bending_stiffness=20.0)
+    model = ModelParams(fiber=fiber, hydrodynamics="rpy")
+    ends = {}
+    for method, rtol in (("ros34pw2", 1e-7), ("dopri5", 1e-11)):
+        res = run(RunConfig(model=model, orbit_constant=0.5, init_bend=0.3, init_twist=0.2,
+                            time=3.0, method=method, rtol=rtol, atol=rtol * 1e-2))
+        assert res.status == "ok", res.message
+        ends[method] = res.positions[-1]
+    assert np.abs(ends["ros34pw2"] - ends["dopri5"]).max() < 1e-5

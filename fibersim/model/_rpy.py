@@ -243,6 +243,28 @@ def _configuration_terms(y, k):
 
 
 @njit(cache=True)
+def torque_response(y, k):
+    """``d(V_cm, w)/dT`` (3 + 3N, 3N): the constrained response of the centre-of-mass
+    velocity and the angular velocities to bead torques (the Rosenbrock W-matrix's balance
+    part). ``w`` rows: ``C = M_rr - P_r Y``; ``V_cm``: the mean of ``M_vr - P_v Y``."""
+    q, u0, p, x0, yy, w0, cmat, mob = _configuration_terms(y, k)
+    nr = w0.shape[0]
+    n = nr // 3
+    out = np.zeros((3 + nr, nr))
+    out[3:, :] = cmat
+    if x0.shape[0] > 0:
+        pv_y = np.ascontiguousarray(p[:nr, :]) @ yy
+    else:
+        pv_y = np.zeros((nr, nr))
+    for i in range(n):
+        for c in range(3):
+            r = 3 * i + c
+            for col in range(nr):
+                out[c, col] += (mob[r, nr + col] - pv_y[r, col]) / n
+    return out
+
+
+@njit(cache=True)
 def _dense_stiffness(stiffness):
     """The block-tridiagonal stiffness (N, 3, 3, 3) as a dense (3N, 3N) matrix."""
     n = stiffness.shape[0]
@@ -355,4 +377,4 @@ def implicit_euler_column(y, k, stiffness, h, order):
 
 
 __all__ = ["grand_mobility", "velocities", "rhs", "implicit_velocities",
-           "implicit_euler_column"]
+           "implicit_euler_column", "torque_response"]

@@ -25,10 +25,11 @@ from fibersim.model import _kernels as kernels
 from fibersim.model import _rpy, flows, rpy, walls
 from fibersim.model.elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from fibersim.model.geometry import bead_positions, body_axes, joint_gaps, quat_multiply
-from fibersim.model.mobility import solve_bead_velocities
+from fibersim.model.mobility import generalised_resistance, solve_bead_velocities
 from fibersim.params import BEAD_RADIUS, ModelParams
 
 BACKENDS = ("numba", "numpy")
+_NO_RATE = np.empty(0)
 FREE_TRANSLATION_RESISTANCE = 3.0
 FREE_ROTATION_RESISTANCE = 1.0
 
@@ -92,7 +93,8 @@ class FiberModel:
             wall_shift=float(params.wall.shift), flow_code=kernels.FLOW_CODES[params.flow.kind],
             shear_rate=float(params.flow.shear_rate),
             wall_contact=bool(self.use_wall_contact),
-            wall_roughness=float(params.wall.roughness if params.wall.enabled else 0.0))
+            wall_roughness=float(params.wall.roughness if params.wall.enabled else 0.0),
+            velocity_gradient=np.ascontiguousarray(params.flow.gradient, dtype=float))
 
     # State ------------------------------------------------------------------
     def pack(self, r_cm: np.ndarray, quaternions: np.ndarray) -> np.ndarray:
@@ -105,9 +107,9 @@ class FiberModel:
         return y[:3], q / np.linalg.norm(q, axis=1, keepdims=True)
 
     def project(self, y: np.ndarray) -> np.ndarray:
-        """Renormalise the quaternions (after each accepted step)."""
-        r_cm, q = self.unpack(y)
-        return self.pack(r_cm, q)
+        """Renormalise the quaternions (after each accepted step; compiled, the same
+        arithmetic as ``pack(*unpack(y))``)."""
+        return kernels.normalized_state(np.ascontiguousarray(y, dtype=float))
 
     def configuration(self, y: np.ndarray) -> Configuration:
         r_cm, q = self.unpack(y)
@@ -223,6 +225,112 @@ class FiberModel:
                                               self._kargs, stiffness, h, order)
         return kernels.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
                                              self._kargs, stiffness, h, order)
+
+    def rosenbrock_stages(self, y: np.ndarray, stiffness: np.ndarray, h: float, gamma: float,
+                          stage_a: np.ndarray, stage_c: np.ndarray, weights: np.ndarray,
+                          error_weights: np.ndarray, rate0: np.ndarray | None = None
+                          ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, np.ndarray]:
+        """One Rosenbrock-W step over ``h`` with the elastic W-matrix (compiled).
+
+        The banded balance matrix with ``h gamma K`` is factorised once; each stage is one
+        right-hand side and one banded back-substitution, ``O(N)``. ``rate0``: ``f(y)`` if
+        known. Returns the new state, the error estimate, the number of right-hand sides,
+        ``f(y)`` and ``f(y_new)`` (``fibersim.integrators.rosenbrock``).
+        """
+        rate0 = _NO_RATE if rate0 is None else rate0
+        if self.interacting:  # dense W from the RPY balance, compiled or numpy rhs
+            return self._rosenbrock_stages_numpy(y, stiffness, h, gamma, stage_a, stage_c,
+                                                 weights, error_weights, rate0,
+                                                 rhs=self._rate_function())
+        if self.backend == "numpy":
+            return self._rosenbrock_stages_numpy(y, stiffness, h, gamma, stage_a, stage_c,
+                                                 weights, error_weights, rate0)
+        return kernels.rosenbrock_stages(np.ascontiguousarray(y, dtype=float), self._kargs,
+                                         stiffness, h, gamma, stage_a, stage_c, weights,
+                                         error_weights, rate0)
+
+    def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+        """The elastic W-matrix ``dy/dt ~ W dy`` (size x size), dense, in numpy: the
+        reference for the compiled Rosenbrock stages (``P A K R``: quaternion increment to
+        rotation vector, elastic stiffness, the balance's torque-to-velocity map from the
+        dense generalised resistance, angular velocity to quaternion rate)."""
+        conf = self.configuration(y)
+        n, q = self.n_beads, conf.quaternions
+        if self.interacting:  # the dense RPY balance (fibersim.model._rpy)
+            response = _rpy.torque_response(np.ascontiguousarray(y, dtype=float), self._kargs)
+        else:
+            res_t, res_r = self.resistances(conf.positions)
+            lhs, _ = generalised_resistance(conf.axes, res_t, res_r, self.ball_arm,
+                                            self.socket_arm)
+            response = np.linalg.inv(lhs)[:, 3:]  # (V_cm, w) per unit torque, (3 + 3N, 3N)
+        stiff = np.zeros((3 * n, 3 * n))
+        for i in range(n):
+            for d in range(3):
+                j = i + d - 1
+                if 0 <= j < n:
+                    stiff[3 * i:3 * i + 3, 3 * j:3 * j + 3] = stiffness[i, d]
+        to_rotation = np.zeros((3 * n, 4 * n))
+        to_rate = np.zeros((4 * n, 3 * n))
+        for i in range(n):
+            qw, qv = q[i, 0], q[i, 1:]
+            qx = np.array([[0.0, -qv[2], qv[1]], [qv[2], 0.0, -qv[0]], [-qv[1], qv[0], 0.0]])
+            # rotation vector 2 vec(dq conj(q)) = 2 (qw dv - dw qv + [qv]_x dv)
+            to_rotation[3 * i:3 * i + 3, 4 * i] = -2.0 * qv
+            to_rotation[3 * i:3 * i + 3, 4 * i + 1:4 * i + 4] = 2.0 * (qw * np.eye(3) + qx)
+            # quaternion rate (1/2) (0, w) q = (1/2) (-w.qv, qw w + w x qv)
+            to_rate[4 * i, 3 * i:3 * i + 3] = -0.5 * qv
+            to_rate[4 * i + 1:4 * i + 4, 3 * i:3 * i + 3] = 0.5 * (qw * np.eye(3) - qx)
+        w_mat = np.zeros((self.size, self.size))
+        rotated = stiff @ to_rotation
+        w_mat[:3, 3:] = response[:3] @ rotated
+        w_mat[3:, 3:] = to_rate @ response[3:] @ rotated
+        return w_mat
+
+    def _rate_function(self):
+        """``y -> dy/dt`` of this model's backend (with RPY: compiled or numpy)."""
+        if self.backend == "numba":
+            return lambda y: self.rhs(0.0, y)
+        return self.rhs_numpy
+
+    def _rosenbrock_stages_numpy(self, y, stiffness, h, gamma, stage_a, stage_c, weights,
+                                 error_weights, rate0, rhs=None):
+        """``rosenbrock_stages`` with a dense numpy solve (the reference path; with RPY
+        interactions the path itself, ``rhs`` the backend's right-hand side)."""
+        if rhs is not None:
+            return self._rosenbrock_stages_dense(y, stiffness, h, gamma, stage_a, stage_c,
+                                                 weights, error_weights, rate0, rhs)
+        y = np.asarray(y, dtype=float)
+        lhs = np.eye(self.size) - gamma * h * self.w_matrix(y, stiffness)
+        stages = np.zeros((len(weights), self.size))
+        known = rate0.shape[0] == self.size
+        rate_start = rate0 if known else self.rhs_numpy(y)
+        for i in range(len(weights)):
+            f = rate_start if i == 0 else self.rhs_numpy(y + stage_a[i, :i] @ stages[:i])
+            f = f + (stage_c[i, :i] / h) @ stages[:i]
+            stages[i] = np.linalg.solve(lhs, gamma * h * f)
+        y_new = y + weights @ stages
+        err = np.linalg.solve(lhs, error_weights @ stages)  # filtered, as compiled
+        return (y_new, err, len(weights) + (0 if known else 1), rate_start,
+                self.rhs_numpy(y_new))
+
+    def _rosenbrock_stages_dense(self, y, stiffness, h, gamma, stage_a, stage_c, weights,
+                                 error_weights, rate0, rhs):
+        """Rosenbrock stages with the dense W-matrix factorised once (LU), any ``rhs``."""
+        from scipy.linalg import lu_factor, lu_solve
+
+        y = np.asarray(y, dtype=float)
+        lu = lu_factor(np.eye(self.size) - gamma * h * self.w_matrix(y, stiffness),
+                       check_finite=False)
+        stages = np.zeros((len(weights), self.size))
+        known = rate0.shape[0] == self.size
+        rate_start = rate0 if known else rhs(y)
+        for i in range(len(weights)):
+            f = rate_start if i == 0 else rhs(y + stage_a[i, :i] @ stages[:i])
+            f = f + (stage_c[i, :i] / h) @ stages[:i]
+            stages[i] = lu_solve(lu, gamma * h * f, check_finite=False)
+        y_new = y + weights @ stages
+        err = lu_solve(lu, error_weights @ stages, check_finite=False)
+        return y_new, err, len(weights) + (0 if known else 1), rate_start, rhs(y_new)
 
     def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:
         """Largest rotation angle of any bead between two states [rad]; inf if non-finite."""

@@ -58,6 +58,9 @@ class SimulationResult:
             "beads": fib.beads,
             "hydrodynamics": self.config.model.hydrodynamics,
             "aspect_ratio": fib.aspect_ratio,
+            "flow": self.config.model.flow.kind,
+            "velocity_gradient": (self.config.model.flow.gradient.tolist()
+                                  if self.config.model.flow.linear else None),
             "equivalent_aspect_ratio_rigid": initial.rigid_equivalent_aspect_ratio(fib),
             "rigid_period": initial.rigid_period(fib),
             "periods": [float(p) for p in orbit.periods],
@@ -84,13 +87,16 @@ class SimulationResult:
         """The motion keys: drift of the orbit and the class of the last period (computed once)."""
         if self._motion is not None:
             return self._motion
-        from fibersim.science.classify import classify_run, drift_of_run
+        from fibersim.science.classify import NO_ROTATION, classify_run, drift_of_run
 
         drift = drift_of_run(self)
-        try:
-            label = classify_run(self).label
-        except ValueError:  # too few frames in the last period to classify
-            label = None
+        if self.config.model.flow.linear and len(self.orbit.crossing_times) < 3:
+            label = NO_ROTATION  # no turn to classify (extension aligns or buckles the fiber)
+        else:
+            try:
+                label = classify_run(self).label
+            except ValueError:  # too few frames in the last period to classify
+                label = None
         self._motion = {"drift": drift.direction,
                         "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
                         "classification": label}

@@ -18,7 +18,7 @@ from fibersim.integrators import StepFailure
 from fibersim.integrators.stability import stable_step_estimate
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
-from fibersim.model.geometry import joint_gaps
+from fibersim.model.geometry import bead_positions, body_axes, joint_gaps
 from fibersim.science.orbits import summarize_orbit
 from fibersim.simulate.choice import choose_method
 from fibersim.simulate.config import RunConfig
@@ -44,8 +44,8 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     t_end = config.duration()
     save_every = config.save_every
     if save_every is None:
-        save_every = (config.rigid_period_time() / 100.0 if flow.kind != "none"
-                      else t_end / 200.0)
+        save_every = (config.rigid_period_time() / 100.0
+                      if flow.kind in ("shear", "parabolic") else t_end / 200.0)
     stepper = Stepper(model, method, config.initial_state(), dt=dt, rtol=config.rtol,
                       atol=config.atol)
     integ = stepper.integrator
@@ -53,9 +53,10 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
     status, message = "ok", ""
     start = _time.perf_counter()
 
-    def save() -> None:
-        frames_t.append(stepper.t)
-        frames_y.append(stepper.y.copy())
+    def save(t: float | None = None) -> None:
+        """Save the current state, or the interpolated one at ``t`` (dense output)."""
+        frames_t.append(stepper.t if t is None else t)
+        frames_y.append(stepper.y.copy() if t is None else integ.interpolate(t))
         frames_step.append(stepper.stats.steps)
 
     save()
@@ -65,6 +66,7 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
         bar = tqdm(total=t_end, unit="t", file=sys.stderr, leave=False,
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} [{elapsed}<{remaining}]")
     fixed = not integ.adaptive
+    dense = integ.dense_output  # frames interpolated: saving never shortens a step
     save_stride = max(1, round(save_every / dt)) if fixed else 0
     next_save = save_every
     done = t_end * (1 - 1e-12)
@@ -78,11 +80,17 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
                     f"use dt <= {0.8 * limit:.2g} or an adaptive/stiff method (method auto)")
         while stepper.t < done:
             t_before = stepper.t
-            stepper.step(t_end if fixed else min(next_save, t_end))
+            stepper.step(t_end if fixed or dense else min(next_save, t_end))
             if bar is not None:
                 bar.update(stepper.t - t_before)
             if fixed:
                 if stepper.stats.steps % save_stride == 0 or stepper.t >= done:
+                    save()
+            elif dense:
+                while next_save < stepper.t * (1 - 1e-12) and next_save < done:
+                    save(next_save)
+                    next_save += save_every
+                if stepper.t >= done:
                     save()
             elif stepper.t >= next_save * (1 - 1e-12) or stepper.t >= done:
                 save()
@@ -113,11 +121,13 @@ def frame_arrays(model: FiberModel, ys: Any) -> tuple[np.ndarray, np.ndarray, np
                                                        float]:
     """Saved states (T, 3 + 4N) -> bead positions (T, N, 3), unit quaternions (T, N, 4),
     rod directions (T, N, 3) and the largest joint gap (0 for exact joints): the arrays of
-    a ``SimulationResult`` (``run`` and the app's exporter)."""
+    a ``SimulationResult`` (``run`` and the app's exporter). All frames at once: the same
+    arithmetic as ``model.configuration`` frame by frame."""
     fib = model.params.fiber
-    confs = [model.configuration(y) for y in np.asarray(ys, dtype=float)]
-    gap = max((float(np.max(joint_gaps(c.positions, c.axes, fib.ball_arm, fib.socket_arm),
-                            initial=0.0)) for c in confs), default=0.0)
-    return (np.array([c.positions for c in confs]), np.array([c.quaternions for c in confs]),
-            np.array([c.axes for c in confs]), gap)
-
+    ys = np.asarray(ys, dtype=float).reshape(-1, model.size)
+    q = ys[:, 3:].reshape(len(ys), model.n_beads, 4)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    e, _ = body_axes(q)
+    positions = bead_positions(ys[:, :3], e, fib.ball_arm, fib.socket_arm)
+    gaps = joint_gaps(positions, e, fib.ball_arm, fib.socket_arm)
+    return positions, q, e, float(np.max(gaps, initial=0.0))
