@@ -145,7 +145,8 @@ def test_default_is_free_draining_and_unchanged(rng):
     assert np.abs(rpy_model.rhs(0, y) - plain.rhs(0, y)).max() > 1e-2
 
 
-@pytest.mark.parametrize("flow", ["shear", "parabolic", "none"])
+@pytest.mark.parametrize("flow", ["shear", "parabolic", "none", "planar-extension",
+                                  "uniaxial-extension"])
 def test_compiled_rhs_matches_numpy(rng, flow):
     fiber = FiberParams(beads=12, bending_stiffness=40.0, intrinsic_curvature=0.05)
     params = ModelParams(fiber=fiber, flow=FlowParams(kind=flow), hydrodynamics="rpy")
