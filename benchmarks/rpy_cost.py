@@ -4,9 +4,9 @@
     .venv/bin/python benchmarks/rpy_cost.py --repeats 3
 
 The case of ``fibersim bench``'s speed target ("stiff"): N = 15, k_b* = 2500, C = inf,
-started straight in the XZ plane, seulex3, no frames stored. Each model runs 1.6 of its own
-rigid periods; the measured period is the strain between the first and third XZ crossing
-after t = 1. For each tolerance: the period error against a seulex3 run at rtol 1e-9 and
+started straight in the XZ plane, seulex3 and ros34pw2, no frames stored. Each model runs
+1.6 of its own rigid periods; the measured period is the strain between the first and third
+XZ crossing after t = 1. For each tolerance: the period error against a seulex3 run at rtol 1e-9 and
 against the rigid chain's Jeffery period (``rpy.rigid_period``, the rigid-body RPY
 calculation; the closed form for free-draining), and the wall time per period (median of
 ``--repeats``). Target: <= 0.2 s per period with rpy at a period error <= 1e-4. The load
@@ -30,22 +30,25 @@ from fibersim.params import FiberParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
 
 RTOLS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
+METHODS = ("seulex3", "ros34pw2")
 ERROR_BOUND = 1e-4
 TARGET_S = 0.2
 
 
-def _config(hydrodynamics: str, rtol: float) -> tuple[RunConfig, float]:
+def _config(hydrodynamics: str, rtol: float, method: str = "seulex3"
+            ) -> tuple[RunConfig, float]:
     fiber = FiberParams(beads=15, bending_stiffness=2500.0)
     period = rpy.rigid_period(15, fiber.spacing, interactions=hydrodynamics == "rpy")
     cfg = RunConfig(model=ModelParams(fiber=fiber, hydrodynamics=hydrodynamics),
-                    orbit_constant=math.inf, time=1.6 * period, method="seulex3", rtol=rtol,
+                    orbit_constant=math.inf, time=1.6 * period, method=method, rtol=rtol,
                     atol=rtol * 1e-2, save_every=1e9, check_stability=False)
     return cfg, period
 
 
-def measure(hydrodynamics: str, rtol: float, repeats: int) -> dict[str, float]:
+def measure(hydrodynamics: str, rtol: float, repeats: int, method: str = "seulex3"
+            ) -> dict[str, float]:
     """Measured period, wall time per period (median) and counters of one setting."""
-    cfg, period = _config(hydrodynamics, rtol)
+    cfg, period = _config(hydrodynamics, rtol, method)
     walls, res = [], None
     for _ in range(repeats):
         res = run(cfg)
@@ -73,27 +76,32 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for hydro in ("free-draining", "rpy"):
         ref = measure(hydro, 1e-9, 1)["period"]
-        for rtol in RTOLS:
-            m = measure(hydro, rtol, args.repeats)
-            m.update(hydrodynamics=hydro, rtol=rtol, error=abs(m["period"] - ref) / ref,
-                     error_rigid=abs(m["period"] - m["rigid_period"]) / m["rigid_period"],
-                     reference=ref)
-            rows.append(m)
-    print("\n| hydrodynamics | rtol | period | error vs rtol 1e-9 | error vs rigid | "
-          "wall per period (s) | steps | substeps |")
-    print("|---|---|---|---|---|---|---|---|")
+        for method in METHODS:
+            for rtol in RTOLS:
+                m = measure(hydro, rtol, args.repeats, method)
+                m.update(hydrodynamics=hydro, method=method, rtol=rtol,
+                         error=abs(m["period"] - ref) / ref,
+                         error_rigid=abs(m["period"] - m["rigid_period"]) / m["rigid_period"],
+                         reference=ref)
+                rows.append(m)
+    print("\n| hydrodynamics | method | rtol | period | error vs rtol 1e-9 | error vs rigid | "
+          "wall per period (s) | steps | rhs or substeps |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['hydrodynamics']} | {r['rtol']:g} | {r['period']:.5f} | "
+        print(f"| {r['hydrodynamics']} | {r['method']} | {r['rtol']:g} | {r['period']:.5f} | "
               f"{r['error']:.1e} | {r['error_rigid']:.1e} | {r['wall_per_period_s']:.4f} | "
               f"{r['steps_per_period']:.0f} | {r['substeps_per_period']:.0f} |")
     print()
     for hydro in ("free-draining", "rpy"):
-        ok = [r for r in rows if r["hydrodynamics"] == hydro and r["error"] <= ERROR_BOUND]
-        if ok:
-            best = min(ok, key=lambda r: r["wall_per_period_s"])
-            print(f"{hydro}: cheapest period error <= {ERROR_BOUND:g}: rtol {best['rtol']:g}, "
-                  f"error {best['error']:.1e}, {best['wall_per_period_s']:.4f} s per period"
-                  + (f" (target {TARGET_S:g} s)" if hydro == "rpy" else ""))
+        for method in METHODS:
+            ok = [r for r in rows if r["hydrodynamics"] == hydro and r["method"] == method
+                  and r["error"] <= ERROR_BOUND]
+            if ok:
+                best = min(ok, key=lambda r: r["wall_per_period_s"])
+                print(f"{hydro}, {method}: cheapest period error <= {ERROR_BOUND:g}: rtol "
+                      f"{best['rtol']:g}, error {best['error']:.1e}, "
+                      f"{best['wall_per_period_s']:.4f} s per period"
+                      + (f" (target {TARGET_S:g} s)" if hydro == "rpy" else ""))
         ref = next(r["reference"] for r in rows if r["hydrodynamics"] == hydro)
         rigid = next(r["rigid_period"] for r in rows if r["hydrodynamics"] == hydro)
         print(f"{hydro}: period at rtol 1e-9 {ref:.5f}, rigid chain {rigid:.5f}, "

@@ -364,3 +364,17 @@ def test_rosenbrock_with_rpy_agrees_with_an_explicit_reference():
         assert res.status == "ok", res.message
         ends[method] = res.positions[-1]
     assert np.abs(ends["ros34pw2"] - ends["dopri5"]).max() < 1e-5
+
+
+def test_compiled_w_matrix_with_rpy_matches_numpy(rng):
+    fiber = FiberParams(beads=6, bending_stiffness=80.0)
+    params = ModelParams(fiber=fiber, hydrodynamics="rpy")
+    y = random_state(fiber, rng)
+    fast = FiberModel(params)
+    stiffness = fast.elastic_stiffness(y)
+    w_fast = fast.w_matrix(y, stiffness)
+    w_ref = FiberModel(params, backend="numpy").w_matrix(y, stiffness)
+    assert np.abs(w_fast - w_ref).max() < 1e-12 * np.abs(w_ref).max()
+    # and it is the RPY one: the free-draining W differs by more than round-off
+    w_free = FiberModel(ModelParams(fiber=fiber)).w_matrix(y, stiffness)
+    assert np.abs(w_free - w_ref).max() > 1e-3 * np.abs(w_ref).max()

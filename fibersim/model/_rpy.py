@@ -27,6 +27,7 @@ from fibersim.model._kernels import (
     _axes,
     _bead_terms,
     _model_torques,
+    _normalized_quats,
     _pair_forces,
     _quat_rate,
     _rotate_quat,
@@ -265,6 +266,48 @@ def torque_response(y, k):
 
 
 @njit(cache=True)
+def w_matrix(y, k, stiffness):
+    """The Rosenbrock W-matrix ``dy/dt ~ W dy`` (size, size) with the RPY balance: the
+    quaternion increment to a rotation vector, the elastic stiffness, ``torque_response``
+    and the angular velocity to the quaternion rate (as ``FiberModel.w_matrix``)."""
+    n = k.n_beads
+    size = 3 + 4 * n
+    q = _normalized_quats(y, n)
+    response = torque_response(y, k)
+    rotated = _dense_stiffness(stiffness) @ _to_rotation(q)  # (3N, 4N)
+    out = np.zeros((size, size))
+    head = response[:3] @ rotated
+    out[:3, 3:] = head
+    wpart = np.ascontiguousarray(response[3:]) @ rotated  # (3N, 4N)
+    for i in range(n):
+        qw, qx, qy, qz = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        for c in range(4 * n):
+            w0, w1, w2 = wpart[3 * i, c], wpart[3 * i + 1, c], wpart[3 * i + 2, c]
+            # (1/2) (0, w) q = (1/2) (-w.qv, qw w + w x qv)
+            out[3 + 4 * i, 3 + c] = -0.5 * (w0 * qx + w1 * qy + w2 * qz)
+            out[4 + 4 * i, 3 + c] = 0.5 * (qw * w0 + w1 * qz - w2 * qy)
+            out[5 + 4 * i, 3 + c] = 0.5 * (qw * w1 + w2 * qx - w0 * qz)
+            out[6 + 4 * i, 3 + c] = 0.5 * (qw * w2 + w0 * qy - w1 * qx)
+    return out
+
+
+@njit(cache=True)
+def _to_rotation(q):
+    """(3N, 4N): rotation vector ``2 vec(dq conj(q))`` per quaternion increment."""
+    n = q.shape[0]
+    out = np.zeros((3 * n, 4 * n))
+    for i in range(n):
+        qw, qx, qy, qz = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        r, c = 3 * i, 4 * i
+        out[r, c], out[r + 1, c], out[r + 2, c] = -2.0 * qx, -2.0 * qy, -2.0 * qz
+        # 2 (qw I + [qv]_x)
+        out[r, c + 1], out[r, c + 2], out[r, c + 3] = 2.0 * qw, -2.0 * qz, 2.0 * qy
+        out[r + 1, c + 1], out[r + 1, c + 2], out[r + 1, c + 3] = 2.0 * qz, 2.0 * qw, -2.0 * qx
+        out[r + 2, c + 1], out[r + 2, c + 2], out[r + 2, c + 3] = -2.0 * qy, 2.0 * qx, 2.0 * qw
+    return out
+
+
+@njit(cache=True)
 def _dense_stiffness(stiffness):
     """The block-tridiagonal stiffness (N, 3, 3, 3) as a dense (3N, 3N) matrix."""
     n = stiffness.shape[0]
@@ -377,4 +420,4 @@ def implicit_euler_column(y, k, stiffness, h, order):
 
 
 __all__ = ["grand_mobility", "velocities", "rhs", "implicit_velocities",
-           "implicit_euler_column", "torque_response"]
+           "implicit_euler_column", "torque_response", "w_matrix"]

@@ -254,6 +254,8 @@ class FiberModel:
         reference for the compiled Rosenbrock stages (``P A K R``: quaternion increment to
         rotation vector, elastic stiffness, the balance's torque-to-velocity map from the
         dense generalised resistance, angular velocity to quaternion rate)."""
+        if self.interacting and self.backend == "numba":  # the same, compiled
+            return _rpy.w_matrix(np.ascontiguousarray(y, dtype=float), self._kargs, stiffness)
         conf = self.configuration(y)
         n, q = self.n_beads, conf.quaternions
         if self.interacting:  # the dense RPY balance (fibersim.model._rpy)
