@@ -68,15 +68,16 @@ def test_wall_with_interactions_is_refused_in_plain_words(make_app) -> None:
 
 def test_the_display_keeps_real_time_with_interactions(make_app) -> None:
     # the default fiber (k_b* = 2500, C0 = 1) with RPY: the simulation alone must sustain
-    # x4 (32 time units per wall second; x1, 8 per second, is the app's real time). Measured
-    # 151 time units per second (x19) on the 2-core development machine at load 3.3, so the
-    # bound leaves a factor ~5 for a busier machine and still fails a 5x slower model
+    # x2 (16 time units per wall second; x1, 8 per second, is the app's real time) with the
+    # display integrator. Measured 46-94 time units per second (x6-x12) with ros34pw2 on the
+    # 2-core development machine at load 3.8-4.5 (the test suite and sweeps running), so
+    # the bound leaves a factor ~3 for a busier machine and still fails a 6x slower model
     sim = Simulation(AppSettings(hydrodynamics="rpy"))
     sim.advance_time(2.0)  # warm-up
     start = time.perf_counter()
     sim.advance_time(80.0)
     rate = 80.0 / (time.perf_counter() - start)
-    assert rate > 4 * BASE_RATE, rate
+    assert rate > 2 * BASE_RATE, rate
     # and the frame loop at x1 against a real frame deadline does not raise its flag
     app = make_app(AppSettings(hydrodynamics="rpy", speed=1.0))
     for _ in range(30):
