@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fibersim.model import _kernels as kernels
-from fibersim.model import _stepping, flows, walls
+from fibersim.model import _rpy, _stepping, flows, rpy, walls
 from fibersim.model.elastic import bend_angles, elastic_energy, elastic_torques, twist_angles
 from fibersim.model.geometry import bead_positions, body_axes, joint_gaps, quat_multiply
 from fibersim.model.mobility import generalised_resistance, solve_bead_velocities
@@ -72,6 +72,8 @@ class FiberModel:
         self.use_pairs = fib.repulsion_strength > 0 and fib.beads >= 3
         min_sep = 1 if fib.neighbour_repulsion else 2
         self.use_flow = params.flow.kind != "none"
+        # bead-bead hydrodynamic interactions (RPY, dense): fibersim.model.rpy / _rpy
+        self.interacting = params.hydrodynamics == "rpy"
         self._kargs = kernels.KernelParams(
             n_beads=fib.beads, ball_arm=fib.ball_arm, socket_arm=fib.socket_arm,
             bending_stiffness=np.ascontiguousarray(fib.bending_stiffness, dtype=float),
@@ -177,6 +179,10 @@ class FiberModel:
         flow_v, flow_w = self.flow_at(pos)
         force = self.interparticle_forces(pos)
         torque = self.elastic_torques(conf)
+        if self.interacting:
+            v, w, _ = rpy.solve_velocities(conf.axes, pos, flow_v, flow_w, force, torque,
+                                           self.ball_arm, self.socket_arm)
+            return v.mean(axis=0), w, v
         mob_t, mob_r = 1.0 / res_t, 1.0 / res_r
         v, w, _ = solve_bead_velocities(conf.axes, flow_v + mob_t * force,
                                         flow_w + mob_r * torque, mob_t, mob_r,
@@ -186,6 +192,8 @@ class FiberModel:
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` at time ``t`` (the flow is steady, so ``t`` is unused)."""
         if self.backend == "numba":
+            if self.interacting:
+                return _rpy.rhs(np.ascontiguousarray(y, dtype=float), self._kargs)
             return kernels.rhs(np.ascontiguousarray(y, dtype=float), self._kargs)
         return self.rhs_numpy(y)
 
@@ -208,9 +216,13 @@ class FiberModel:
 
         Row ``j`` of the ``(order, size)`` result is the state after ``j + 1`` substeps;
         each substep takes the elastic torque at its end, linearised with ``stiffness``
-        (``elastic_stiffness``), and solves one banded ``O(N)`` balance. The integrator
+        (``elastic_stiffness``), and solves one banded ``O(N)`` balance (with RPY
+        interactions: two dense solves, ``_rpy.implicit_velocities``). The integrator
         extrapolates the column (``fibersim.integrators.extrapolation``).
         """
+        if self.interacting:
+            return _rpy.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
+                                              self._kargs, stiffness, h, order)
         return kernels.implicit_euler_column(np.ascontiguousarray(y, dtype=float),
                                              self._kargs, stiffness, h, order)
 
@@ -226,6 +238,10 @@ class FiberModel:
         ``f(y)`` and ``f(y_new)`` (``fibersim.integrators.rosenbrock``).
         """
         rate0 = _NO_RATE if rate0 is None else rate0
+        if self.interacting:  # dense W from the RPY balance, compiled or numpy rhs
+            return self._rosenbrock_stages_numpy(y, stiffness, h, gamma, stage_a, stage_c,
+                                                 weights, error_weights, rate0,
+                                                 rhs=self._rate_function())
         if self.backend == "numpy":
             return self._rosenbrock_stages_numpy(y, stiffness, h, gamma, stage_a, stage_c,
                                                  weights, error_weights, rate0)
@@ -235,9 +251,10 @@ class FiberModel:
 
     @property
     def compiled_rosenbrock(self) -> bool:
-        """Whether ``rosenbrock_step`` is available: the compiled backend and no hard wall
-        (the gap control near a wall stays in the integrators' Python loop)."""
-        return self.backend == "numba" and not self.hard_wall
+        """Whether ``rosenbrock_step`` is available: the compiled free-draining backend and
+        no hard wall (the gap control near a wall stays in the integrators' Python loop; the
+        dense RPY stages run through ``rosenbrock_stages``)."""
+        return self.backend == "numba" and not self.hard_wall and not self.interacting
 
     @functools.cached_property
     def hard_wall(self) -> bool:
@@ -262,11 +279,17 @@ class FiberModel:
         reference for the compiled Rosenbrock stages (``P A K R``: quaternion increment to
         rotation vector, elastic stiffness, the balance's torque-to-velocity map from the
         dense generalised resistance, angular velocity to quaternion rate)."""
+        if self.interacting and self.backend == "numba":  # the same, compiled
+            return _rpy.w_matrix(np.ascontiguousarray(y, dtype=float), self._kargs, stiffness)
         conf = self.configuration(y)
         n, q = self.n_beads, conf.quaternions
-        res_t, res_r = self.resistances(conf.positions)
-        lhs, _ = generalised_resistance(conf.axes, res_t, res_r, self.ball_arm, self.socket_arm)
-        response = np.linalg.inv(lhs)[:, 3:]  # (V_cm, w) per unit torque, (3 + 3N, 3N)
+        if self.interacting:  # the dense RPY balance (fibersim.model._rpy)
+            response = _rpy.torque_response(np.ascontiguousarray(y, dtype=float), self._kargs)
+        else:
+            res_t, res_r = self.resistances(conf.positions)
+            lhs, _ = generalised_resistance(conf.axes, res_t, res_r, self.ball_arm,
+                                            self.socket_arm)
+            response = np.linalg.inv(lhs)[:, 3:]  # (V_cm, w) per unit torque, (3 + 3N, 3N)
         stiff = np.zeros((3 * n, 3 * n))
         for i in range(n):
             for d in range(3):
@@ -290,9 +313,19 @@ class FiberModel:
         w_mat[3:, 3:] = to_rate @ response[3:] @ rotated
         return w_mat
 
+    def _rate_function(self):
+        """``y -> dy/dt`` of this model's backend (with RPY: compiled or numpy)."""
+        if self.backend == "numba":
+            return lambda y: self.rhs(0.0, y)
+        return self.rhs_numpy
+
     def _rosenbrock_stages_numpy(self, y, stiffness, h, gamma, stage_a, stage_c, weights,
-                                 error_weights, rate0):
-        """``rosenbrock_stages`` with a dense numpy solve (the reference path)."""
+                                 error_weights, rate0, rhs=None):
+        """``rosenbrock_stages`` with a dense numpy solve (the reference path; with RPY
+        interactions the path itself, ``rhs`` the backend's right-hand side)."""
+        if rhs is not None:
+            return self._rosenbrock_stages_dense(y, stiffness, h, gamma, stage_a, stage_c,
+                                                 weights, error_weights, rate0, rhs)
         y = np.asarray(y, dtype=float)
         lhs = np.eye(self.size) - gamma * h * self.w_matrix(y, stiffness)
         stages = np.zeros((len(weights), self.size))
@@ -307,6 +340,25 @@ class FiberModel:
         return (y_new, err, len(weights) + (0 if known else 1), rate_start,
                 self.rhs_numpy(y_new))
 
+    def _rosenbrock_stages_dense(self, y, stiffness, h, gamma, stage_a, stage_c, weights,
+                                 error_weights, rate0, rhs):
+        """Rosenbrock stages with the dense W-matrix factorised once (LU), any ``rhs``."""
+        from scipy.linalg import lu_factor, lu_solve
+
+        y = np.asarray(y, dtype=float)
+        lu = lu_factor(np.eye(self.size) - gamma * h * self.w_matrix(y, stiffness),
+                       check_finite=False)
+        stages = np.zeros((len(weights), self.size))
+        known = rate0.shape[0] == self.size
+        rate_start = rate0 if known else rhs(y)
+        for i in range(len(weights)):
+            f = rate_start if i == 0 else rhs(y + stage_a[i, :i] @ stages[:i])
+            f = f + (stage_c[i, :i] / h) @ stages[:i]
+            stages[i] = lu_solve(lu, gamma * h * f, check_finite=False)
+        y_new = y + weights @ stages
+        err = lu_solve(lu, error_weights @ stages, check_finite=False)
+        return y_new, err, len(weights) + (0 if known else 1), rate_start, rhs(y_new)
+
     def largest_turn(self, y0: np.ndarray, y1: np.ndarray) -> float:
         """Largest rotation angle of any bead between two states [rad]; inf if non-finite."""
         return kernels.largest_turn(np.ascontiguousarray(y0, dtype=float),
@@ -314,6 +366,10 @@ class FiberModel:
 
     def implicit_velocities(self, y: np.ndarray, stiffness: np.ndarray, h: float
                             ) -> tuple[np.ndarray, np.ndarray]:
+        if self.interacting:
+            vcm, w, _ = _rpy.implicit_velocities(np.ascontiguousarray(y, dtype=float),
+                                                 self._kargs, stiffness, h)
+            return vcm, w
         vcm, w, _ = kernels.implicit_velocities(np.ascontiguousarray(y, dtype=float),
                                                 self._kargs, stiffness, h)
         return vcm, w

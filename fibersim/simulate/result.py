@@ -56,6 +56,7 @@ class SimulationResult:
             "method": self.method,
             "method_reason": self.method_reason,
             "beads": fib.beads,
+            "hydrodynamics": self.config.model.hydrodynamics,
             "aspect_ratio": fib.aspect_ratio,
             "flow": self.config.model.flow.kind,
             "velocity_gradient": (self.config.model.flow.gradient.tolist()
