@@ -106,7 +106,7 @@ def test_sweep_into_a_full_or_read_only_folder_stops_and_resumes(
 
 def _slow_spec(tmp_path: Path) -> Path:
     spec = tmp_path / "slow.toml"
-    spec.write_text('name = "slow"\nrecord = "summary"\nperiods = 2.0\n[fixed]\nbeads = 10\n'
+    spec.write_text('name = "slow"\nrecord = "summary"\nperiods = 6.0\n[fixed]\nbeads = 10\n'
                     '[integrator]\nmethod = "seulex3"\nrtol = 1e-6\n[axes]\n'
                     'bending_stiffness = [20, 40, 60, 80, 100, 200, 400, 800]\n'
                     'orbit_constant = [inf, 0.5]\n')
