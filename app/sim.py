@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from fibersim.integrators import SimulationError
-from fibersim.model import flows, jeffery
+from fibersim.model import flows, jeffery, rpy
 from fibersim.model.elastic import bend_angles
 from fibersim.model.fiber import FiberModel
 from fibersim.model.initial import rigid_equivalent_aspect_ratio
@@ -71,6 +71,16 @@ def label_in_words(code: str | None) -> str:
     if code is None:
         return "undecided (the classifier is not sure)"
     return f"{CLASS_NAMES[code]} ({code})" if code in CLASS_NAMES else str(code)
+
+
+def display_rigid_ratio(model: Any) -> float:
+    """The rigid chain's equivalent aspect ratio the readouts and the pace use: the closed
+    form free-draining, the rigid chain's own RPY mobility problem with interactions (its
+    period is longer: 85.1 against 80.5 for the standard fiber, docs/VALIDATION.md)."""
+    fiber = model.fiber
+    if model.hydrodynamics == "rpy":
+        return rpy.rigid_equivalent_aspect_ratio(fiber.beads, fiber.spacing)
+    return rigid_equivalent_aspect_ratio(fiber)
 
 
 def display_method(settings: AppSettings) -> tuple[str, float, float]:
@@ -309,7 +319,7 @@ class Simulation:
             self.crossings.clear()
             self.changes.clear()
             self.crossing_count = 0
-            self.rigid_ratio = rigid_equivalent_aspect_ratio(config.model.fiber)
+            self.rigid_ratio = display_rigid_ratio(config.model)
             self.rigid_period = jeffery.period(self.rigid_ratio)
             self._set_pace(settings)
             self._next_save = 0.0

@@ -83,3 +83,23 @@ def test_the_display_keeps_real_time_with_interactions(make_app) -> None:
     for _ in range(30):
         app.tick(FRAME, FRAME)
     assert app.loop.keeping_up and "can't keep up" not in app.readouts.readout.content
+
+
+def test_the_rigid_readouts_are_the_interacting_chain_s() -> None:
+    """With interactions the rigid chain turns more slowly: the readouts' rigid period and
+    a_re (and the apparent orbit constants, which divide by it) are the RPY chain's, from its
+    own rigid-body mobility problem, not the free-draining closed form."""
+    import math
+
+    from fibersim.model import jeffery, rpy
+    from fibersim.model.initial import rigid_equivalent_aspect_ratio
+
+    free = Simulation(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf))
+    hydro = Simulation(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf,
+                                   hydrodynamics="rpy"))
+    fiber = hydro.config.model.fiber
+    assert free.rigid_ratio == pytest.approx(rigid_equivalent_aspect_ratio(fiber), rel=1e-12)
+    assert hydro.rigid_ratio == pytest.approx(rpy.rigid_equivalent_aspect_ratio(
+        fiber.beads, fiber.spacing), rel=1e-12)
+    assert hydro.rigid_period == pytest.approx(jeffery.period(hydro.rigid_ratio), rel=1e-12)
+    assert hydro.rigid_period > 1.03 * free.rigid_period  # +5.7 % for the standard fiber

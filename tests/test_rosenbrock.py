@@ -189,3 +189,17 @@ def test_a_hard_wall_keeps_the_python_loop_with_its_gap_control():
         model = FiberModel(ModelParams(fiber=fiber, wall=wall))
         assert model.compiled_rosenbrock is compiled, wall
         assert (model.wall_gaps(initial.straight_on_orbit(fiber, 1.0)).size == 0) is compiled
+
+
+def test_interpolation_takes_a_frame_time_a_rounding_before_the_step():
+    """Late in a long run a frame time can sit a relative 1e-12 before the step's start
+    (the runner's tolerance); with a short step that is far outside [0, 1] in units of the
+    step, yet it is the start, not an error."""
+    model, y0 = smooth_case()
+    integ = make_integrator("ros34pw2", model, rtol=1e-6, atol=1e-8)
+    t0 = 1000.0
+    t1, _ = integ.step(t0, y0, t0 + 1e-4)
+    y_early = integ.interpolate(t0 * (1 - 1e-12))
+    assert np.allclose(y_early, model.project(y0), atol=1e-15)
+    with pytest.raises(ValueError, match="outside the last step"):
+        integ.interpolate(t0 - 1.0)

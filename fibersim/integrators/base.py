@@ -81,9 +81,11 @@ class RosenbrockSystem(OdeSystem, Protocol):
 
     def rosenbrock_stages(self, y: np.ndarray, stiffness: np.ndarray, h: float, gamma: float,
                           stage_a: np.ndarray, stage_c: np.ndarray, weights: np.ndarray,
-                          error_weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-        """One step of the transformed Rosenbrock-W scheme: the new state, its error
-        estimate and the number of right-hand sides evaluated."""
+                          error_weights: np.ndarray, rate0: np.ndarray | None = None
+                          ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, np.ndarray]:
+        """One step of the transformed Rosenbrock-W scheme from ``y`` (``rate0``: ``f(y)``
+        if known): the new state, its error estimate, the number of right-hand sides
+        evaluated, ``f(y)`` and ``f`` at the new state."""
 
 
 @runtime_checkable

@@ -57,7 +57,9 @@ class PredictiveController:
     controller proposes a step a little longer than the last accepted one while the step
     the error allows is shrinking, and every other step is rejected. The predictive
     controller also extrapolates the trend of the last two accepted steps,
-    ``h_acc / h (err^2 / err_acc)^(1/order)``, and takes the shorter proposal.
+    ``h_acc / h (err^2 / err_acc)^(1/order)``, and takes the shorter proposal. "Accepted"
+    means accepted by the error: the adaptive loops ask the controller before their turn
+    limit, so a trial the turn limit then rejects also sets the trend (both loops alike).
 
     Parameters
     ----------

@@ -178,10 +178,13 @@ class RosenbrockW(AdaptiveIntegrator):
         if self._last is None:
             raise ValueError("interpolate needs an accepted step")
         t0, y0, f0, t1, y1, f1 = self._last
-        h = t1 - t0
-        s = (t - t0) / h
-        if not -1e-9 <= s <= 1 + 1e-9:
+        # a frame time a rounding below the step's start (the runner's relative 1e-12) is
+        # the start: the tolerance is relative to the times, not to the step
+        tol = 1e-9 * max(abs(t0), abs(t1), 1.0)
+        if not t0 - tol <= t <= t1 + tol:
             raise ValueError(f"t = {t!r} is outside the last step [{t0!r}, {t1!r}]")
+        h = t1 - t0
+        s = min(max((t - t0) / h, 0.0), 1.0)
         h00 = (1 + 2 * s) * (1 - s) ** 2
         h10 = s * (1 - s) ** 2
         h01 = s * s * (3 - 2 * s)

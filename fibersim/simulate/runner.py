@@ -55,8 +55,9 @@ def run(config: RunConfig, progress: bool = False, model: FiberModel | None = No
 
     def save(t: float | None = None) -> None:
         """Save the current state, or the interpolated one at ``t`` (dense output)."""
+        y = stepper.y.copy() if t is None else integ.interpolate(t)  # first: all or nothing
         frames_t.append(stepper.t if t is None else t)
-        frames_y.append(stepper.y.copy() if t is None else integ.interpolate(t))
+        frames_y.append(y)
         frames_step.append(stepper.stats.steps)
 
     save()
