@@ -20,6 +20,29 @@ def model_params(beads=15, kb=20.0, flow="shear", wall=False, hydro=True, shift=
                        wall=WallParams(enabled=wall, hydrodynamics=hydro, shift=shift))
 
 
+@pytest.fixture
+def make_app(tmp_path):
+    """A factory of ``FiberApp`` on fresh local viser servers, all stopped afterwards."""
+    import viser
+
+    from app.server import FiberApp
+
+    servers, apps = [], []
+
+    def factory(settings=None, **kwargs):
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        app = FiberApp(server, settings, export_dir=tmp_path / "exports", **kwargs)
+        servers.append(server)
+        apps.append(app)
+        return app
+
+    yield factory
+    for app in apps:
+        app.stop()
+    for server in servers:
+        server.stop()
+
+
 def smooth_case():
     """A short, soft, bent 6-bead fiber in shear: the convergence-order fits' case."""
     from fibersim.model import initial

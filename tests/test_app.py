@@ -26,7 +26,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-import viser
 
 from app.panels import bend_colors, projection_svg
 from app.presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
@@ -40,24 +39,6 @@ from fibersim.model.initial import rigid_equivalent_aspect_ratio
 from fibersim.simulate import UnstableError
 
 FRAME = 1.0 / 30.0
-
-
-@pytest.fixture
-def make_app(tmp_path):
-    servers, apps = [], []
-
-    def factory(settings: AppSettings | None = None, **kwargs) -> FiberApp:
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        app = FiberApp(server, settings, export_dir=tmp_path / "exports", **kwargs)
-        servers.append(server)
-        apps.append(app)
-        return app
-
-    yield factory
-    for app in apps:
-        app.stop()
-    for server in servers:
-        server.stop()
 
 
 def run_ticks(app: FiberApp, n: int, wall_dt: float = FRAME) -> None:

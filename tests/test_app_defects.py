@@ -30,22 +30,6 @@ from app.wsclient import HeadlessClient
 FRAME = 1.0 / 30.0
 
 
-@pytest.fixture
-def make_app(tmp_path):
-    made = []
-
-    def factory(settings: AppSettings | None = None) -> FiberApp:
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        app = FiberApp(server, settings, export_dir=tmp_path / "exports")
-        made.append((server, app))
-        return app
-
-    yield factory
-    for server, app in made:
-        app.stop()
-        server.stop()
-
-
 def ticks(app: FiberApp, n: int) -> None:
     for _ in range(n):
         app.tick(FRAME, None)

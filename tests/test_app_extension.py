@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 import pytest
-import viser
 
 from app.presets import (
     BUCKLING_PRESET,
@@ -20,29 +19,10 @@ from app.presets import (
     AppSettings,
 )
 from app.readouts import readout_rows
-from app.server import FiberApp
 from app.sim import Simulation
 from fibersim.science.classify import NO_ROTATION
 
 FRAME = 1.0 / 30.0
-
-
-@pytest.fixture
-def make_app(tmp_path):
-    servers, apps = [], []
-
-    def factory(settings: AppSettings | None = None) -> FiberApp:
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        app = FiberApp(server, settings, export_dir=tmp_path / "exports")
-        servers.append(server)
-        apps.append(app)
-        return app
-
-    yield factory
-    for app in apps:
-        app.stop()
-    for server in servers:
-        server.stop()
 
 
 def test_the_buckling_preset_buckles_and_the_stiff_one_stays_straight():

@@ -6,31 +6,13 @@ from __future__ import annotations
 import time
 
 import pytest
-import viser
 
 from app.controls import HYDRODYNAMICS_LABELS, hydrodynamics_label
 from app.presets import BASE_RATE, AppSettings
-from app.server import FiberApp
 from app.sim import Simulation
 
 FRAME = 1.0 / 30.0
 RPY = hydrodynamics_label("rpy")
-
-
-@pytest.fixture
-def make_app(tmp_path):
-    made = []
-
-    def factory(settings: AppSettings | None = None) -> FiberApp:
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        app = FiberApp(server, settings, export_dir=tmp_path / "exports")
-        made.append((server, app))
-        return app
-
-    yield factory
-    for server, app in made:
-        app.stop()
-        server.stop()
 
 
 def test_interactions_switch_on_and_off_live(make_app) -> None:
