@@ -694,20 +694,26 @@ def implicit_euler_substeps(y, k, stiffness, h, substeps):
     centre of mass by ``dt V_cm`` and turns each bead by the rotation vector
     ``dt w`` (exact quaternion exponential, so quaternions stay unit).
     """
-    n = k.n_beads
     dt = h / substeps
     cur = y.copy()
     for _ in range(substeps):
         vcm, w, q = implicit_velocities(cur, k, stiffness, dt)
-        nxt = np.empty_like(cur)
-        for c in range(3):
-            nxt[c] = cur[c] + dt * vcm[c]
-        for i in range(n):
-            qn = _rotate_quat(q[i], dt * w[i])
-            for c in range(4):
-                nxt[3 + 4 * i + c] = qn[c]
-        cur = nxt
+        cur = _advance(cur, q, vcm, w, dt)
     return cur
+
+
+@njit(cache=True)
+def _advance(cur, q, vcm, w, dt):
+    """Move the centre by ``dt V_cm`` and turn each bead by ``dt w`` (exact exponential)."""
+    n = q.shape[0]
+    nxt = np.empty_like(cur)
+    for c in range(3):
+        nxt[c] = cur[c] + dt * vcm[c]
+    for i in range(n):
+        qn = _rotate_quat(q[i], dt * w[i])
+        for c in range(4):
+            nxt[3 + 4 * i + c] = qn[c]
+    return nxt
 
 
 @njit(cache=True)

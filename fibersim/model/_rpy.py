@@ -24,13 +24,13 @@ import numpy as np
 from numba import njit
 
 from fibersim.model._kernels import (
+    _advance,
     _axes,
     _bead_terms,
     _model_torques,
     _normalized_quats,
     _pair_forces,
     _quat_rate,
-    _rotate_quat,
 )
 
 
@@ -368,20 +368,6 @@ def implicit_velocities(y, k, stiffness, h):
     terms = _configuration_terms(y, k)
     vcm, w = _substep_velocities(terms, _dense_stiffness(stiffness), h)
     return vcm, w, terms[0]
-
-
-@njit(cache=True)
-def _advance(cur, q, vcm, w, dt):
-    """Move the centre by ``dt V_cm`` and turn each bead by ``dt w`` (exact exponential)."""
-    n = q.shape[0]
-    nxt = np.empty_like(cur)
-    for c in range(3):
-        nxt[c] = cur[c] + dt * vcm[c]
-    for i in range(n):
-        qn = _rotate_quat(q[i], dt * w[i])
-        for c in range(4):
-            nxt[3 + 4 * i + c] = qn[c]
-    return nxt
 
 
 @njit(cache=True)

@@ -290,12 +290,7 @@ class FiberModel:
             lhs, _ = generalised_resistance(conf.axes, res_t, res_r, self.ball_arm,
                                             self.socket_arm)
             response = np.linalg.inv(lhs)[:, 3:]  # (V_cm, w) per unit torque, (3 + 3N, 3N)
-        stiff = np.zeros((3 * n, 3 * n))
-        for i in range(n):
-            for d in range(3):
-                j = i + d - 1
-                if 0 <= j < n:
-                    stiff[3 * i:3 * i + 3, 3 * j:3 * j + 3] = stiffness[i, d]
+        stiff = rpy.dense_stiffness(stiffness)
         to_rotation = np.zeros((3 * n, 4 * n))
         to_rate = np.zeros((4 * n, 3 * n))
         for i in range(n):
