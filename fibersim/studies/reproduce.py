@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from fibersim.io.atomic import save_figure
+from fibersim.io.atomic import save_figure, write_text
 from fibersim.model import initial, jeffery, rpy
 from fibersim.params import DEFAULT_WALL_ROUGHNESS
 from fibersim.science.orbits import end_to_end, fmt_orbit
@@ -47,8 +47,7 @@ from fibersim.studies.reproduce_core import (
     stiff_fiber,
     unbounded_run,
     wall_run,
-    write_csv,
-    write_text,
+    write_rounded_csv,
 )
 from fibersim.studies.reproduce_core import check_out_dir as _check_out
 from fibersim.studies.reproduce_core import markdown_table as _md_table
@@ -198,7 +197,7 @@ def fig4(out_dir: str, quick: bool = False, hydrodynamics: str = "free-draining"
     save_figure(fig, os.path.join(out_dir, f"fig4{tag}.png"), dpi=FIGURE_DPI)
     header = ["kappa1", "kappa2", "beads", "aspect_ratio", "orbit_constant", "flow", "period",
               "closed_form_period", "wall_time_s"]
-    write_csv(os.path.join(out_dir, f"fig4{tag}.csv"), header,
+    write_rounded_csv(os.path.join(out_dir, f"fig4{tag}.csv"), header,
               [[r[h] if not isinstance(r[h], float) or math.isfinite(r[h]) else "inf"
                 for h in header] for r in scan["rows"]])
     max_spread = max(f["spread"] for f in fibers)
@@ -262,7 +261,7 @@ def fig5(out_dir: str, quick: bool = False, hydrodynamics: str = "free-draining"
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, f"fig5{tag}.png"), dpi=FIGURE_DPI)
     rows = [[pair[0], pair[1], a, r, c] for pair in KAPPA_PAIRS for a, r, c in series[pair]]
-    write_csv(os.path.join(out_dir, f"fig5{tag}.csv"),
+    write_rounded_csv(os.path.join(out_dir, f"fig5{tag}.csv"),
               ["kappa1", "kappa2", "aspect_ratio", "a_re_over_a_r", "closed_form_ratio"], rows)
     values = [s[1] for pair in KAPPA_PAIRS for s in series[pair]]
     falling = all(all(b[1] < a[1] for a, b in zip(series[p], series[p][1:]))
@@ -361,7 +360,7 @@ def fig6(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax2.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig6.png"), dpi=FIGURE_DPI)
-    write_csv(os.path.join(out_dir, "fig6.csv"),
+    write_rounded_csv(os.path.join(out_dir, "fig6.csv"),
               ["orbit_constant", "phi_rad", "theta_rad", "theta_jeffery_rad"], rows)
     md = [f"# Fig. 6: trajectories against Jeffery's orbits{' (quick)' if quick else ''}\n",
           "Paper: \"The agreement is excellent\" (N = 15, kappas 0.1, k_b* = 2500, the fourth "
@@ -435,7 +434,7 @@ def table1(out_dir: str, quick: bool = False) -> dict[str, Any]:
     write_text(os.path.join(out_dir, "table1.md"), text)
     header = (["orbit_constant"] + [f"sim_{k}" for k in cols] + [f"jeffery_{k}" for k in cols]
               + [f"ratio_{k}" for k in cols])
-    write_csv(os.path.join(out_dir, "table1.csv"), header,
+    write_rounded_csv(os.path.join(out_dir, "table1.csv"), header,
               [[("inf" if isinstance(v, float) and math.isinf(v) else
                  "" if isinstance(v, float) and math.isnan(v) else v) for v in r] for r in rows])
     _table_png(os.path.join(out_dir, "table1.png"), ["C0"] + cols, table_rows)
@@ -538,7 +537,7 @@ def fig7(out_dir: str, quick: bool = False) -> dict[str, Any]:
                  fontsize=9)
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig7.png"), dpi=FIGURE_DPI)
-    write_csv(os.path.join(out_dir, "fig7.csv"),
+    write_rounded_csv(os.path.join(out_dir, "fig7.csv"),
               ["treatment", "strain", "time", "d_cm", "min_clearance"], rows)
     md_rows = []
     for name, n in numbers.items():
@@ -623,7 +622,7 @@ def fig8(out_dir: str, quick: bool = False) -> dict[str, Any]:
     save_figure(fig, os.path.join(out_dir, "fig8.png"), dpi=FIGURE_DPI)
     header = ["flow", "bending_stiffness", "orbit_constant", "contact_distance", "d_start",
               "d_mean", "x", "period", "a_re_over_a_r", "status", "wall_time_s"]
-    write_csv(os.path.join(out_dir, "fig8.csv"), header,
+    write_rounded_csv(os.path.join(out_dir, "fig8.csv"), header,
               [[("inf" if isinstance(p[h], float) and math.isinf(p[h]) else
                  "" if isinstance(p[h], float) and math.isnan(p[h]) else p[h])
                 for h in header] for p in points])
@@ -692,7 +691,7 @@ def fig9(out_dir: str, quick: bool = False) -> dict[str, Any]:
     ax.legend(fontsize=8)
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig9.png"), dpi=FIGURE_DPI)
-    write_csv(os.path.join(out_dir, "fig9.csv"),
+    write_rounded_csv(os.path.join(out_dir, "fig9.csv"),
               ["phi_deg", "rate", "deviation_same_a_re", "deviation_unbounded",
                "relative_to_unbounded"],
               [[float(a), float(b), float(c), float(d), float(e)] for a, b, c, d, e in

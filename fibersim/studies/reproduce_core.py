@@ -13,8 +13,6 @@ docstring and docs/VALIDATION.md).
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import os
 import time
@@ -24,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from fibersim.integrators import StepFailure
-from fibersim.io.atomic import write_text
+from fibersim.io.atomic import write_csv
 from fibersim.io.outpath import check_output_dir
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
@@ -61,14 +59,11 @@ in period at ~2 s per period."""
 
 
 # Output ---------------------------------------------------------------------
-def write_csv(path: str, header: list[str], rows: list[list[Any]]) -> None:
-    """Atomically write a CSV table (floats with 10 significant digits)."""
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in row])
-    write_text(path, buf.getvalue())
+def write_rounded_csv(path: str, header: list[str], rows: list[list[Any]]) -> None:
+    """Atomically write a CSV table of ``header`` and ``rows`` (lists), floats with 10
+    significant digits (``fibersim.io.atomic.write_csv``)."""
+    write_csv(path, [dict(zip(header, (f"{v:.10g}" if isinstance(v, float) else v
+                                       for v in row), strict=True)) for row in rows], header)
 
 
 def pyplot():

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from fibersim.io.atomic import save_figure
+from fibersim.io.atomic import save_figure, write_text
 from fibersim.io.jsonsafe import from_json_safe
 from fibersim.model import initial
 from fibersim.params import HYDRODYNAMICS, FiberParams
@@ -35,7 +35,7 @@ from fibersim.science.classify import classify_window
 from fibersim.science.orbits import end_to_end, fmt_orbit
 from fibersim.studies import sweep
 from fibersim.studies.plot import DRIFT_STYLE
-from fibersim.studies.reproduce_core import FIGURE_DPI, write_csv, write_text
+from fibersim.studies.reproduce_core import FIGURE_DPI, write_rounded_csv
 from fibersim.studies.reproduce_core import check_out_dir as _check_out
 from fibersim.studies.reproduce_core import markdown_table as _md_table
 from fibersim.studies.reproduce_core import pyplot as _plt
@@ -417,7 +417,7 @@ def table2(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     header = ["flow", "orbit_constant", "bending_stiffness", "drift", "rate_deg_per_period",
               "rock_angle_first_deg", "rock_angle_last_deg", "classification", "paper",
               "paper_source", "agrees"]
-    write_csv(os.path.join(out_dir, "table2.csv"), header,
+    write_rounded_csv(os.path.join(out_dir, "table2.csv"), header,
               [[c[h] if c[h] is not None else "" for h in header] for c in cells])
     _grid_png(os.path.join(out_dir, "table2.png"), cells, flows, orbits, kbs)
     return {"agreement": counts, "per_flow": per_flow, "cells": cells, "reading": asdict(reading)}
@@ -565,7 +565,7 @@ def table3(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
     write_text(os.path.join(out_dir, "table3.md"), "\n".join(md) + "\n")
     header = ["orbit_constant", "bending_stiffness", "last_class", "late_class", "drift",
               "rock_angle_last_deg", "paper", "paper_source", "agrees", "agrees_late"]
-    write_csv(os.path.join(out_dir, "table3.csv"), header,
+    write_rounded_csv(os.path.join(out_dir, "table3.csv"), header,
               [[("/".join(c[h]) if isinstance(c[h], list) else "" if c[h] is None else c[h])
                 for h in header] for c in cells])
     _class_grid_png(os.path.join(out_dir, "table3.png"), cells, orbits, kbs)
@@ -709,7 +709,7 @@ def figs13_17(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READ
               + (f". Not produced by any run of this grid: {', '.join(missing)}" if missing
                  else "") + ".\n")
     write_text(os.path.join(out_dir, "figs13-17.md"), "\n".join(md) + "\n")
-    write_csv(os.path.join(out_dir, "figs13-17.csv"),
+    write_rounded_csv(os.path.join(out_dir, "figs13-17.csv"),
               ["figure", "flow", "orbit_constant", "bending_stiffness", "paper", "ours",
                "confidence", "max_bend_deg", "max_end_turn_deg"],
               [[k, v["flow"], v["orbit_constant"], v["bending_stiffness"], v["paper"],
@@ -806,7 +806,8 @@ def fig10(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
         rows += [[c0, kb, float(t), *map(float, q)] for t, q in zip(times, p)]
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig10.png"), dpi=FIGURE_DPI)
-    write_csv(os.path.join(out_dir, "fig10.csv"), ["C0", "k_b", "time", "px", "py", "pz"], rows)
+    write_rounded_csv(os.path.join(out_dir, "fig10.csv"),
+                      ["C0", "k_b", "time", "px", "py", "pz"], rows)
     md = [f"# Fig. 10: orbit trajectories of flexible fibers ({periods:g} periods)\n",
           "Paper: C0 = 0.2 (k_b* = 30) drifts towards the XY plane (lambda_xz -> 90 deg), "
           "C0 = 0.05 (k_b* = 20) slowly towards the Z axis (lambda_xz -> 0).\n"]
@@ -896,7 +897,7 @@ def fig11(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
                       "lambda_xz [deg]")
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig11.png"), dpi=FIGURE_DPI)
-    write_csv(os.path.join(out_dir, "fig11.csv"),
+    write_rounded_csv(os.path.join(out_dir, "fig11.csv"),
               ["flow", "C0", "k_b", "periods", "rock_angle_deg"], rows)
     md = ["# Fig. 11: rock angle against periods\n",
           "| panel | k_b* | first lambda_xz [deg] | last | drift | rate [deg/period] |",
@@ -935,7 +936,7 @@ def fig12(out_dir: str, quick: bool = False, reading: Reading = DEFAULT_READING
         _finish_panel(ax, f"{flow}, C0 = {fmt_orbit(c0)}", "period [strain]")
     fig.tight_layout()
     save_figure(fig, os.path.join(out_dir, "fig12.png"), dpi=FIGURE_DPI)
-    write_csv(os.path.join(out_dir, "fig12.csv"), ["flow", "C0", "k_b", "period_index",
+    write_rounded_csv(os.path.join(out_dir, "fig12.csv"), ["flow", "C0", "k_b", "period_index",
                                                      "period"], rows)
     md = ["# Fig. 12: orbit period against periods\n",
           f"Rigid chain (closed-form a_re, Jeffery): {rigid:.3f}. C0 = inf, mean of the last "
@@ -1004,7 +1005,7 @@ def sensitivity(out_dir: str, quick: bool = False,
                          + [t3[t][(c, kb)] or "undecided" for t in tags] for c, kb in changed3])
               if changed3 else "None.")
     write_text(os.path.join(out_dir, "sensitivity.md"), "\n".join(md) + "\n")
-    write_csv(os.path.join(out_dir, "sensitivity.csv"),
+    write_rounded_csv(os.path.join(out_dir, "sensitivity.csv"),
               ["reading", "table2_matching", "table2_compared", "table2_matching_text",
                "table2_compared_text", "table3_matching", "table3_compared"],
               [[t, results[t]["table2"]["matching"], results[t]["table2"]["compared"],
