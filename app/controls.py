@@ -14,13 +14,12 @@ table's order; ``inputs()`` and ``show_settings`` walk the same list.
 
 from __future__ import annotations
 
-import json
 import math
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import viser
-from viser._messages import RunJavascriptMessage
 
 from fibersim.parameters import AppControl, Parameter
 from fibersim.science.orbits import fmt_orbit
@@ -29,13 +28,15 @@ from .panels import help_markdown, stylesheet_html
 from .presets import (
     BASE_RATE,
     CONTROLS,
+    EXTENSION_BASE_RATE,
     GUI_RANGES,
     PRESETS,
+    RANGE_WORDS,
     SPEEDS,
     AppSettings,
     matching_preset,
 )
-from .sim import Simulation
+from .sim import RPY_READY, Simulation, step_label
 
 _KB = CONTROLS["bending_stiffness"].app
 assert _KB is not None and _KB.low is not None and _KB.high is not None and _KB.step is not None
@@ -47,9 +48,6 @@ C0_SLIDER_STEP = _C0.step
 CUSTOM = "custom (your own settings)"
 """What the example dropdown shows when the settings are no preset's."""
 PRESET_PLACEHOLDER = CUSTOM
-RELOAD_PREFIX = "reload: "
-"""A dropdown value the page's script sends when the example already shown is chosen
-again (the browser's own dropdown ignores that choice): load it again."""
 
 
 def _app(p: Parameter) -> AppControl:
@@ -67,7 +65,7 @@ def _set_value(handle: viser.GuiInputHandle[_T], value: _T) -> None:
     handle.value = value  # type: ignore[misc]
 
 
-LABELS = {"step": "Step (1/40 of a turn)", "preset": "example case (preset)", "speed": "speed"}
+LABELS = {"step": step_label(False), "preset": "example case (preset)", "speed": "speed"}
 for _p in CONTROLS.values():
     LABELS[_app(_p).handle] = _app(_p).label
     if _app(_p).handle2:
@@ -109,44 +107,16 @@ def parse_c0(text: str) -> float:
     return value
 
 
-KEYS_TEXT = "Keys: **Space** play/pause, **right arrow** one step, **R** reset."
+KEYS_TEXT = "Keys: **Space** play/pause, **right arrow** step, **R** reset."
 PANEL_WIDTH = 340
 """Pixels of the docked control panel: a 768-pixel tablet keeps 428 for the 3-D view."""
-KEYS_JS = """(() => {
-  window.__fibersimKeys = __TARGETS__;
-  if (window.__fibersimKeysInstalled) return;
-  window.__fibersimKeysInstalled = true;
-  const send = (uuid, value) => window.__viserMutable && window.__viserMutable.sendMessage(
-    {type: "GuiUpdateMessage", uuid: uuid, updates: {value: value}});
-  window.addEventListener("keydown", (e) => {
-    if (e.ctrlKey || e.metaKey || e.altKey || e.repeat) return;
-    const t = e.target;
-    const tag = t && t.tagName ? t.tagName.toUpperCase() : "";
-    if (tag === "INPUT" || tag === "TEXTAREA" || tag === "SELECT" || (t && t.isContentEditable))
-      return;
-    if (t && t.getAttribute && t.getAttribute("role") === "slider") return;
-    const k = window.__fibersimKeys;
-    let uuid = null;
-    if (e.key === " " || e.code === "Space") uuid = k.PLAY;
-    else if (e.key === "ArrowRight") uuid = k.STEP;
-    else if (e.key === "r" || e.key === "R") uuid = k.RESET;
-    if (!uuid) return;
-    e.preventDefault();
-    e.stopPropagation();
-    if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
-    send(uuid, true);
-  }, true);
-  window.addEventListener("click", (e) => {
-    const opt = e.target.closest && e.target.closest('[role="option"]');
-    if (!opt) return;
-    const box = opt.closest('[role="listbox"]');
-    const input = box && document.querySelector('[aria-controls="' + box.id + '"]');
-    if (!input || input.id !== window.__fibersimKeys.PRESET) return;
-    const selected = opt.getAttribute("aria-selected") === "true" ||
-      opt.hasAttribute("data-checked");
-    if (selected) send(input.id, __RELOAD__ + (opt.getAttribute("value") || opt.textContent));
-  }, true);
-})();"""
+HOTKEYS = (
+    ("play", "Play / pause", "space"),
+    ("step", "Step", "arrowright"),
+    ("reset", "Reset", "R"),
+)
+"""The keys (viser's command palette, ``GuiApi.add_command(hotkey=...)``): ignored while
+the focus is in a text box."""
 
 
 def preset_name(s: AppSettings) -> str:
@@ -166,6 +136,66 @@ def _choice_label(c: AppControl, value: str) -> str:
 def _shown(c: AppControl, value: Any) -> Any:
     """What a slider shows of ``value``: rounded to ``c.digits`` decimals if declared."""
     return round(value, c.digits) if c.digits is not None else value
+
+
+TYPED_HINT = "; applied when you press Enter (or use another control)"
+
+
+def fmt_typed(x: float) -> str:
+    """A number as an exact box shows it: ``50``, ``2500``, ``10000``, ``0.5`` (never
+    ``1e+04``)."""
+    if math.isinf(x):
+        return "inf"
+    return f"{x:.10g}" if abs(x) < 1e10 else f"{x:g}"
+
+
+class TypedBox:
+    """A text box whose value applies when the person has finished typing.
+
+    viser sends every keystroke; a box that applied (and, refused, rewrote) each one ran
+    values nobody typed ("5" on the way to "50") and reset the box under the person's
+    fingers. Here a keystroke from a browser is only a draft: it applies on Enter (the box
+    sits in a viser form, whose submit Enter sends) or when the person leaves the box for
+    another control of the panel (``Controls`` applies the drafts before any other
+    control's action). The box is never written to while its draft is pending. A value
+    set from Python (a slider following, a preset, the tests) applies at once.
+
+    Parameters
+    ----------
+    gui : viser.GuiApi
+    label, initial, hint : str
+    commit : Callable[[str], None]
+        Called with the finished text (any thread).
+    """
+
+    def __init__(
+        self, gui: viser.GuiApi, label: str, initial: str, hint: str, commit: Callable[[str], None]
+    ) -> None:
+        self.commit = commit
+        self.form = gui.add_form(None)  # no header: a form only for Enter
+        with self.form:
+            self.handle = gui.add_text(label, initial, hint=hint)
+        self.pending = False
+        self._lock = threading.Lock()
+        self.handle.on_update(self._typed)
+        self.form.on_submit(lambda _: self.finish(force=True))
+
+    def _typed(self, event: Any) -> None:
+        if event.client is None:  # set from Python: at once
+            with self._lock:
+                self.pending = False
+            self.commit(self.handle.value)
+            return
+        with self._lock:
+            self.pending = True
+
+    def finish(self, force: bool = False) -> None:
+        """Apply the box if it holds a draft (Enter: ``force``, always)."""
+        with self._lock:
+            if not (self.pending or force):
+                return
+            self.pending = False
+        self.commit(self.handle.value)
 
 
 class Controls:
@@ -212,10 +242,7 @@ class Controls:
         gui.main_panel.dock_right()
         gui.main_panel.set_width(PANEL_WIDTH)
         gui.add_html(stylesheet_html())
-        gui.add_markdown(
-            "**fibersim**: one flexible fiber in shear flow (bead chain, "
-            "Skjetne, Ross & Klingenberg 1997). See the *Help* tab."
-        )
+        gui.add_markdown("**fibersim**: a flexible fiber in a flow (see *Help*).")
         self.banner = gui.add_markdown("")
         """Who controls this page (presenter mode, a full server); empty otherwise."""
         self._build_run()  # first: run controls and examples, before the readouts
@@ -245,35 +272,38 @@ class Controls:
         self.set_read_only(read_only)
         self.install_keys()
 
-    # Keys: a small script in the page sends the same messages as the buttons -----------
+    # Keys: viser's command palette (public API), the same actions as the buttons ------
     def install_keys(self) -> None:
-        """Space play/pause, right arrow one step, R reset; the example already shown,
-        chosen again, reloads. (viser has no key bindings: the script runs in the page,
-        via viser's ``RunJavascriptMessage``, and sends ``GuiUpdateMessage``s as the
-        buttons do.)"""
-        targets = {
-            "PLAY": self.play_button._impl.uuid,
-            "STEP": self.step_button._impl.uuid,
-            "RESET": self.reset_button._impl.uuid,
-            "PRESET": self.preset._impl.uuid,
-        }
-        source = KEYS_JS.replace("__TARGETS__", json.dumps(targets)).replace(
-            "__RELOAD__", json.dumps(RELOAD_PREFIX)
-        )
-        self.gui._websock_interface.queue_message(RunJavascriptMessage(source=source))
+        """Space play/pause, right arrow one step, R reset (``GuiApi.add_command`` with a
+        hotkey; viser ignores them while a text box has the focus)."""
+        self.commands = []
+        for action, label, key in HOTKEYS:
+            command = self.gui.add_command(label, hotkey=key)  # type: ignore[arg-type]
+            command.on_trigger(lambda _, a=action: self._action("toggle" if a == "play" else a))
+            self.commands.append(command)
 
     # What the callbacks do: queue a command (never for a read-only view) -------------
     def _submit(self, **changes: Any) -> None:
         if not self.read_only:
+            self.finish_typing()
             self.sim.submit(**changes)
 
     def _action(self, action: str) -> None:
         if not self.read_only:
+            self.finish_typing()
             self.sim.submit_action(action)
 
     def _preset(self, name: str) -> None:
         if not self.read_only:
             self.sim.submit_preset(name)
+
+    def finish_typing(self) -> None:
+        """The person left a box with a draft for another control: apply the draft first
+        (viser 1.1.1 reports no blur; the drafts' own commits come through here too, and
+        find nothing pending)."""
+        for box in (getattr(self, "kb_box", None), getattr(self, "c0_box", None)):
+            if box is not None:
+                box.finish()
 
     def inputs(self) -> list[Any]:
         """The widgets that change the simulation (disabled in a read-only view)."""
@@ -316,14 +346,27 @@ class Controls:
         )
         self.reset_button.on_click(lambda _: self._action("reset"))
         self.keys_help = gui.add_markdown(KEYS_TEXT)
+        # the three run buttons in one row (their wrappers side by side): 100 pixels of
+        # panel height for the readouts and projections (1280 x 720, issue 23)
+        widths = ((self.play_button, 26), (self.step_button, 44), (self.reset_button, 26))
+        gui.add_html(
+            "<style>"
+            + "".join(
+                f'div:has(> button[id="{b._impl.uuid}"]) {{ display: inline-block; '
+                f"vertical-align: top; margin: 0 2px !important; width: calc({w}% - 4px); }}"
+                for b, w in widths
+            )
+            + "</style>"
+        )
 
         speed_label = min(SPEEDS, key=lambda k: abs(SPEEDS[k] - s.speed))
         self.speed = gui.add_dropdown(
             LABELS["speed"],
             tuple(SPEEDS),
             initial_value=speed_label,
-            hint=f"how fast time runs: x1 = {BASE_RATE:g} time "
-            "units (strain) per second, one turn in ~10 s",
+            hint=f"how fast time runs: x1 = {BASE_RATE:g} time units (strain) per second in "
+            f"shear, one turn in ~10 s; {EXTENSION_BASE_RATE:g} strain unit per second in the "
+            "extensional flows",
         )
         self.speed.on_update(lambda _: self._submit(speed=SPEEDS[self.speed.value]))
 
@@ -332,8 +375,7 @@ class Controls:
             LABELS["preset"],
             (CUSTOM, *PRESETS),
             initial_value=preset_name(s),
-            hint="load one of the paper's cases with its exact "
-            "values; choose it again to start it again",
+            hint="load one of the paper's cases with its exact values; Reset starts it again",
         )
 
         @self.preset.on_update
@@ -341,8 +383,6 @@ class Controls:
             name = self.preset.value
             if self._showing_preset or self.read_only:
                 return
-            if name.startswith(RELOAD_PREFIX):
-                name = name[len(RELOAD_PREFIX) :]
             if name not in PRESETS:
                 return
             self._preset(name)
@@ -401,6 +441,30 @@ class Controls:
             raise ValueError(f"unknown widget {c.widget!r} of control {setting!r}")
         setattr(self, c.handle, handle)
         handle.on_update(lambda _: self._submit(**{setting: convert(handle.value)}))
+        if setting == "hydrodynamics":
+            self._build_rpy_note(handle)
+
+    def _build_rpy_note(self, handle: viser.GuiInputHandle[Any]) -> None:
+        """A line under the interactions dropdown while their kernels load (the server
+        warms them after it starts serving; a switch before that pauses the fiber)."""
+        self.rpy_note = self.gui.add_markdown(
+            "*Switching on the interactions: loading their kernels, the fiber waits a few "
+            "seconds (only the first time) ...*",
+            visible=False,
+        )
+
+        def changed(_: Any) -> None:
+            if HYDRODYNAMICS_LABELS.get(handle.value) != "rpy" or RPY_READY.is_set():
+                return
+            self.rpy_note.visible = True
+
+            def hide() -> None:
+                RPY_READY.wait(600.0)
+                self.rpy_note.visible = False
+
+            threading.Thread(target=hide, daemon=True, name="fibersim-rpy-note").start()
+
+        handle.on_update(changed)
 
     def _build_log_slider(self, c: AppControl, value: float) -> None:
         """A log10 slider (a view) and the exact number box beside it (what is submitted)."""
@@ -419,22 +483,42 @@ class Controls:
         @self.kb_slider.on_update
         def _(_: Any) -> None:  # the slider is a view of the exact value in the box
             value = float(self.kb_slider.value)
-            k = float(self.kb_number.value)
+            try:
+                k = float(self.kb_number.value)
+            except ValueError:  # a refused text: the slider's value replaces it
+                k = -1.0
             if k > 0 and abs(math.log10(k) - value) <= 0.5005 * KB_SLIDER[2]:
                 return  # already consistent (the box was set, then the slider followed)
-            _set_value(self.kb_number, round_sig(10.0**value, 3))
+            _set_value(self.kb_number, fmt_typed(round_sig(10.0**value, 3)))
 
-        self.kb_number = gui.add_number(c.label2, value, step=0.1, hint=c.hint2)
+        self.kb_box = TypedBox(
+            gui, c.label2, fmt_typed(value), c.hint2 + TYPED_HINT, self._commit_kb
+        )
+        self.kb_number = self.kb_box.handle
 
-        @self.kb_number.on_update
-        def _(_: Any) -> None:
-            k = float(self.kb_number.value)
-            self._submit(**{c.setting: k})
-            lo, hi = GUI_RANGES[c.setting]
-            if lo <= k <= hi:  # else refused: the box goes back to what runs
-                u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
-                if abs(self.kb_slider.value - u) > 1e-9:
-                    _set_value(self.kb_slider, u)
+    def _commit_kb(self, text: str) -> None:
+        """The exact k_b* box, finished: submit it (the simulation validates, refuses with a
+        message that stays), and move the slider to it."""
+        setting = "bending_stiffness"
+        try:
+            k = float(str(text).strip())
+        except ValueError:
+            lo, hi = GUI_RANGES[setting]
+            self._refuse(
+                f"{RANGE_WORDS[setting]} must be a number from {lo:g} to {hi:g}; "
+                f"{str(text).strip()!r} was refused"
+            )
+            return
+        self._submit(**{setting: k})
+        lo, hi = GUI_RANGES[setting]
+        if lo <= k <= hi:  # else refused: the box goes back to what runs
+            u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
+            if abs(self.kb_slider.value - u) > 1e-9:
+                _set_value(self.kb_slider, u)
+
+    def _refuse(self, message: str) -> None:
+        if not self.read_only:
+            self.sim.submit_refusal(message)
 
     def _build_orbit_slider(self, c: AppControl, value: float) -> None:
         """A slider of ``C0/(1+C0)`` (a view) and the exact text box beside it ("inf")."""
@@ -459,19 +543,25 @@ class Controls:
                 pass
             _set_value(self.c0_text, fmt_orbit(slider_to_c0(u)))
 
-        self.c0_text = gui.add_text(c.label2, fmt_orbit(value), hint=c.hint2)
+        self.c0_box = TypedBox(
+            gui, c.label2, fmt_orbit(value), c.hint2 + TYPED_HINT, self._commit_c0
+        )
+        self.c0_text = self.c0_box.handle
 
-        @self.c0_text.on_update
-        def _(_: Any) -> None:
-            text = self.c0_text.value
-            self._submit(**{c.setting: text})  # the simulation validates (and may reject) it
-            try:
-                c0 = parse_c0(text)
-            except ValueError:
-                return
-            u = round(c0_to_slider(c0), 3)
-            if abs(self.c0_slider.value - u) > 1e-9:
-                _set_value(self.c0_slider, u)
+    def _commit_c0(self, text: str) -> None:
+        """The C0 box, finished: a number >= 0 or inf (refused with a message otherwise)."""
+        try:
+            c0 = parse_c0(str(text))
+        except ValueError:
+            self._refuse(
+                f"{RANGE_WORDS['orbit_constant']} must be a number >= 0 or inf; "
+                f"{str(text).strip()!r} was refused"
+            )
+            return
+        self._submit(orbit_constant=c0)
+        u = round(c0_to_slider(c0), 3)
+        if abs(self.c0_slider.value - u) > 1e-9:
+            _set_value(self.c0_slider, u)
 
     # View: camera and what is drawn ----------------------------------------------
     def _build_view(self) -> None:
@@ -547,7 +637,7 @@ class Controls:
             c = _app(p)
             value = getattr(s, c.setting)
             if c.widget == "log-slider":
-                _set_value(self.kb_number, value)
+                _set_value(self.kb_number, fmt_typed(value))
             elif c.widget == "orbit-slider":
                 _set_value(self.c0_text, fmt_orbit(value))
             elif c.widget == "dropdown":
@@ -571,6 +661,12 @@ class Controls:
                 _set_value(self.preset, name)
             finally:
                 self._showing_preset = False
+
+    def show_pace(self, extension: bool) -> None:
+        """The Step button says what a step is in this flow (nothing turns in extension)."""
+        label = step_label(extension)
+        if self.step_button.label != label:
+            self.step_button.label = label
 
     def show_playing(self, playing: bool) -> None:
         self.play_button.label = "Pause" if playing else "Play"

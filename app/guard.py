@@ -29,8 +29,6 @@ import msgspec
 import viser
 from viser import _messages
 
-from .controls import RELOAD_PREFIX
-
 UPDATE_RATE = 30.0
 """GUI updates per second one visitor may send (a dragged slider sends ~10-30)."""
 UPDATE_BURST = 60
@@ -269,8 +267,6 @@ def _invalid_choice(handler: Any, message: Any) -> str | None:
     ):
         return None
     value, options = updates["value"], tuple(handle.options)
-    if isinstance(value, str) and value.startswith(RELOAD_PREFIX):
-        value = value[len(RELOAD_PREFIX) :]  # the page's script: "choose it again"
     if value in options:
         return None
     return f"{str(updates['value'])[:40]!r} is not one of the {len(options)} options"

@@ -7,6 +7,7 @@ numbers in, strings or arrays out, so the tests check them directly.
 
 from __future__ import annotations
 
+import html
 import math
 from pathlib import Path
 
@@ -147,8 +148,9 @@ def readout_html(
     if flag:
         parts.append(f"<div class='fs-flag keepup-flag'>{_escape(flag)}</div>")
     parts.append(f"<table class='fs-readout'>{body}</table>")
-    if notice:
-        parts.append(f"<div class='fs-notice'>{_escape(notice)}</div>")
+    refused = " fs-refused" if notice.startswith("not applied") else ""
+    title = html.escape(notice, quote=True)
+    parts.append(f'<div class="fs-notice{refused}" title="{title}">{_escape(notice)}</div>')
     return "".join(parts)
 
 

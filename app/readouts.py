@@ -25,6 +25,20 @@ def fmt_apparent_orbit_constant(c: float) -> str:
     return fmt_number(c, 3)
 
 
+def fmt_setting(x: float) -> str:
+    """A setting as typed: ``10000``, ``2500``, ``0.5`` (never ``1e+04``)."""
+    return "inf" if math.isinf(x) else f"{x:.6g}"
+
+
+def interactions_row(sim: Simulation) -> tuple[str, str]:
+    """Whether the beads' hydrodynamic interactions are on."""
+    on = sim.settings.hydrodynamics == "rpy"
+    return (
+        "hydrodynamic interactions",
+        "on (Rotne-Prager-Yamakawa)" if on else "off (free-draining, the paper's)",
+    )
+
+
 def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) -> str:
     """The readout table as HTML, with the can't-keep-up flag, the error and the notice."""
     flag = None
@@ -36,7 +50,13 @@ def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) 
 
 
 HIDDEN = "hidden (exercise)"
-HIDDEN_ROWS = ("k_b*, k_t*/k_b*", "beads N, C0", "apparent orbit constant", "class of motion")
+HIDDEN_ROWS = (
+    "k_b*, k_t*/k_b*",
+    "beads N, C0",
+    "hydrodynamic interactions",
+    "apparent orbit constant",
+    "class of motion",
+)
 
 
 def readout_rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
@@ -51,20 +71,17 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     s = sim.settings
     wall = f"on, d_cm start {s.wall_distance:g}" if s.wall else "off"
     if s.extension:  # no rotation: no period, no orbit (the start is along Y, not on C0)
-        none = "none: the extensional flow does not turn the fiber"
+        none = "none: nothing turns"
         return [
-            ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
-            ("beads N, C0", f"{s.beads}, not used (the start is along the compressional axis Y)"),
+            ("k_b*, k_t*/k_b*", f"{fmt_setting(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+            ("beads N, C0", f"{s.beads}, C0 unused (starts along Y)"),
             ("flow, wall", f"{s.flow}, {wall}"),
+            interactions_row(sim),
             ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
             ("periods completed", none),
-            ("last period (strain)", "undefined (no rotation)"),
-            (
-                "rigid Jeffery period",
-                f"undefined in extension (in shear {r.rigid_period:.1f}, "
-                f"a_re = {r.equivalent_aspect_ratio:.2f})",
-            ),
-            ("apparent orbit constant", "undefined (no rotation)"),
+            ("last period (strain)", "none (no rotation)"),
+            ("rigid Jeffery period", f"none here (in shear {r.rigid_period:.1f})"),
+            ("apparent orbit constant", "none (no rotation)"),
             ("class of motion", r.class_label),
             ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
             (
@@ -75,9 +92,10 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
             ),
         ]
     return [
-        ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
-        ("beads N, C0", f"{s.beads}, {fmt_number(s.orbit_constant)}"),
+        ("k_b*, k_t*/k_b*", f"{fmt_setting(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+        ("beads N, C0", f"{s.beads}, {fmt_setting(s.orbit_constant)}"),
         ("flow, wall", f"{s.flow}, {wall}"),
+        interactions_row(sim),
         ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
         ("periods completed", str(r.periods_completed)),
         ("last period (strain)", fmt_number(r.last_period)),

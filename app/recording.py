@@ -8,7 +8,11 @@ server is not involved, so a recording never disturbs connected browsers.
 
 from __future__ import annotations
 
+import contextlib
 import html
+import io
+import threading
+from collections.abc import Iterator
 
 import numpy as np
 import viser
@@ -19,6 +23,37 @@ from fibersim.model.fiber import FiberModel
 from .camera import view_pose
 from .presets import AppSettings
 from .scene import FiberScene
+
+_QUIET = threading.Lock()
+
+
+@contextlib.contextmanager
+def _silenced():
+    """``sys.stdout`` and ``sys.stderr`` swallowed (one holder at a time)."""
+    with (
+        _QUIET,
+        contextlib.redirect_stdout(io.StringIO()),
+        contextlib.redirect_stderr(io.StringIO()),
+    ):
+        yield
+
+
+@contextlib.contextmanager
+def quiet_server() -> Iterator[viser.ViserServer]:
+    """A private viser server that prints nothing.
+
+    viser 1.1.1 prints its banner when a server starts and "(viser) Server stopped" when
+    it stops, whatever ``verbose`` says; a teacher reads those in the app's terminal as
+    the app restarting. The streams are swallowed only while the server starts and while
+    it stops (``stop`` joins viser's thread, which prints), not while the recording is
+    drawn."""
+    with _silenced():
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        yield server
+    finally:
+        with _silenced():
+            server.stop()
 
 
 def record_html(
@@ -49,8 +84,7 @@ def record_html(
     if len(states) < 2:
         raise ValueError(f"a recording needs at least 2 frames, got {len(states)}")
     model = FiberModel(settings.model_params())
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    try:
+    with quiet_server() as server:
         server.scene.configure_environment_map(None)
         server.scene.set_up_direction("+y")
         if camera is None:
@@ -76,8 +110,6 @@ def record_html(
             if k + 1 < len(confs):
                 serializer.insert_sleep(float(times[k + 1] - times[k]) * wall_seconds_per_time)
         return titled(serializer.as_html(), title, details)
-    finally:
-        server.stop()
 
 
 def titled(page: str, title: str, details: tuple[str, ...] = ()) -> str:

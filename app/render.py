@@ -199,6 +199,7 @@ class FrameLoop(BackgroundLoop):
                 view.controls.show_settings(sim.settings)
             if shown.get("settings") != sim.settings_version:
                 view.controls.show_preset(sim.settings)  # its name, or "custom"
+                view.controls.show_pace(sim.settings.extension)
             shown["settings"] = sim.settings_version
             if shown.get("hidden") != sim.hidden:  # an exercise case hides the values
                 shown["hidden"] = sim.hidden
@@ -231,7 +232,10 @@ class FrameLoop(BackgroundLoop):
                 scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
             self._scene_version[scene] = key
             self.frames_sent += 1
-        if frame is not None and (force or self.frames_sent % PROJECTION_EVERY == 0):
+        # paused (a Step, a key): every new frame updates everything, the numbers and
+        # the projections with the 3-D view; playing, they go at 15 and 5 Hz
+        each = force or (frame is not None and not sim.playing)
+        if frame is not None and (each or self.frames_sent % PROJECTION_EVERY == 0):
             panels = [v.readouts for v in views if v.readouts.show_projection_panels]
             if panels:
                 svg = projection_svg(frame.positions, colors, scenes[0][0].half_length + 1.0)
@@ -239,7 +243,7 @@ class FrameLoop(BackgroundLoop):
                     panel.show_projections(svg)
         status = (sim.error, sim.notice, sim.playing, self.keeping_up, sim.settings_version)
         if (
-            force
+            each
             or status != self._shown_status
             or self._frame_counter % READOUT_EVERY == 0
             and frame is not None

@@ -54,6 +54,22 @@ def icosphere(radius: float) -> tuple[np.ndarray, np.ndarray]:
     return radius * vertices, faces.copy()
 
 
+AXIS_WORDS = {
+    "shear": ("X flow", "Y gradient", "Z vorticity"),
+    "parabolic": ("X flow", "Y gradient", "Z vorticity"),
+    "planar-extension": ("X stretched", "Y squeezed", "Z unchanged"),
+    "uniaxial-extension": ("X stretched", "Y squeezed", "Z squeezed"),
+}
+"""What the axes triad says in each flow (the extensions turn nothing: no vorticity)."""
+
+
+def sphere_words(extension: bool) -> str:
+    """The orientation sphere's label: a rigid rod's Jeffery orbit only where it turns."""
+    if extension:
+        return "end-to-end vector p (red)"
+    return "end-to-end vector p (red), Jeffery orbit (blue)"
+
+
 TRAIL_POINTS = 240
 """End-to-end vectors kept for the trail on the orientation sphere (8 s at 30 Hz)."""
 SPHERE_RADIUS = 3.0
@@ -121,13 +137,13 @@ class FiberScene:
             position=(0.0, -0.5 * settings.channel_height() - float(r_cm[1]), 0.0),
             visible=settings.wall,
         )
-        self._build_axes(L)
-        self._build_sphere(L)
+        self._build_axes(L, settings.flow)
+        self._build_sphere(L, settings.extension)
         self._flow_key = None
         self._orbit_key = None
         self.update_flow(settings, r_cm)
 
-    def _build_axes(self, L: float) -> None:
+    def _build_axes(self, L: float, flow: str) -> None:
         origin = np.array([-L - 4.0, -L - 2.0, 0.0])
         length = 3.5
         tips = origin + length * np.eye(3)
@@ -140,12 +156,18 @@ class FiberScene:
             head_radius=0.22,
             head_length=0.5,
         )
-        for tip, text, name in zip(tips, ("X flow", "Y gradient", "Z vorticity"), "xyz"):
+        self._axis_tips = tips
+        self._label_axes(flow)
+
+    def _label_axes(self, flow: str) -> None:
+        for tip, text, name in zip(
+            self._axis_tips, AXIS_WORDS.get(flow, AXIS_WORDS["shear"]), "xyz"
+        ):
             self.scene.add_label(
                 f"/axes/label_{name}", text, position=tuple(tip + 0.4), font_screen_scale=0.9
             )
 
-    def _build_sphere(self, L: float) -> None:
+    def _build_sphere(self, L: float, extension: bool = False) -> None:
         self.sphere_centre = np.array([L + 3.0 + SPHERE_RADIUS, 0.0, 0.0])
         c = self.sphere_centre
         vertices, faces = icosphere(SPHERE_RADIUS)
@@ -173,13 +195,19 @@ class FiberScene:
             thickness=0.05,
             visible=self.show_sphere,
         )
-        self.scene.add_label(
+        self._label_sphere(extension)
+
+    def _label_sphere(self, extension: bool) -> None:
+        c = self.sphere_centre
+        self._extension = extension
+        self.sphere_label = self.scene.add_label(
             "/orient/label",
-            "end-to-end vector p (red), Jeffery orbit (blue)",
+            sphere_words(extension),
             position=tuple(c + np.array([0.0, SPHERE_RADIUS + 1.0, 0.0])),
             font_screen_scale=0.7,
             visible=self.show_sphere,
         )
+        self.orbit.visible = self.show_sphere and not extension
 
     @staticmethod
     def _segments(points: np.ndarray) -> np.ndarray:
@@ -209,6 +237,9 @@ class FiberScene:
         key = (settings.flow, settings.channel_height(), round(float(r_cm[1]), 1))
         if key == self._flow_key:
             return
+        if self._flow_key is None or self._flow_key[0] != settings.flow:
+            self._label_axes(settings.flow)
+            self._label_sphere(settings.extension)
         self._flow_key = key
         flow = settings.model_params().flow
         L = self.half_length
@@ -288,6 +319,7 @@ class FiberScene:
 
     def set_sphere_visible(self, visible: bool) -> None:
         self.show_sphere = visible
-        for node in (self.sphere, self.trail, self.orbit):
+        for node in (self.sphere, self.trail, self.sphere_label):
             node.visible = visible
+        self.orbit.visible = visible and not self._extension
         self._trail_len = 0

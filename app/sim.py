@@ -20,6 +20,7 @@ from __future__ import annotations
 import importlib
 import math
 import queue
+import re
 import threading
 import time
 from collections import deque
@@ -38,7 +39,14 @@ from fibersim.science.classify import BENT_JOINT_ANGLE, CLASS_NAMES, NO_ROTATION
 from fibersim.science.orbits import Crossing, OrbitSummary, summarize_orbit
 from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
-from .presets import BASE_RATE, EXTENSION_BASE_RATE, GUI_RANGES, PRESETS, AppSettings
+from .presets import (
+    BASE_RATE,
+    EXTENSION_BASE_RATE,
+    GUI_RANGES,
+    PRESETS,
+    RANGE_WORDS,
+    AppSettings,
+)
 
 DISPLAY_RTOL = 1e-4
 """Relative tolerance of the display integrator: the error per step is far below a
@@ -63,6 +71,40 @@ standard fiber, up to ~40 degrees of a flip): a change a student can see."""
 EXTENSION_TIME_SCALE = 10.0
 """The extensional flows' stand-in for a rigid period [strain]: frames every 1/100 of it,
 a Step 1/40 of it (growth and alignment rates there are ~1-3 per strain unit)."""
+REFUSED = "not applied: "
+"""How a refusal notice starts (it stays until the next valid change)."""
+RPY_READY = threading.Event()
+"""Set once the hydrodynamic-interaction kernels have run in this process (``warm_rpy``,
+or a session that switched them on): before that, a first switch waits for numba."""
+
+
+def step_label(extension: bool) -> str:
+    """The Step button: a fortieth of a turn in shear; in the extensional flows, where
+    nothing turns, the strain it advances."""
+    if extension:
+        return f"Step ({STEP_FRACTION * EXTENSION_TIME_SCALE:g} strain)"
+    return "Step (1/40 turn)"
+
+
+def in_words(message: str) -> str:
+    """``message`` with the settings' field names (``bending_stiffness``) in words
+    (``bending stiffness (k_b*)``)."""
+    for name in sorted(RANGE_WORDS, key=len, reverse=True):
+        if "_" in name:
+            message = re.sub(rf"\b{name}\b", RANGE_WORDS[name], message)
+    return message
+
+
+def change_words(settings: AppSettings, names: list[str]) -> str:
+    """``bending stiffness (k_b*) = 50, beads (N) = 20``: what changed, in words."""
+    parts = []
+    for name in names:
+        value = getattr(settings, name)
+        shown = f"{value:.6g}" if isinstance(value, float) else str(value)
+        parts.append(f"{RANGE_WORDS.get(name, name)} = {shown}")
+    return ", ".join(parts)
+
+
 MIN_CLASSIFY_BEADS = 3
 """The classifier needs at least three beads (one joint between two bonds)."""
 
@@ -206,6 +248,12 @@ class Simulation:
         self.last_command = time.monotonic()
         self._commands.put(("case", (settings, state, hidden)))
 
+    def submit_refusal(self, message: str) -> None:
+        """Queue a refusal found before the settings (text that is no number): shown the
+        same way as the simulation's own, the controls put back to what runs."""
+        self.last_command = time.monotonic()
+        self._commands.put(("refused", message))
+
     def submit_preset(self, name: str) -> None:
         """Queue loading one of ``PRESETS`` (a restart with its exact parameters)."""
         if name not in PRESETS:
@@ -234,6 +282,8 @@ class Simulation:
                 self.playing, self.resync_controls = True, True
             elif kind == "preset":
                 preset, changes, actions = payload, {}, [a for a in actions if a != "reset"]
+            elif kind == "refused":
+                self._reject(payload)
             else:
                 actions.append(payload)
         if preset is not None:
@@ -253,7 +303,7 @@ class Simulation:
             self._act(action)
 
     def _reject(self, exc: Exception | str) -> None:
-        self.notice = f"change rejected: {exc}"
+        self.notice = f"{REFUSED}{in_words(str(exc))} (the fiber runs on unchanged)"
         self.resync_controls = True
 
     def _apply(self, changes: dict[str, Any]) -> None:
@@ -268,13 +318,15 @@ class Simulation:
         if refused is not None:
             self._reject(refused)
             return
-        if self.notice.startswith("change rejected"):
-            self.notice = ""  # a valid change clears the last refusal
         if not changed:
+            # the controls put back after a refusal submit what runs: that changes
+            # nothing and must not clear the refusal's message
             return
+        if self.notice.startswith(REFUSED):
+            self.notice = ""  # a valid change clears the last refusal
         if new.needs_restart(old):
             self._restart(new)
-            self.notice = f"restarted: {', '.join(changed)} changed (needs a restart)"
+            self.notice = f"restarted with {change_words(new, changed)} (a new start)"
             if new.channel_grown() and new.channel_height() != old.channel_height():
                 self.notice += (
                     f"; the channel grew to H = {new.channel_height():g} so the "
@@ -287,7 +339,7 @@ class Simulation:
         live = [k for k in changed if k != "speed"]
         if live:
             self._replace_model(old, new)
-            self.notice = f"applied live: {', '.join(live)}"
+            self.notice = f"applied while it runs: {change_words(new, live)}"
 
     def _replace_model(self, old: AppSettings, new: AppSettings) -> None:
         st = self.stepper
@@ -345,8 +397,6 @@ class Simulation:
         self.save_every = self.time_scale / FRAMES_PER_PERIOD
 
     def _act(self, action: str) -> None:
-        if self.notice.startswith("change rejected"):
-            self.notice = ""  # a valid command clears the last refusal
         if action == "play":
             self.playing, self.error = True, None
         elif action == "pause":
@@ -400,6 +450,8 @@ class Simulation:
             reached = False
         self._collect_crossings()
         self.version += 1
+        if reached and self.settings.hydrodynamics == "rpy":
+            RPY_READY.set()  # this process has run the interactions' kernels
         return reached
 
     def advance(self, wall_dt: float, max_wall: float | None) -> AdvanceReport:
@@ -601,6 +653,19 @@ def warm_up(
     if elapsed > notice_after:
         log(f"simulation kernels ready after {elapsed:.0f} s", flush=True)
     return elapsed
+
+
+def warm_rpy(settings: AppSettings | None = None) -> float:
+    """Run the hydrodynamic-interaction path once (numba loads or compiles its kernels),
+    then set ``RPY_READY``; returns the seconds it took. The server calls it in a thread
+    once it serves, so a visitor's first switch to the interactions does not freeze the
+    fiber (issue 23), and the first frame is not delayed by it."""
+    start = time.perf_counter()
+    base = settings if settings is not None and not settings.wall else AppSettings()
+    sim = Simulation(base.with_changes(hydrodynamics="rpy"))
+    sim.advance_time(0.01 * sim.rigid_period)
+    RPY_READY.set()
+    return time.perf_counter() - start
 
 
 def build_result(
