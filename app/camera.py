@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .scene import SPHERE_RADIUS
+from .scene import SPHERE_RADIUS, sphere_centre
 
 VIEWS = ("X", "Y", "Z", "reset")
 MARGIN = 1.15
@@ -23,14 +23,21 @@ DEFAULT_ASPECT = 16 / 9
 _OBLIQUE = np.array([0.15, 0.25, 1.0]) / np.linalg.norm([0.15, 0.25, 1.0])
 
 
-def content_box(half_length: float) -> tuple[np.ndarray, np.ndarray]:
+LABEL_ROOM = 2.0
+"""Room each side of the sphere for its label, which is wider than the sphere (the label is
+drawn at a fixed size on screen; on a tablet it was cut at the panel's edge)."""
+
+
+def content_box(half_length: float, sphere_beside: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Corners of what the scene draws for a fiber of half length ``L`` (``app.scene``):
     the fiber within ``L`` of the origin, the axes triad at ``x = -L - 4``, the flow arrows
-    at ``z = -L - 2``, the orientation sphere to ``x = L + 3 + 2R``."""
+    at ``z = -L - 2``, the orientation sphere (``app.scene.sphere_centre``) with its label."""
     L = half_length
     lo = np.array([-L - 4.5, -L - 2.5, -L - 2.5])
-    hi = np.array([L + 3.0 + 2.0 * SPHERE_RADIUS + 0.5, L + 2.0, L + 0.5])
-    return lo, hi
+    hi = np.array([L + 0.5, L + 2.0, L + 0.5])
+    c = sphere_centre(L, sphere_beside)
+    room = SPHERE_RADIUS + 0.5 + np.array([LABEL_ROOM, 1.0, LABEL_ROOM])
+    return np.minimum(lo, c - room), np.maximum(hi, c + room)
 
 
 def view_pose(
@@ -43,7 +50,7 @@ def view_pose(
     """
     if axis not in VIEWS:
         raise ValueError(f"view must be one of {VIEWS}, got {axis!r}")
-    lo, hi = content_box(half_length)
+    lo, hi = content_box(half_length, sphere_beside=axis == "X")
     centre = 0.5 * (lo + hi)
     if axis == "reset":
         back = _OBLIQUE

@@ -268,9 +268,15 @@ class Controls:
             self._build_export(export_dir)
         self.exercise_tab = tabs.add_tab("Exercise")
         with tabs.add_tab("Help"):
-            gui.add_markdown(help_markdown())
+            # filled after the first second of frames (``fill_deferred``): the longest
+            # text of the page, which the browser would otherwise lay out before the fiber
+            self.help = gui.add_markdown("*(the help text follows in a moment)*")
         self.set_read_only(read_only)
         self.install_keys()
+
+    def fill_deferred(self) -> None:
+        """Send what the first frames need not wait for (the frame loop calls it once)."""
+        self.help.content = help_markdown()
 
     # Keys: viser's command palette (public API), the same actions as the buttons ------
     def install_keys(self) -> None:
@@ -379,7 +385,7 @@ class Controls:
         )
 
         @self.preset.on_update
-        def _(_: Any) -> None:
+        def _(event: Any) -> None:
             name = self.preset.value
             if self._showing_preset or self.read_only:
                 return
@@ -388,6 +394,8 @@ class Controls:
             self._preset(name)
             self.show_settings(PRESETS[name])
             self.show_preset(PRESETS[name])
+            if PRESETS[name].wall:  # the wall seen from the side: the vault is a rise
+                self.view.look_along("Z", event.client)
 
     # Live: applied at once (the model is swapped, the state kept) ----------------
     def _build_live(self) -> None:
@@ -509,12 +517,17 @@ class Controls:
                 f"{str(text).strip()!r} was refused"
             )
             return
-        self._submit(**{setting: k})
         lo, hi = GUI_RANGES[setting]
-        if lo <= k <= hi:  # else refused: the box goes back to what runs
-            u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
-            if abs(self.kb_slider.value - u) > 1e-9:
-                _set_value(self.kb_slider, u)
+        if not lo <= k <= hi:  # refused in the words typed (not fibersim's joint list)
+            self._refuse(
+                f"{RANGE_WORDS[setting]} must be between {lo:g} and {hi:g} in this app; "
+                f"{str(text).strip()} was refused"
+            )
+            return
+        self._submit(**{setting: k})
+        u = min(max(round(math.log10(k), 2), KB_SLIDER[0]), KB_SLIDER[1])
+        if abs(self.kb_slider.value - u) > 1e-9:
+            _set_value(self.kb_slider, u)
 
     def _refuse(self, message: str) -> None:
         if not self.read_only:

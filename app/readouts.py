@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import viser
 
 from .panels import fmt_number, readout_html, scatter_svg
@@ -138,6 +139,42 @@ def orbit_plots(sim: Simulation) -> tuple[str, str]:
     return rock, period
 
 
+WALL_PLOT_POINTS = 300
+"""Saved frames drawn in the wall-distance plot (evenly thinned)."""
+
+
+def wall_distance_series(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+    """Times and centre-of-mass distances from the wall ``y_cm + H/2`` of the saved
+    frames (thinned to ``WALL_PLOT_POINTS``); empty without the wall."""
+    if not sim.settings.wall:
+        return np.zeros(0), np.zeros(0)
+    with sim.lock:
+        frames = list(sim.history)
+    step = max(1, len(frames) // WALL_PLOT_POINTS)
+    kept = frames[::step]
+    half = 0.5 * sim.settings.channel_height()
+    return np.array([f[0] for f in kept]), np.array([f[3][1] + half for f in kept])
+
+
+def wall_plot(sim: Simulation) -> str:
+    """The pole vault seen as a number: the centre of mass's distance from the wall over
+    time, which jumps when the fiber vaults off the wall; how high it gets is what the wall
+    push range changes (measured: highest 8.9 at 0.05, 9.1 at 0.5 for the pole-vault
+    example, ``tests/test_app_hands.py``)."""
+    t, d = wall_distance_series(sim)
+    if t.size == 0:
+        return ""
+    return scatter_svg(
+        t,
+        d,
+        "time t",
+        "d_cm",
+        x_range=(float(t[0]), max(float(t[-1]), float(t[0]) + 1.0)),
+        height=100,
+        title=f"centre of mass from the wall: now {d[-1]:.2f}, highest {d.max():.2f}",
+    )
+
+
 class ReadoutPanel:
     """The readout, projection and orbit-plot handles of one view (contents made once
     per frame by the frame loop and shown on every view)."""
@@ -149,6 +186,7 @@ class ReadoutPanel:
     def add_summary(self, gui: viser.GuiApi) -> None:
         self.readout = gui.add_html("")
         self.projections = gui.add_html("")
+        self.wall_plot = gui.add_html("", visible=False)
 
     def add_orbit_plots(self, gui: viser.GuiApi) -> None:
         self.rock_plot = gui.add_html("")
@@ -166,6 +204,13 @@ class ReadoutPanel:
 
     def show(self, readout: str) -> None:
         self.readout.content = readout
+
+    def show_wall(self, svg: str) -> None:
+        """The wall-distance plot, shown only with the wall."""
+        if self.wall_plot.visible != bool(svg):
+            self.wall_plot.visible = bool(svg)
+        if svg and self.wall_plot.content != svg:
+            self.wall_plot.content = svg
 
     def show_plots(self, rock: str, period: str) -> None:
         self.rock_plot.content = rock

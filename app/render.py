@@ -26,7 +26,7 @@ import numpy as np
 
 from .panels import projection_svg
 from .presets import BASE_RATE
-from .readouts import orbit_plots, readout_content
+from .readouts import orbit_plots, readout_content, wall_plot
 from .scene import FiberScene
 from .sim import Simulation
 
@@ -46,6 +46,15 @@ SCHEDULER_CPU_SHARE = 0.6
 """Share of one core the scheduler's thread may keep busy: the rest of the interpreter
 (viser's event loop encoding and sending every visitor's messages, the callbacks) needs
 the GIL too. Over it, every session's frame rate drops alike."""
+
+
+FIRST_FRAMES_COUNT = 30
+"""Frames (about a second of a moving fiber) after which a session's deferred parts are
+sent (the Help text) and the process's warm-ups may start (``FIRST_FRAMES``)."""
+FIRST_FRAMES = threading.Event()
+"""Set once any session of this process has sent ``FIRST_FRAMES_COUNT`` frames: the
+background warm-ups (exercise states, the interactions' kernels) wait for it so that they
+do not compete with the first visitor's first frames (issue 23, item 11)."""
 
 
 class BackgroundLoop(ABC):
@@ -111,6 +120,7 @@ class FrameLoop(BackgroundLoop):
         self._shown_status: tuple = ()
         self._readout = ""
         self._plots = ("", "")
+        self._wall = ""
         self._plots_at = -1
         self._frame_counter = 0
         self.fps = FPS
@@ -232,6 +242,12 @@ class FrameLoop(BackgroundLoop):
                 scene.update_orientation(frame.end_to_end, sim.rigid_ratio, c_show)
             self._scene_version[scene] = key
             self.frames_sent += 1
+        if self.frames_sent >= FIRST_FRAMES_COUNT:
+            FIRST_FRAMES.set()
+            for view in views:  # the parts nobody needs in the first second
+                if not view.shown.get("deferred"):
+                    view.shown["deferred"] = True
+                    view.controls.fill_deferred()
         # paused (a Step, a key): every new frame updates everything, the numbers and
         # the projections with the 3-D view; playing, they go at 15 and 5 Hz
         each = force or (frame is not None and not sim.playing)
@@ -250,11 +266,13 @@ class FrameLoop(BackgroundLoop):
         ):
             self._shown_status = status  # messages at once, numbers at 5 Hz
             self._readout = readout_content(sim, self.real_time_factor, self.keeping_up)
+            self._wall = wall_plot(sim)
             if sim.crossing_count != self._plots_at:
                 self._plots_at = sim.crossing_count
                 self._plots = orbit_plots(sim)
         for view in views:  # unchanged contents are not sent again (viser compares)
             view.readouts.show(self._readout)
+            view.readouts.show_wall(self._wall)
             view.readouts.show_plots(*self._plots)
 
 

@@ -70,6 +70,13 @@ def sphere_words(extension: bool) -> str:
     return "end-to-end vector p (red), Jeffery orbit (blue)"
 
 
+def sphere_centre(half_length: float, beside: bool = False) -> np.ndarray:
+    """Where the orientation sphere sits: past the fiber's +X end, or (``beside``, for the
+    view along X, where that puts it in front of the fiber) past it along +Z."""
+    offset = half_length + 3.0 + SPHERE_RADIUS
+    return np.array([0.0, 0.0, offset]) if beside else np.array([offset, 0.0, 0.0])
+
+
 TRAIL_POINTS = 240
 """End-to-end vectors kept for the trail on the orientation sphere (8 s at 30 Hz)."""
 SPHERE_RADIUS = 3.0
@@ -98,6 +105,8 @@ class FiberScene:
         self._orbit_key: tuple | None = None
         self.show_sphere = True
         self.half_length = 9.0
+        self.sphere_beside = False
+        """The sphere beside the fiber along +Z (looking along X) instead of along +X."""
 
     # Building ----------------------------------------------------------------
     def build(self, settings: AppSettings, positions: np.ndarray, r_cm: np.ndarray) -> None:
@@ -168,7 +177,7 @@ class FiberScene:
             )
 
     def _build_sphere(self, L: float, extension: bool = False) -> None:
-        self.sphere_centre = np.array([L + 3.0 + SPHERE_RADIUS, 0.0, 0.0])
+        self.sphere_centre = sphere_centre(L, self.sphere_beside)
         c = self.sphere_centre
         vertices, faces = icosphere(SPHERE_RADIUS)
         self.sphere = self.scene.add_mesh_simple(
@@ -316,6 +325,18 @@ class FiberScene:
             if p[2] < 0:  # draw the orbit on the hemisphere the fiber is in
                 orbit[:, 2] *= -1
             self.orbit.points = self._segments(c + SPHERE_RADIUS * 1.01 * orbit)
+
+    def place_sphere(self, beside: bool) -> None:
+        """Move the orientation sphere (``sphere_centre``); its trail starts again."""
+        if beside == self.sphere_beside:
+            return
+        self.sphere_beside = beside
+        self.sphere_centre = sphere_centre(self.half_length, beside)
+        c = self.sphere_centre
+        self.sphere.position = tuple(c)
+        self.sphere_label.position = tuple(c + np.array([0.0, SPHERE_RADIUS + 1.0, 0.0]))
+        self._trail_len = 0
+        self._orbit_key = None
 
     def set_sphere_visible(self, visible: bool) -> None:
         self.show_sphere = visible

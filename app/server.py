@@ -28,7 +28,7 @@ from .controls import c0_to_slider, round_sig, slider_to_c0
 from .export import EXPORT_DIR
 from .presets import PRESETS, AppSettings
 from .session import Session, initial_camera
-from .sim import warm_rpy, warm_up
+from .sim import warm_up
 from .visitors import (
     FRAME_BUDGET,
     IDLE_SECONDS,
@@ -254,8 +254,6 @@ def main(argv: list[str] | None = None) -> int:
             max_watchers=args.max_watchers,
         )
         mode = f"one fiber per browser tab, at most {app.max_sessions}"
-    # the interactions' kernels load behind the first visitor's frames (issue 23)
-    threading.Thread(target=warm_rpy, args=(settings,), daemon=True, name="fibersim-rpy").start()
     try:
         print(
             f"fibersim app at http://{args.host}:{server.get_port()}  ({mode}; Ctrl-C to stop)",

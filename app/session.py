@@ -251,6 +251,9 @@ class Session:
     def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
         """Point ``client``'s camera (None: every client's) along ``axis`` (``X``, ``Y``,
         ``Z``, or ``reset``), framing the whole scene; remembered for ``refit``."""
+        for scene, _ in self.draw_targets()[0]:
+            # along X the sphere past the fiber's end would sit in front of it: beside it
+            scene.place_sphere(axis == "X")
         for c in [client] if client is not None else self.clients():
             fov, aspect = client_lens(c)
             self._fit_aspect[c.client_id] = aspect

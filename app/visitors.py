@@ -29,9 +29,10 @@ from .exercise import prepare_in_background
 from .export import EXPORT_DIR
 from .guard import UpdateGate
 from .presets import AppSettings
-from .render import FPS, Scheduler
+from .render import FIRST_FRAMES, FPS, Scheduler
 from .scene import FiberScene
 from .session import Session, View, initial_camera
+from .sim import warm_rpy
 
 IDLE_SECONDS = 600.0
 """A session nobody used for 10 minutes pauses."""
@@ -142,6 +143,26 @@ def full_message(max_sessions: int) -> str:
     )
 
 
+WARM_WAIT = 20.0
+"""Seconds the background warm-ups wait for a first visitor's frames before they start
+anyway."""
+
+
+def warm_later(settings: AppSettings | None) -> threading.Thread:
+    """The exercise's start states and the interactions' kernels (``app.sim.warm_rpy``),
+    computed in a daemon thread once a visitor's fiber moves (``FIRST_FRAMES``), or after
+    ``WARM_WAIT`` seconds: their seconds of CPU no longer delay the first frames."""
+
+    def run() -> None:
+        FIRST_FRAMES.wait(WARM_WAIT)
+        warm_rpy(settings)
+        prepare_in_background()
+
+    thread = threading.Thread(target=run, daemon=True, name="fibersim-warm-later")
+    thread.start()
+    return thread
+
+
 class VisitorSessions:
     """One session per browser tab, at most ``max_sessions`` of them.
 
@@ -208,7 +229,7 @@ class VisitorSessions:
         server.initial_camera.position, server.initial_camera.look_at = initial_camera(half)
         server.on_client_connect(self.connect)
         server.on_client_disconnect(self.disconnect)
-        prepare_in_background()  # the exercise's start states
+        warm_later(settings)
 
     def connect(self, client: viser.ClientHandle) -> None:
         """A new tab: its own session, or (beyond the cap) a read-only view of the oldest."""
@@ -357,7 +378,7 @@ class PresenterSession:
         self.session.loop.draw(force=True)
         server.on_client_connect(self.connect)
         server.on_client_disconnect(self.disconnect)
-        prepare_in_background()  # the exercise's start states
+        warm_later(settings)
 
     def start(self) -> None:
         self.session.start()

@@ -77,10 +77,16 @@ class HeadlessClient:
     def _send(self, message: dict[str, Any]) -> None:
         self._ws.send(msgspec.msgpack.encode(message))
 
-    def set_value(self, label: str, value: Any) -> None:
-        """Change a GUI input as a browser does (a button click is ``True``)."""
+    def set_value(self, label: str, value: Any, enter: bool = True) -> None:
+        """Change a GUI input as a browser does (a button click is ``True``); a box in a
+        form (the app's exact boxes, ``app.controls.TypedBox``) is then finished with
+        Enter (the form's submit), unless ``enter`` is False (still typing)."""
         uuid = self.uuid(label)
         self._send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
+        container = self.gui_by_uuid.get(uuid, {}).get("container_uuid")
+        form = self.gui_by_uuid.get(container or "", {})
+        if enter and form.get("type") == "GuiFormMessage":
+            self._send({"type": "GuiFormSubmitMessage", "uuid": container})
 
     def click(self, label: str) -> None:
         self.set_value(label, True)
@@ -154,7 +160,12 @@ class HeadlessClient:
     def _apply(self, msg: dict[str, Any], buffers: list[bytes], now: float) -> None:
         kind = msg.get("type", "")
         if kind.startswith("Gui") and "uuid" in msg and "props" in msg:
-            element = {"uuid": msg["uuid"], "type": kind, **msg["props"]}
+            element = {
+                "uuid": msg["uuid"],
+                "type": kind,
+                "container_uuid": msg.get("container_uuid"),
+                **msg["props"],
+            }
             self.gui_by_uuid[msg["uuid"]] = element
             label = msg["props"].get("label")
             if label:

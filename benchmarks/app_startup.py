@@ -2,6 +2,13 @@
 
     .venv/bin/python benchmarks/app_startup.py              # warm cache, median of 3
     .venv/bin/python benchmarks/app_startup.py --cold       # first run after install too
+    .venv/bin/python benchmarks/app_startup.py --browser    # a real page: where it goes
+
+``--browser`` opens the page in Chromium (``/usr/bin/chromium``, Playwright) once the app
+serves and times, from ``page.goto``: the page's own script loaded (``DOMContentLoaded``),
+the websocket connected ("Connecting" gone), the panel (the readout table), the fiber's
+node in the scene, and the first *moving* frame (the beads' positions changed), median of
+``--repeats`` warm starts (``browser_start``).
 
 Each start is a fresh ``python -m app`` process on a free port. Measured: seconds until
 the server prints its address, and until a visitor (``app.wsclient.HeadlessClient``: the
@@ -83,14 +90,111 @@ def one_start(timeout: float = 600.0) -> dict[str, float | str]:
     return {"served_s": served, "first_frame_s": first_frame, "output": " | ".join(lines)}
 
 
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+MOVED_JS = """(first) => {
+  const node = window.__viserSceneTree?.getState()['/fiber/beads'];
+  const p = node?.message?.props?.batched_positions;
+  if (!p) return false;
+  const now = Array.from(new Float32Array(p.buffer ?? p, p.byteOffset ?? 0, 6)).join(',');
+  if (first.v === undefined) { first.v = now; return false; }
+  return now !== first.v;
+}"""
+
+
+def browser_start(profile: Path, timeout: float = 120.0) -> dict[str, float]:
+    """Start the app, open the page in Chromium once it serves; the seconds after
+    ``page.goto`` to each step of the page's start (module docstring)."""
+    from playwright.sync_api import sync_playwright
+
+    port = _free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app", "--port", str(port)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    times: dict[str, float] = {}
+    try:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if "fibersim app at" in line:
+                break
+        with sync_playwright() as pw:
+            ctx = pw.chromium.launch_persistent_context(
+                str(profile),
+                executable_path="/usr/bin/chromium",
+                headless=True,
+                args=CHROMIUM_ARGS,
+                viewport={"width": 1280, "height": 720},
+            )
+            try:
+                page = ctx.new_page()
+                ms = int(1000 * timeout)
+                start = time.perf_counter()
+                page.goto(f"http://127.0.0.1:{port}", wait_until="domcontentloaded")
+                times["page_loaded_s"] = time.perf_counter() - start
+                page.wait_for_function(
+                    "document.body.innerText.length > 0 && "
+                    "!document.body.innerText.includes('Connecting')",
+                    timeout=ms,
+                    polling=20,
+                )
+                times["websocket_s"] = time.perf_counter() - start
+                page.wait_for_selector("table.fs-readout", timeout=ms)
+                times["panel_s"] = time.perf_counter() - start
+                page.wait_for_function(
+                    "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
+                    timeout=ms,
+                    polling=20,
+                )
+                times["fiber_node_s"] = time.perf_counter() - start
+                page.evaluate("window.__fsFirst = {}")
+                page.wait_for_function(f"({MOVED_JS})(window.__fsFirst)", timeout=ms, polling=20)
+                times["first_moving_frame_s"] = time.perf_counter() - start
+            finally:
+                ctx.close()
+    finally:
+        proc.terminate()
+        try:
+            proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return times
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="warm starts (median)")
     parser.add_argument(
         "--cold", action="store_true", help="empty the numba cache first and time that start too"
     )
+    parser.add_argument(
+        "--browser", action="store_true", help="time a real page in Chromium (module docstring)"
+    )
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}")
+    if args.browser:
+        import tempfile
+
+        runs = []
+        for k in range(args.repeats):
+            with tempfile.TemporaryDirectory() as tmp:
+                runs.append(browser_start(Path(tmp) / f"profile{k}"))
+        for key in runs[0]:
+            values = ", ".join(f"{r[key]:.2f}" for r in runs)
+            print(f"{key}: median {statistics.median(r[key] for r in runs):.2f} s ({values})")
+        print(f"load after: {os.getloadavg()[0]:.2f}")
+        return 0
     if args.cold:
         print(f"removed {clear_numba_cache()} numba cache files")
         cold = one_start()

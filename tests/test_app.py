@@ -71,7 +71,7 @@ def test_stiffness_box_and_log_slider_apply_live(make_app) -> None:
     assert not np.array_equal(app.sim.stepper.y, y_before)
     app.controls.kb_slider.value = 2.0  # log10 k_b* = 2
     app.tick(FRAME, None)
-    assert app.controls.kb_number.value == 100.0
+    assert float(app.controls.kb_number.value) == 100.0
     assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 100.0)
 
 
@@ -205,17 +205,17 @@ def test_bad_values_are_rejected_and_controls_revert(make_app) -> None:
     app = make_app()
     app.controls.kb_number.value = -5.0
     app.tick(FRAME, None)
-    assert "rejected" in app.sim.notice and "bending_stiffness" in app.sim.notice
+    assert "not applied" in app.sim.notice and "bending stiffness (k_b*)" in app.sim.notice
     assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 2500.0)
-    assert app.controls.kb_number.value == 2500.0  # reverted to what the simulation runs
+    assert float(app.controls.kb_number.value) == 2500.0  # reverted to what the simulation runs
     app.controls.c0_text.value = "lots"
     app.tick(FRAME, None)
-    assert "orbit_constant" in app.sim.notice and app.controls.c0_text.value == "1"
+    assert "orbit constant (C0)" in app.sim.notice and app.controls.c0_text.value == "1"
     # a wall distance that puts the beads (radius 0.5) into the wall
     app.controls.wall.value = True
     app.controls.wall_distance.value = 0.4
     app.tick(FRAME, None)
-    assert "rejected" in app.sim.notice and not app.sim.settings.wall
+    assert "not applied" in app.sim.notice and not app.sim.settings.wall
 
 
 # Presets ---------------------------------------------------------------------
@@ -234,7 +234,7 @@ def test_presets_load_exact_parameters(make_app, name: str) -> None:
     assert app.sim.history[0][0] == 0.0
     assert np.array_equal(app.sim.history[0][3], expected.run_config().initial_state())
     # the controls show the exact values
-    assert app.controls.kb_number.value == expected.bending_stiffness
+    assert float(app.controls.kb_number.value) == expected.bending_stiffness
     assert app.controls.c0_text.value == (
         "inf" if math.isinf(expected.orbit_constant) else f"{expected.orbit_constant:g}"
     )

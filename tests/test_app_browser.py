@@ -112,7 +112,8 @@ def test_browser_drives_the_running_simulation(tmp_path) -> None:
             )
             assert app.sim.restarts == 1 and app.sim.stepper.t > t_before  # live
             page.wait_for_function(
-                "document.body.innerText.includes('applied live: bending_stiffness')",
+                "document.body.innerText.includes("
+                "'applied while it runs: bending stiffness (k_b*)')",
                 timeout=TIMEOUT_MS,
             )
 

@@ -65,7 +65,7 @@ def test_curvature_slider_applies_live_and_turns_an_s_turn_into_u_turns(tmp_path
         app.controls.curvature.value = 0.5
         app.tick(FRAME, None)
         assert sim.restarts == restarts and sim.stepper.t > t_before  # live: state kept
-        assert "applied live: curvature" in sim.notice
+        assert "applied while it runs: fiber curvature" in sim.notice
         fiber = sim.stepper.model.params.fiber
         assert np.allclose(fiber.intrinsic_curvature, math.radians(0.5))
         # the running fiber was started straight: the azimuth that bends it towards +Y

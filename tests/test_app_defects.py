@@ -18,7 +18,7 @@ import viser
 from helpers import wait
 
 from app.camera import content_box, in_view
-from app.controls import CUSTOM, LABELS, RELOAD_PREFIX
+from app.controls import CUSTOM, LABELS
 from app.panels import help_markdown
 from app.presets import PRESETS, AppSettings
 from app.readouts import orbit_plots
@@ -39,7 +39,7 @@ def fiber_in_view(session, client) -> bool:
     cam = client.camera
     frame = session.sim.frame()
     beads = frame.positions - frame.r_cm  # drawn relative to the centre of mass
-    lo, hi = content_box(session.scene.half_length)
+    lo, hi = content_box(session.scene.half_length, session.scene.sphere_beside)
     corners = np.array(
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
     )
@@ -95,7 +95,7 @@ def test_paired_boxes_show_what_they_control(make_app) -> None:
     css = c.slider_css.content
     for slider in (c.kb_slider, c.c0_slider):
         assert f'[id="{slider._impl.uuid}"] ~ div {{ display: none; }}' in css
-    assert c.kb_number.value == 20.0 and c.c0_text.value == "inf"
+    assert c.kb_number.value == "20" and c.c0_text.value == "inf"
     assert "stiffness" in c.kb_slider.label and "C0" in c.c0_slider.label
     # the apparent orbit constant of a fiber turning in the flow plane reads inf
     while app.sim.crossing_count < 2:
@@ -112,7 +112,7 @@ def test_out_of_range_input_is_refused_with_a_message_that_clears(make_app) -> N
         ticks(app, 1)
         assert app.sim.settings.bending_stiffness == 2500.0
         assert np.all(app.sim.stepper.model.params.fiber.bending_stiffness == 2500.0)
-        assert app.controls.kb_number.value == 2500.0  # the box shows what runs
+        assert app.controls.kb_number.value == "2500"  # the box shows what runs
         assert "must be between 10 and 10000" in app.readouts.readout.content
     app.controls.kb_number.value = 100.0
     ticks(app, 1)
@@ -121,10 +121,10 @@ def test_out_of_range_input_is_refused_with_a_message_that_clears(make_app) -> N
     # a refusal also clears on the next valid change that is not a parameter
     app.controls.c0_text.value = "-3"
     ticks(app, 1)
-    assert "rejected" in app.readouts.readout.content
+    assert "not applied" in app.readouts.readout.content
     app.controls.speed.value = "x2"
     ticks(app, 1)
-    assert "rejected" not in app.readouts.readout.content
+    assert "not applied" not in app.readouts.readout.content
 
 
 def test_two_beads_give_no_classifier_error(make_app) -> None:
@@ -161,11 +161,6 @@ def test_rechoosing_a_preset_reloads_it_and_custom_after_an_edit(make_app) -> No
     ticks(app, 1)
     assert app.sim.settings.bending_stiffness == 20.0 and app.sim.stepper.t < 1.0
     assert app.controls.preset.value == name
-    ticks(app, 30)
-    # the same example chosen while shown: the page's script sends "reload: <name>"
-    app.controls.preset.value = RELOAD_PREFIX + name
-    ticks(app, 1)
-    assert app.sim.stepper.t < 1.0 and app.controls.preset.value == name
 
 
 def test_pause_acts_at_once(make_app) -> None:
@@ -252,7 +247,7 @@ def test_exercise_round_hides_reveals_and_scores(make_app) -> None:
     ex.new_case(s_turn)
     ticks(app, 2)
     readout = app.readouts.readout.content
-    assert readout.count("hidden (exercise)") == 4 and "20, 0.667" not in readout
+    assert readout.count("hidden (exercise)") == 5 and "20, 0.667" not in readout
     assert not app.controls.live_folder.visible and not app.controls.preset.visible
     while app.sim.crossing_count < 3:  # a full turn and a half at x8
         app.tick(FRAME, None)

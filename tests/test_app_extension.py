@@ -52,8 +52,8 @@ def test_readouts_say_no_rotation_in_extension():
     sim.advance_time(1.0)
     rows = dict(readout_rows(sim, 1.0))
     assert rows["periods completed"].startswith("none")
-    assert rows["last period (strain)"] == "undefined (no rotation)"
-    assert rows["apparent orbit constant"] == "undefined (no rotation)"
+    assert rows["last period (strain)"] == "none (no rotation)"
+    assert rows["apparent orbit constant"] == "none (no rotation)"
     assert "no rotation" in rows["class of motion"]
     assert math.isnan(sim.readouts().last_period)
     assert sim.base_rate == EXTENSION_BASE_RATE
@@ -70,13 +70,13 @@ def test_the_flow_dropdown_applies_extension_live_and_back(make_app):
     app.tick(FRAME, None)
     st = app.sim.stepper
     assert st.model.params.flow.kind == "planar-extension" and app.sim.restarts == 1
-    assert "applied live: flow" in app.sim.notice
+    assert "applied while it runs: flow" in app.sim.notice
     assert np.allclose(st.y[:3], 0.0, atol=1e-9)
     assert app.sim.advance_time(6.0), app.sim.error
     assert abs(app.sim.frame().end_to_end[0]) > 0.99  # aligned with X
     app.controls.wall.value = True
     app.tick(FRAME, None)
-    assert "change rejected" in app.sim.notice and "wall must be off" in app.sim.notice
+    assert "not applied" in app.sim.notice and "wall must be off" in app.sim.notice
     assert app.sim.settings.wall is False
     app.controls.flow.value = "uniaxial extension (squeezed along Y and Z)"
     app.tick(FRAME, None)

@@ -29,7 +29,7 @@ def test_interactions_switch_on_and_off_live(make_app) -> None:
     # live: the state is kept (no restart) and time goes on
     assert app.sim.restarts == 1 and app.sim.stepper.t > t0
     assert abs(app.sim.stepper.y[3:] - y0[3:]).max() < 0.1
-    assert "applied live: hydrodynamics" in app.sim.notice
+    assert "applied while it runs: hydrodynamic interactions" in app.sim.notice
     app.controls.hydrodynamics.value = hydrodynamics_label("free-draining")
     app.tick(FRAME, None)
     assert app.sim.stepper.model.params.hydrodynamics == "free-draining"
@@ -41,7 +41,7 @@ def test_wall_with_interactions_is_refused_in_plain_words(make_app) -> None:
     app.tick(FRAME, None)
     app.controls.wall.value = True
     app.tick(FRAME, None)
-    assert "change rejected" in app.sim.notice and "wall" in app.sim.notice
+    assert "not applied" in app.sim.notice and "wall" in app.sim.notice
     assert not app.sim.settings.wall and app.sim.stepper.model.params.hydrodynamics == "rpy"
     app.tick(FRAME, None)
     assert app.controls.wall.value is False  # the control goes back to what runs

@@ -162,6 +162,8 @@ def test_updates_over_the_rate_are_coalesced_to_the_last_value(server, clients, 
     for i in range(499):
         raw_update(a, uuid, 10.0 + i % 10)
     raw_update(a, uuid, 42.0)
+    form = a.gui_by_uuid[uuid]["container_uuid"]  # Enter: the exact box's form submits
+    a._ws.send(msgspec.msgpack.encode({"type": "GuiFormSubmitMessage", "uuid": form}))
     wait(
         lambda: session.sim.settings.bending_stiffness == 42.0,
         timeout=10,
