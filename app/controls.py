@@ -282,11 +282,15 @@ class Controls:
     def install_keys(self) -> None:
         """Space play/pause, right arrow one step, R reset (``GuiApi.add_command`` with a
         hotkey; viser ignores them while a text box has the focus)."""
-        self.commands = []
+        self.commands: list[Any] = []
         for action, label, key in HOTKEYS:
             command = self.gui.add_command(label, hotkey=key)  # type: ignore[arg-type]
-            command.on_trigger(lambda _, a=action: self._action("toggle" if a == "play" else a))
+            command.on_trigger(self._trigger(action))
             self.commands.append(command)
+
+    def _trigger(self, action: str) -> Callable[[Any], None]:
+        """The callback of one key: its button's action (Space toggles)."""
+        return lambda _: self._action("toggle" if action == "play" else action)
 
     # What the callbacks do: queue a command (never for a read-only view) -------------
     def _submit(self, **changes: Any) -> None:

@@ -110,15 +110,16 @@ MOVED_JS = """(first) => {
 }"""
 
 
-def browser_start(profile: Path, timeout: float = 120.0) -> dict[str, float]:
-    """Start the app, open the page in Chromium once it serves; the seconds after
-    ``page.goto`` to each step of the page's start (module docstring)."""
+def browser_start(profile: Path, timeout: float = 120.0, root: Path = ROOT) -> dict[str, float]:
+    """Start the app of checkout ``root``, open the page in Chromium once it serves; the
+    seconds after ``page.goto`` to each step of the page's start (module docstring)."""
     from playwright.sync_api import sync_playwright
 
     port = _free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "app", "--port", str(port)],
-        cwd=ROOT,
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -181,18 +182,31 @@ def main() -> int:
     parser.add_argument(
         "--browser", action="store_true", help="time a real page in Chromium (module docstring)"
     )
+    parser.add_argument(
+        "--compare",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="with --browser: also time the app of another checkout (e.g. /work/main), "
+        "alternating starts, so both see the same load",
+    )
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}")
     if args.browser:
         import tempfile
 
-        runs = []
+        roots = [ROOT] + ([args.compare] if args.compare else [])
+        runs: dict[Path, list[dict[str, float]]] = {r: [] for r in roots}
         for k in range(args.repeats):
-            with tempfile.TemporaryDirectory() as tmp:
-                runs.append(browser_start(Path(tmp) / f"profile{k}"))
-        for key in runs[0]:
-            values = ", ".join(f"{r[key]:.2f}" for r in runs)
-            print(f"{key}: median {statistics.median(r[key] for r in runs):.2f} s ({values})")
+            for root in roots:  # alternating: the same load for both
+                with tempfile.TemporaryDirectory() as tmp:
+                    runs[root].append(browser_start(Path(tmp) / f"profile{k}", root=root))
+        for root in roots:
+            print(f"{root}:")
+            for key in runs[root][0]:
+                values = ", ".join(f"{r[key]:.2f}" for r in runs[root])
+                median = statistics.median(r[key] for r in runs[root])
+                print(f"  {key}: median {median:.2f} s ({values})")
         print(f"load after: {os.getloadavg()[0]:.2f}")
         return 0
     if args.cold:

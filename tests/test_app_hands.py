@@ -316,7 +316,7 @@ def test_each_step_moves_the_scene_the_projections_and_the_numbers(hands) -> Non
             ".message.props.batched_positions.slice(0, 6)).join(',')"
         )
         page.keyboard.press("ArrowRight")
-        wait(lambda: sim.stepper.t > t0 + 1.0, what="a step")
+        wait(lambda t0=t0: sim.stepper.t > t0 + 1.0, what="a step")
         shown = f"{sim.stepper.t:.1f}, {sim.stepper.strain:.1f}"
         page.wait_for_function(
             "(s) => [...document.querySelectorAll('table.fs-readout tr')]"
