@@ -23,7 +23,7 @@ DEFAULT_ASPECT = 16 / 9
 _OBLIQUE = np.array([0.15, 0.25, 1.0]) / np.linalg.norm([0.15, 0.25, 1.0])
 
 
-LABEL_ROOM = 2.0
+LABEL_ROOM = 4.0
 """Room each side of the sphere for its label, which is wider than the sphere (the label is
 drawn at a fixed size on screen; on a tablet it was cut at the panel's edge)."""
 

@@ -65,9 +65,11 @@ AXIS_WORDS = {
 
 def sphere_words(extension: bool) -> str:
     """The orientation sphere's label: a rigid rod's Jeffery orbit only where it turns."""
+    # short: the label is drawn at a fixed size on screen, and on a phone a longer one ran
+    # off the picture (the Help tab says what the red and blue lines are)
     if extension:
-        return "end-to-end vector p (red)"
-    return "end-to-end vector p (red), Jeffery orbit (blue)"
+        return "red: fiber direction"
+    return "red: fiber, blue: Jeffery"
 
 
 def sphere_centre(half_length: float, beside: bool = False) -> np.ndarray:
