@@ -12,6 +12,7 @@ while typing, no refusal message, panels left behind by Step, ...).
 from __future__ import annotations
 
 import math
+import os
 import re
 import socket
 import subprocess
@@ -591,7 +592,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_the_app_process_warms_up_exports_quietly_and_moves_soon(tmp_path) -> None:
+def test_the_app_process_warms_up_exports_quietly_and_moves_soon(hands, tmp_path) -> None:
     """``python -m app``: the first moving frame after the page opens (item 11, measured
     and printed; the interactions' kernels are warmed only after it), the first switch to
     hydrodynamic interactions does not freeze the fiber (item 7), and the HTML recording
@@ -610,48 +611,39 @@ def test_the_app_process_warms_up_exports_quietly_and_moves_soon(tmp_path) -> No
     try:
         wait(lambda: any("fibersim app at" in x for x in lines), timeout=120, what="serving")
         # item 11: a real page, from goto to the first frame that moves
-        with sync_playwright() as pw:
-            ctx = pw.chromium.launch_persistent_context(
-                str(tmp_path / "profile"),
-                executable_path=str(CHROMIUM),
-                headless=True,
-                args=CHROMIUM_ARGS,
-                viewport={"width": 1280, "height": 720},
+        page = hands.ctx.new_page()  # the module's browser (one Playwright per process)
+        try:
+            page.set_viewport_size({"width": 1280, "height": 720})
+            start = time.perf_counter()
+            page.goto(f"http://127.0.0.1:{port}", wait_until="domcontentloaded")
+            page.wait_for_function(
+                "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
+                timeout=TIMEOUT_MS,
+                polling=20,
             )
-            try:
-                page = ctx.new_page()
-                start = time.perf_counter()
-                page.goto(f"http://127.0.0.1:{port}", wait_until="domcontentloaded")
-                page.wait_for_function(
-                    "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
-                    timeout=TIMEOUT_MS,
-                    polling=20,
-                )
-                first = page.evaluate(
-                    "Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
-                    ".message.props.batched_positions.slice(0, 6)).join(',')"
-                )
-                page.wait_for_function(
-                    "(old) => Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
-                    ".message.props.batched_positions.slice(0, 6)).join(',') !== old",
-                    arg=first,
-                    timeout=TIMEOUT_MS,
-                    polling=20,
-                )
-                moving = time.perf_counter() - start
-                import os
-
-                print(
-                    f"first moving frame {moving:.2f} s after page.goto "
-                    f"(load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
-                )
-                # the Help text came after the fiber (deferred), not before
-                page.get_by_role("tab", name="Help").click()
-                page.wait_for_function(
-                    "document.body.innerText.includes('What am I seeing?')", timeout=TIMEOUT_MS
-                )
-            finally:
-                ctx.close()
+            first = page.evaluate(
+                "Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
+                ".message.props.batched_positions.slice(0, 6)).join(',')"
+            )
+            page.wait_for_function(
+                "(old) => Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
+                ".message.props.batched_positions.slice(0, 6)).join(',') !== old",
+                arg=first,
+                timeout=TIMEOUT_MS,
+                polling=20,
+            )
+            moving = time.perf_counter() - start
+            print(
+                f"first moving frame {moving:.2f} s after page.goto "
+                f"(load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)"
+            )
+            # the Help text follows the fiber (deferred), it is not lost
+            page.get_by_role("tab", name="Help").click()
+            page.wait_for_function(
+                "document.body.innerText.includes('What am I seeing?')", timeout=TIMEOUT_MS
+            )
+        finally:
+            page.close()
         # item 7: a visitor switches the interactions on: the fiber keeps moving
         client = HeadlessClient(port)
         try:
