@@ -34,11 +34,23 @@ sys.path.insert(0, str(ROOT))
 
 from app.wsclient import FIBER_NODE, HeadlessClient  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from app_bench import CHROMIUM_ARGS  # noqa: E402  (the browser flags, one place)
+
 
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Stop the app as Ctrl-C would (SIGTERM), killing it if it hangs."""
+    proc.terminate()
+    try:
+        proc.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
 
 
 def clear_numba_cache() -> int:
@@ -82,24 +94,10 @@ def one_start(timeout: float = 600.0) -> dict[str, float | str]:
         finally:
             client.close()
     finally:
-        proc.terminate()
-        try:
-            proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        _stop(proc)
     return {"served_s": served, "first_frame_s": first_frame, "output": " | ".join(lines)}
 
 
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 MOVED_JS = """(first) => {
   const node = window.__viserSceneTree?.getState()['/fiber/beads'];
   const p = node?.message?.props?.batched_positions;
@@ -165,11 +163,7 @@ def browser_start(profile: Path, timeout: float = 120.0, root: Path = ROOT) -> d
             finally:
                 ctx.close()
     finally:
-        proc.terminate()
-        try:
-            proc.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        _stop(proc)
     return times
 
 

@@ -26,6 +26,7 @@ import pytest
 import viser
 from helpers import wait
 from playwright.sync_api import sync_playwright
+from test_app_browser import CHROMIUM, CHROMIUM_ARGS
 
 from app.camera import in_view
 from app.controls import LABELS
@@ -39,17 +40,6 @@ from app.wsclient import FIBER_NODE, HeadlessClient
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 TIMEOUT_MS = 90_000  # software WebGL on a shared, loaded machine
 KEY_GAP = 0.15
 """Seconds between two keys: a person typing."""
