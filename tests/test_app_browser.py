@@ -20,6 +20,7 @@ import viser
 from helpers import wait
 from playwright.sync_api import sync_playwright
 
+from app.controls import LABELS
 from app.presets import AppSettings
 from app.server import FiberApp, round_sig
 
@@ -35,6 +36,23 @@ CHROMIUM_ARGS = [
     "--disable-sync",
 ]
 TIMEOUT_MS = 60_000  # software WebGL: the first draw can take several seconds
+
+
+def text_box(page, label: str):
+    """The text box labelled ``label`` (viser's text inputs carry no id: found by label)."""
+    handle = page.evaluate_handle(
+        """(text) => {
+          const label = [...document.querySelectorAll('label')]
+            .find((l) => l.innerText.replace(/\\s+/g, ' ').trim() === text);
+          let el = label;
+          while (el && !el.querySelector('input')) el = el.parentElement;
+          return el ? el.querySelector('input') : null;
+        }""",
+        label,
+    )
+    element = handle.as_element()
+    assert element is not None, f"no box labelled {label!r}"
+    return element
 
 
 @contextmanager
@@ -177,7 +195,7 @@ LAYOUT_JS = """() => {
 
 def layout(page) -> dict:
     """One read of the layout (the readout's HTML is replaced 5 times a second)."""
-    page.get_by_role("button", name="Step (1/40 of a turn)").wait_for(timeout=TIMEOUT_MS)
+    page.get_by_role("button", name=LABELS["step"]).wait_for(timeout=TIMEOUT_MS)
     page.locator("table.fs-readout").wait_for(timeout=TIMEOUT_MS)
     return page.evaluate(LAYOUT_JS)
 
@@ -237,26 +255,27 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
             assert sb.sim.stepper.t > 1.0 and sb.sim.playing
             # a control in tab B acts on B only
             b.bring_to_front()
-            box = f'[id="{sb.controls.kb_number._impl.uuid}"]'
-            b.fill(box, "70")
-            b.press(box, "Enter")
+            box = text_box(b, LABELS["kb_number"])
+            box.fill("70")
+            box.press("Enter")
             wait(lambda: sb.sim.settings.bending_stiffness == 70.0, what="tab B's stiffness")
             assert sa.sim.settings.bending_stiffness == 20.0
-            # the example already shown, chosen again, starts again (the page's script)
+            # an example chosen loads it; Reset (or R) starts the one shown again
             name = "S-turn (k_b*=20, C0=inf)"
             # (k_b* = 70 with C0 = inf is the springy-rotation example's values)
             wait(
                 lambda: sb.controls.preset.value.startswith("springy rotation"),
                 what="the dropdown names the example that runs",
             )
-            for _ in range(2):
-                b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
-                b.get_by_role("option", name=name).click()
-                wait(
-                    lambda: sb.sim.settings.bending_stiffness == 20.0 and sb.sim.stepper.t < 5.0,
-                    what=f"{name} (re)loaded",
-                )
-                wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
+            b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
+            b.get_by_role("option", name=name).click()
+            wait(
+                lambda: sb.sim.settings.bending_stiffness == 20.0 and sb.sim.stepper.t < 5.0,
+                what=f"{name} loaded",
+            )
+            wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
+            b.get_by_role("button", name="Reset").click()
+            wait(lambda: sb.sim.stepper.t < 5.0, what=f"{name} started again")
             assert sa.loop.loop_errors == sb.loop.loop_errors == 0
     finally:
         manager.stop()
@@ -280,8 +299,6 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
             assert box["canvasRight"] <= box["playLeft"] + 2
             watcher = open_page(ctx, server.get_port())
             wait(lambda: len(shared.views) == 2, what="the watcher")
-            views = list(shared.views.values())
-            p_view, w_view = views[0], views[1]
             watcher.wait_for_function(
                 "document.body.innerText.includes('watching the presenter')", timeout=TIMEOUT_MS
             )
@@ -294,17 +311,15 @@ def test_presenter_mode_watcher_follows_and_its_controls_do_not_act(tmp_path) ->
             assert shared.session.sim.playing
             # the presenter changes the stiffness: the watcher's box follows
             presenter.bring_to_front()
-            box = f'[id="{p_view.controls.kb_number._impl.uuid}"]'
-            presenter.fill(box, "70")
-            presenter.press(box, "Enter")
+            box = text_box(presenter, LABELS["kb_number"])
+            box.fill("70")
+            box.press("Enter")
             wait(
                 lambda: shared.session.sim.settings.bending_stiffness == 70.0,
                 what="the presenter's change",
             )
-            w_box = f'[id="{w_view.controls.kb_number._impl.uuid}"]'
-            watcher.wait_for_function(
-                f"document.querySelector('{w_box}').value === '70'", timeout=TIMEOUT_MS
-            )
+            w_box = text_box(watcher, LABELS["kb_number"])
+            wait(lambda: w_box.input_value() == "70", what="the watcher's box follows")
             # the watcher's view follows the same fiber (one scene for everyone)
             get = (
                 "window.__viserSceneTree.getState()['/fiber/beads'].message.props.batched_positions"

@@ -27,6 +27,7 @@ import viser
 from helpers import wait
 from playwright.sync_api import sync_playwright
 from test_app_browser import CHROMIUM, CHROMIUM_ARGS
+from test_app_browser import text_box as box
 
 from app.camera import in_view
 from app.controls import LABELS
@@ -108,23 +109,6 @@ def hands(tmp_path_factory):
     h = Hands(tmp_path_factory.mktemp("hands"))
     yield h
     h.close()
-
-
-def box(page, label: str):
-    """The text box labelled ``label`` (viser's text inputs carry no id: found by label)."""
-    handle = page.evaluate_handle(
-        """(text) => {
-          const label = [...document.querySelectorAll('label')]
-            .find((l) => l.innerText.replace(/\\s+/g, ' ').trim() === text);
-          let el = label;
-          while (el && !el.querySelector('input')) el = el.parentElement;
-          return el ? el.querySelector('input') : null;
-        }""",
-        label,
-    )
-    element = handle.as_element()
-    assert element is not None, f"no box labelled {label!r}"
-    return element
 
 
 def type_keys(page, element, text: str, sim=None, setting: str | None = None) -> list:
