@@ -267,15 +267,18 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
                 lambda: sb.controls.preset.value.startswith("springy rotation"),
                 what="the dropdown names the example that runs",
             )
+            restarts = sb.sim.restarts
             b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
             b.get_by_role("option", name=name).click()
             wait(
-                lambda: sb.sim.settings.bending_stiffness == 20.0 and sb.sim.stepper.t < 5.0,
+                lambda: sb.sim.settings.bending_stiffness == 20.0 and sb.sim.restarts > restarts,
                 what=f"{name} loaded",
             )
             wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
+            restarts = sb.sim.restarts
             b.get_by_role("button", name="Reset").click()
-            wait(lambda: sb.sim.stepper.t < 5.0, what=f"{name} started again")
+            wait(lambda: sb.sim.restarts > restarts, what=f"{name} started again")
+            assert sb.controls.preset.value == name
             assert sa.loop.loop_errors == sb.loop.loop_errors == 0
     finally:
         manager.stop()

@@ -162,7 +162,9 @@ def test_updates_over_the_rate_are_coalesced_to_the_last_value(server, clients, 
     for i in range(499):
         raw_update(a, uuid, 10.0 + i % 10)
     raw_update(a, uuid, 42.0)
-    form = a.gui_by_uuid[uuid]["container_uuid"]  # Enter: the exact box's form submits
+    # the held-back last value reaches the box; then Enter (the exact box's form submits)
+    wait(lambda: float(session.controls.kb_number.value) == 42.0, what="the last value")
+    form = a.gui_by_uuid[uuid]["container_uuid"]
     a._ws.send(msgspec.msgpack.encode({"type": "GuiFormSubmitMessage", "uuid": form}))
     wait(
         lambda: session.sim.settings.bending_stiffness == 42.0,
