@@ -276,7 +276,7 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
             )
             wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
             restarts = sb.sim.restarts
-            b.get_by_role("button", name="Reset").click()
+            b.get_by_role("button", name="Reset", exact=True).click()
             wait(lambda: sb.sim.restarts > restarts, what=f"{name} started again")
             assert sb.controls.preset.value == name
             assert sa.loop.loop_errors == sb.loop.loop_errors == 0

@@ -641,7 +641,10 @@ def test_the_app_process_warms_up_exports_quietly_and_moves_soon(hands, tmp_path
         finally:
             client.close()
         after = "".join(lines[printed:])
-        assert "viser" not in after and "Server stopped" not in after, after
+        # no second banner, no "(viser) Server stopped" (a closed tab's "(viser) Connection
+        # closed" line is the live server's own and may come late)
+        assert "Server stopped" not in after and "Websocket" not in after, after
+        assert "HTTP" not in after, after
         assert "".join(lines).count("Websocket") == 1  # one banner: the app's own
         assert FIBER_NODE
     finally:
