@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/rpy_cost.py             # ~1 min
     .venv/bin/python benchmarks/rpy_cost.py --repeats 3
+    .venv/bin/python benchmarks/rpy_cost.py --out docs/reproduce   # also write rpy-cost.md
 
 The case of ``fibersim bench``'s speed target ("stiff"): N = 15, k_b* = 2500, C = inf,
 started straight in the XZ plane, seulex3 and ros34pw2, no frames stored. Each model runs
@@ -10,7 +11,9 @@ XZ crossing after t = 1. For each tolerance: the period error against a seulex3 
 against the rigid chain's Jeffery period (``rpy.rigid_period``, the rigid-body RPY
 calculation; the closed form for free-draining), and the wall time per period (median of
 ``--repeats``). Target: <= 0.2 s per period with rpy at a period error <= 1e-4. The load
-average of the machine is printed with the table.
+average of the machine is printed with the table. ``--out DIR`` also writes the table and
+the summary to ``DIR/rpy-cost.md`` (docs/INTEGRATORS.md quotes it; ``make check-docs``
+reruns it with ``--repeats 1`` and compares everything but the wall times).
 """
 
 from __future__ import annotations
@@ -25,9 +28,11 @@ from pathlib import Path
 # this checkout's fibersim (not an installed one)
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from fibersim.io.atomic import write_text  # noqa: E402
 from fibersim.model import rpy  # noqa: E402
 from fibersim.params import FiberParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
+from fibersim.studies.reproduce.output import check_out_dir  # noqa: E402
 
 RTOLS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
 METHODS = ("seulex3", "ros34pw2")
@@ -80,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="only the cost against N: one rhs and one seulex3 step (N = 15..100)",
     )
+    p.add_argument("--out", help="also write rpy-cost.md (table and summary) into this folder")
     args = p.parse_args(argv)
     if args.scaling:
         return scaling()
@@ -104,18 +110,18 @@ def main(argv: list[str] | None = None) -> int:
                     reference=ref,
                 )
                 rows.append(m)
-    print(
-        "\n| hydrodynamics | method | rtol | period | error vs rtol 1e-9 | error vs rigid | "
-        "wall per period (s) | steps | rhs or substeps |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    out = [
+        "| hydrodynamics | method | rtol | period | error vs rtol 1e-9 | error vs rigid | "
+        "wall per period (s) | steps | rhs or substeps |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        print(
+        out.append(
             f"| {r['hydrodynamics']} | {r['method']} | {r['rtol']:g} | {r['period']:.5f} | "
             f"{r['error']:.1e} | {r['error_rigid']:.1e} | {r['wall_per_period_s']:.4f} | "
             f"{r['steps_per_period']:.0f} | {r['substeps_per_period']:.0f} |"
         )
-    print()
+    out.append("")
     for hydro in ("free-draining", "rpy"):
         for method in METHODS:
             ok = [
@@ -127,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
             ]
             if ok:
                 best = min(ok, key=lambda r: r["wall_per_period_s"])
-                print(
+                out.append(
                     f"{hydro}, {method}: cheapest period error <= {ERROR_BOUND:g}: rtol "
                     f"{best['rtol']:g}, error {best['error']:.1e}, "
                     f"{best['wall_per_period_s']:.4f} s per period"
@@ -135,9 +141,15 @@ def main(argv: list[str] | None = None) -> int:
                 )
         ref = next(r["reference"] for r in rows if r["hydrodynamics"] == hydro)
         rigid = next(r["rigid_period"] for r in rows if r["hydrodynamics"] == hydro)
-        print(
+        out.append(
             f"{hydro}: period at rtol 1e-9 {ref:.5f}, rigid chain {rigid:.5f}, "
             f"a_re from it {_aspect(ref):.4f}"
+        )
+    print("\n" + "\n".join(out))
+    if args.out:
+        title = "# RPY cost of the stiff standard fiber (benchmarks/rpy_cost.py)\n\n"
+        write_text(
+            os.path.join(check_out_dir(args.out), "rpy-cost.md"), title + "\n".join(out) + "\n"
         )
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after)")

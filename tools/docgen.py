@@ -1,0 +1,510 @@
+"""Docs that stay true: the numbers docs/*.md quote from an output are written by this tool.
+
+A doc marks what it quotes, and ``fill`` rewrites the marked text from the committed output
+(``docs/reproduce/*``), so a quote cannot drift from its output:
+
+``<!-- generated: SOURCE#PART begin -->`` ... ``<!-- generated: SOURCE#PART end -->``
+    a block copied from the Markdown output ``SOURCE`` (a path relative to docs/):
+    ``#tableN`` its N-th table (1-based), ``#section:HEADING`` the lines under that heading
+    (up to the next heading), ``#line:KEY`` the one line holding KEY.
+``<!-- value: SOURCE | ROW | COL [| K] -->TEXT<!-- /value -->``
+    one number. In a Markdown table (``SOURCE@N``: only its N-th table) ROW is the first
+    cell and COL the header of the cell; elsewhere ROW is a text the one line holding it
+    contains and COL counts the numbers after it (1 = the first). In a CSV file ROW is
+    ``name=value & ...`` (the one row with those values; also in a Markdown table, whose
+    first column does not name a row alone) and COL a column. K picks the K-th
+    number of the cell (default 1). The number is written in the shape TEXT has (its
+    decimals or significant digits, an explicit ``+``, the exponent's form), so a doc
+    rounds an output to fewer digits by writing fewer digits once.
+
+Usage (``make reproduce-docs`` runs ``fill`` after regenerating the outputs, ``make
+check-docs`` runs ``stale``; ``tests/test_docs_numbers.py`` runs ``check``'s comparison)::
+
+    python -m tools.docgen fill            # rewrite every marked passage of docs/*.md
+    python -m tools.docgen check           # exit 1 listing each passage that differs
+    python -m tools.docgen stale [--keep DIR] [--only NAME ...]
+                                           # rerun the cheap outputs, compare with docs/reproduce
+    python -m tools.docgen ledger [--write]  # the hand-typed numbers (docs/hand-typed-numbers.txt)
+
+The tool is developer tooling over this repository's docs, not part of the product: it lives
+outside the ``fibersim`` layers (docs/ARCHITECTURE.md, "Docs tooling") and only runs the
+product's public commands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+LEDGER = DOCS / "hand-typed-numbers.txt"
+
+BLOCK = re.compile(
+    r"(<!-- generated: (?P<name>\S+) begin -->\n)(?P<body>.*?)(<!-- generated: (?P=name) end -->)",
+    re.S,
+)
+VALUE = re.compile(r"(<!-- value: (?P<spec>[^>]*?) -->)(?P<text>.*?)(<!-- /value -->)")
+TOKEN = re.compile(r"(?<![\w.])[-+\u2212]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![\w])")
+SHAPE = re.compile(
+    r"(?P<sign>[-+]?)(?P<int>\d*)(?:\.(?P<frac>\d*))?(?:[eE](?P<esign>[-+]?)(?P<exp>\d+))?"
+)
+DECIMAL = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d+|\d+(?:\.\d+)?[eE][-+]?\d+)(?![\w.])")
+"""A hand-typed number the ledger counts: one with a decimal point or an exponent (counts and
+integers in prose are not measurements in these docs, or are named by their command)."""
+
+
+class DocError(ValueError):
+    """A marker names an output, a part or a cell that is not there (or not one)."""
+
+
+# Sources ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Table:
+    """A Markdown table of an output: its header cells and rows of cells (stripped)."""
+
+    header: list[str]
+    rows: list[list[str]]
+    lines: list[str]
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def tables(text: str) -> list[Table]:
+    """Every Markdown table of ``text``, in order."""
+    out, block = [], []
+    for line in [*text.splitlines(), ""]:
+        if line.startswith("|"):
+            block.append(line)
+            continue
+        if len(block) >= 2:
+            rows = [_cells(x) for x in block[2:]]
+            out.append(Table(_cells(block[0]), rows, block))
+        block = []
+    return out
+
+
+def _plain(cell: str) -> str:
+    return cell.replace("**", "").replace("`", "").strip()
+
+
+def read_source(source: str, docs: Path) -> str:
+    path = docs / source
+    if not path.is_file():
+        raise DocError(f"{source}: no such output under {docs} (make reproduce-docs writes it)")
+    return path.read_text()
+
+
+def block_text(name: str, docs: Path) -> str:
+    """The text a ``generated: name`` block holds (ends with a newline)."""
+    source, _, part = name.partition("#")
+    text = read_source(source, docs)
+    lines = text.splitlines()
+    if not part:
+        body = lines[1:] if lines and lines[0].startswith("#") else lines
+    elif m := re.fullmatch(r"table(\d+)", part):
+        found = tables(text)
+        n = int(m.group(1))
+        if not 1 <= n <= len(found):
+            raise DocError(f"{name}: {source} has {len(found)} tables, not a table {n}")
+        body = found[n - 1].lines
+    elif part.startswith("section:"):
+        heading = part[len("section:") :].replace("_", " ")
+        starts = [i for i, x in enumerate(lines) if re.fullmatch(r"#+ " + re.escape(heading), x)]
+        if len(starts) != 1:
+            raise DocError(f"{name}: {source} has {len(starts)} headings {heading!r}, not one")
+        end = next(
+            (j for j in range(starts[0] + 1, len(lines)) if lines[j].startswith("#")), len(lines)
+        )
+        body = lines[starts[0] + 1 : end]
+    elif part.startswith("line:"):
+        key = part[len("line:") :].replace("_", " ")
+        body = [_one_line(lines, key, name)]
+    else:
+        raise DocError(f"{name}: unknown part {part!r} (tableN, section:HEADING, line:KEY)")
+    while body and not body[0].strip():
+        body = body[1:]
+    while body and not body[-1].strip():
+        body = body[:-1]
+    return "\n".join(body) + "\n"
+
+
+def _one_line(lines: list[str], key: str, what: str) -> str:
+    hits = [x for x in lines if key in x]
+    if len(hits) != 1:
+        raise DocError(f"{what}: {len(hits)} lines hold {key!r}, not one")
+    return hits[0]
+
+
+def _numbers(text: str) -> list[str]:
+    return [t.replace("\u2212", "-") for t in TOKEN.findall(text)]
+
+
+def cell_token(spec: str, docs: Path) -> str:
+    """The number (as the output writes it) a ``value:`` marker names."""
+    parts = [p.strip() for p in spec.split("|")]
+    if len(parts) not in (3, 4):
+        raise DocError(f"value {spec!r}: want 'SOURCE | ROW | COL [| K]'")
+    source, row, col = parts[:3]
+    k = int(parts[3]) if len(parts) == 4 else 1
+    source, _, only = source.partition("@")
+    text = read_source(source, docs)
+    if source.endswith(".csv"):
+        want = _row_filter(row) or {}
+        hits = [
+            r
+            for r in csv.DictReader(text.splitlines())
+            if all(r.get(a) == b for a, b in want.items())
+        ]
+        if len(hits) != 1:
+            raise DocError(f"value {spec!r}: {len(hits)} rows of {source} match, not one")
+        if col not in hits[0]:
+            raise DocError(f"value {spec!r}: {source} has no column {col!r}")
+        cell = hits[0][col]
+    else:
+        found = tables(text)
+        if only:
+            found = [found[int(only) - 1]]
+        cells = []
+        for t in found:
+            heads = [_plain(h) for h in t.header]
+            want = _row_filter(row, heads)
+            for r in t.rows:
+                named = dict(zip(heads, map(_plain, r), strict=False))
+                hit = _plain(r[0]) == row if want is None else want.items() <= named.items()
+                if hit and col in heads:
+                    cells.append(r[heads.index(col)])
+        if len(cells) > 1:
+            raise DocError(f"value {spec!r}: {len(cells)} cells of {source} match, not one")
+        if cells:
+            cell = cells[0]
+        else:  # a line of prose or a bullet: the numbers after ROW
+            line = _one_line(text.splitlines(), row, f"value {spec!r}")
+            cell = line[line.index(row) + len(row) :]
+            k = int(col) if col.isdigit() else 0
+            if not col.isdigit():
+                raise DocError(f"value {spec!r}: no table cell ({row!r}, {col!r}) in {source}")
+    tokens = _numbers(cell)
+    if not 1 <= k <= len(tokens):
+        raise DocError(f"value {spec!r}: the cell {cell!r} holds {len(tokens)} numbers, not {k}")
+    return tokens[k - 1]
+
+
+def _row_filter(row: str, heads: list[str] | None = None) -> dict[str, str] | None:
+    """``"N=15 & kappas=(0.1, 0.1)"`` -> {"N": "15", "kappas": "(0.1, 0.1)"}: a row named by
+    the values of some of its columns. With ``heads`` (a Markdown table's), None unless every
+    name is one of them (then ROW is the first cell, which may hold "=" itself)."""
+    pairs = [x.split("=", 1) for x in row.split("&")]
+    if heads is not None and not all(len(x) == 2 and x[0].strip() in heads for x in pairs):
+        return None
+    if any(len(x) != 2 for x in pairs):
+        raise DocError(f"row {row!r}: want 'column=value & ...'")
+    return {a.strip(): b.strip() for a, b in pairs}
+
+
+def render(shape: str, token: str) -> str:
+    """``token`` (a number as an output writes it) in the shape of ``shape`` (as a doc does).
+
+    Decimals (``0.7109``), significant digits with an exponent (``4.6e-5``: two, the
+    exponent without leading zeros as written), an explicit ``+``. A token already in that
+    shape is kept as written (``-0.00`` stays).
+    """
+    old, new = SHAPE.fullmatch(shape.replace("\u2212", "-")), SHAPE.fullmatch(token)
+    if old is None or new is None or not (old["int"] or old["frac"]):
+        raise DocError(f"cannot write {token!r} in the shape of {shape!r}")
+    value = float(token)
+    if old["exp"] is not None:
+        digits = (old["int"] + (old["frac"] or "")).lstrip("0") or "0"
+        text = f"{value:.{max(len(digits) - 1, 0)}e}"
+        mant, _, exp = text.partition("e")
+        esign, edigits = ("-" if exp.startswith("-") else "+"), exp.lstrip("+-")
+        width = len(old["exp"]) if old["exp"].startswith("0") else 1
+        edigits = edigits.lstrip("0").rjust(width, "0")
+        esign = esign if esign == "-" or old["esign"] == "+" else ""
+        out = f"{mant}{'e' if 'e' in shape else 'E'}{esign}{edigits}"
+    elif old["frac"] is not None:
+        out = f"{value:.{len(old['frac'])}f}"
+    else:
+        out = str(round(value)) if math.isfinite(value) else token
+    if old["sign"] == "+" and not out.startswith("-"):
+        out = "+" + out
+    if old["sign"] == "" and out.startswith("+"):
+        out = out[1:]
+    return out
+
+
+def fill_text(text: str, docs: Path = DOCS) -> str:
+    """``text`` with every marked block and value rewritten from the outputs under ``docs``."""
+
+    def block(m: re.Match[str]) -> str:
+        return m.group(1) + block_text(m["name"], docs) + m.group(4)
+
+    def value(m: re.Match[str]) -> str:
+        return m.group(1) + render(m["text"], cell_token(m["spec"], docs)) + m.group(4)
+
+    return VALUE.sub(value, BLOCK.sub(block, text))
+
+
+def passages(text: str) -> Iterator[tuple[str, str]]:
+    """(marker, text) of every generated block and value of ``text``."""
+    for m in BLOCK.finditer(text):
+        yield f"generated: {m['name']}", m["body"]
+    for m in VALUE.finditer(text):
+        yield f"value: {m['spec']}", m["text"]
+
+
+def differences(doc: Path, docs: Path = DOCS) -> list[str]:
+    """The marked passages of ``doc`` that differ from their regeneration (empty: in place)."""
+    text = doc.read_text()
+    try:
+        filled = fill_text(text, docs)
+    except DocError as exc:
+        return [f"{doc.name}: {exc}"]
+    if filled == text:
+        return []
+    ours, theirs = list(passages(text)), list(passages(filled))
+    return [
+        f"{doc.name}: {marker}: written {old.strip()!r}, regenerated {new.strip()!r}"
+        for (marker, old), (_, new) in zip(ours, theirs, strict=True)
+        if old != new
+    ]
+
+
+def doc_files(docs: Path = DOCS) -> list[Path]:
+    return sorted(docs.glob("*.md"))
+
+
+# Hand-typed numbers ------------------------------------------------------------------
+def hand_typed(text: str) -> list[tuple[str, str]]:
+    """(section heading, number) of each decimal number outside the marked passages."""
+    bare = VALUE.sub(r"\1\4", BLOCK.sub(r"\1\4", text))
+    bare = re.sub(r"<!--.*?-->", "", bare, flags=re.S)
+    out, heading = [], "(top)"
+    for line in bare.splitlines():
+        if line.startswith("#"):
+            heading = line.lstrip("#").strip()
+            continue
+        out += [(heading, n) for n in DECIMAL.findall(line)]
+    return out
+
+
+def ledger_text(docs: Path = DOCS) -> str:
+    """The ledger: every hand-typed decimal number of docs/*.md by doc and section."""
+    lines = [
+        "# Hand-typed decimal numbers of docs/*.md, outside the generated passages, by section.",
+        "# Written by `python -m tools.docgen ledger --write` after rerunning the command the",
+        "# section names for a number you changed; tests/test_docs_numbers.py compares it.",
+    ]
+    for doc in doc_files(docs):
+        found = hand_typed(doc.read_text())
+        if not found:
+            continue
+        lines.append(f"\n[{doc.name}] {len(found)}")
+        by: dict[str, list[str]] = {}
+        for heading, n in found:
+            by.setdefault(heading, []).append(n)
+        lines += [f"{h}: {' '.join(ns)}" for h, ns in by.items()]
+    return "\n".join(lines) + "\n"
+
+
+# Stale outputs -----------------------------------------------------------------------
+@dataclass(frozen=True)
+class Output:
+    """A committed output the docs quote, and the command that writes it.
+
+    ``command`` runs with ``{out}`` (a fresh folder) and ``{py}`` (this Python); ``files``
+    maps a file it writes to the committed name under docs/reproduce/. ``cheap``: rerun by
+    ``stale`` (``make check-docs``); the others only by ``make reproduce-docs``.
+    """
+
+    name: str
+    command: str
+    files: dict[str, str]
+    cheap: bool
+
+
+def _quick_table2(suffix: str, extra: str) -> Output:
+    return Output(
+        f"table2-quick{suffix}",
+        f"{{py}} -m fibersim reproduce table2 --quick {extra} --out {{out}}".replace("  ", " "),
+        {
+            f"table2{suffix}.md": f"table2-quick{suffix}.md",
+            f"table2{suffix}.csv": f"table2-quick{suffix}.csv",
+        },
+        cheap=True,
+    )
+
+
+OUTPUTS: tuple[Output, ...] = (
+    _quick_table2("", ""),
+    _quick_table2("-rpy", "--hydrodynamics rpy"),
+    Output(
+        "survey",
+        "{py} -m fibersim.studies.survey 10 --out {out}",
+        {"survey.md": "survey.md", "survey.csv": "survey.csv"},
+        cheap=True,
+    ),
+    Output(
+        "rpy-cost",
+        "{py} benchmarks/rpy_cost.py --out {out}",
+        {"rpy-cost.md": "rpy-cost.md"},
+        cheap=True,
+    ),
+)
+"""The outputs ``stale`` reruns; the full reproductions are rerun by ``make reproduce-docs``."""
+
+WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|\bs\)$|per period \(s\)", re.I)
+"""Headers of table columns holding wall times (not compared: they measure the machine)."""
+
+
+def compare_outputs(committed: str, fresh: str) -> list[str]:
+    """The differences of two versions of an output, beyond their rounding, wall times excluded.
+
+    Tables are compared cell by cell (columns whose header names a wall time skipped), the
+    other lines number by number (a line naming a wall time skipped); every number must be
+    written the same (both are rounded by the same writer, so any change of a rounded digit
+    is a change of the result). Text that is not a number must match too.
+    """
+    out = []
+    a_lines, b_lines = committed.splitlines(), fresh.splitlines()
+    a_tab, b_tab = tables(committed), tables(fresh)
+    if len(a_tab) != len(b_tab):
+        return [f"{len(a_tab)} tables committed, {len(b_tab)} regenerated"]
+    for t, (ta, tb) in enumerate(zip(a_tab, b_tab, strict=True), 1):
+        if ta.header != tb.header or len(ta.rows) != len(tb.rows):
+            out.append(f"table {t}: header or row count differs")
+            continue
+        skip = {i for i, h in enumerate(ta.header) if WALL_TIME.search(h)}
+        for ra, rb in zip(ta.rows, tb.rows, strict=True):
+            for i, (ca, cb) in enumerate(zip(ra, rb, strict=True)):
+                if i not in skip and ca != cb:
+                    out.append(
+                        f"table {t}, row {ra[0]!r}, column {ta.header[i]!r}: {ca!r} -> {cb!r}"
+                    )
+    prose_a = [x for x in a_lines if not x.startswith("|")]
+    prose_b = [x for x in b_lines if not x.startswith("|")]
+    if len(prose_a) != len(prose_b):
+        return [*out, f"{len(prose_a)} lines of text committed, {len(prose_b)} regenerated"]
+    for la, lb in zip(prose_a, prose_b, strict=True):
+        if la != lb and not WALL_TIME.search(la):
+            out.append(f"{la!r} -> {lb!r}")
+    return out
+
+
+def compare_csv(committed: str, fresh: str, wall: Callable[[str], bool]) -> list[str]:
+    """Row-by-row differences of two CSV outputs (columns ``wall(name)`` skipped)."""
+    ra, rb = list(csv.DictReader(committed.splitlines())), list(csv.DictReader(fresh.splitlines()))
+    if len(ra) != len(rb):
+        return [f"{len(ra)} rows committed, {len(rb)} regenerated"]
+    out = []
+    for i, (a, b) in enumerate(zip(ra, rb, strict=True)):
+        for k in a:
+            if not wall(k) and a.get(k) != b.get(k):
+                out.append(f"row {i + 1}, column {k!r}: {a.get(k)!r} -> {b.get(k)!r}")
+    return out
+
+
+def stale(names: list[str] | None = None, keep: str | None = None) -> int:
+    """Rerun the cheap outputs into a temporary folder; 1 when a committed one is stale."""
+    failures = 0
+    chosen = [o for o in OUTPUTS if o.cheap and (not names or o.name in names)]
+    base = Path(keep) if keep else Path(tempfile.mkdtemp(prefix="check-docs-"))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    try:
+        for o in chosen:
+            out = base / o.name
+            out.mkdir(parents=True, exist_ok=True)
+            cmd = o.command.format(py=sys.executable, out=out)
+            start = time.perf_counter()
+            proc = subprocess.run(
+                cmd, shell=True, cwd=ROOT, env=env, capture_output=True, text=True
+            )
+            took = time.perf_counter() - start
+            if proc.returncode != 0:
+                print(f"FAIL {o.name}: `{cmd}` exited {proc.returncode}\n{proc.stderr[-2000:]}")
+                failures += 1
+                continue
+            problems = []
+            for made, committed in o.files.items():
+                a, b = DOCS / "reproduce" / committed, out / made
+                if not a.is_file() or not b.is_file():
+                    problems.append(
+                        f"{committed}: missing ({'committed' if not a.is_file() else 'written'})"
+                    )
+                elif committed.endswith(".csv"):
+                    problems += [
+                        f"{committed}: {p}"
+                        for p in compare_csv(a.read_text(), b.read_text(), WALL_TIME.search)
+                    ]
+                else:
+                    problems += [
+                        f"{committed}: {p}" for p in compare_outputs(a.read_text(), b.read_text())
+                    ]
+            status = "FAIL" if problems else "ok"
+            print(f"{status} {o.name} ({took:.1f} s): {cmd}")
+            for p in problems:
+                print(f"    {p}")
+            failures += bool(problems)
+    finally:
+        if not keep:
+            shutil.rmtree(base, ignore_errors=True)
+    if failures:
+        print(
+            f"{failures} output(s) stale: rerun `make reproduce-docs` (or the command above "
+            "into docs/reproduce/) and commit"
+        )
+    return 1 if failures else 0
+
+
+# CLI ----------------------------------------------------------------------------------
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m tools.docgen", description=__doc__.splitlines()[0]
+    )
+    sub = parser.add_subparsers(dest="verb", required=True)
+    sub.add_parser("fill", help="rewrite every marked passage of docs/*.md from its output")
+    sub.add_parser("check", help="exit 1 when a marked passage differs from its output")
+    p = sub.add_parser("stale", help="rerun the cheap outputs; exit 1 when one is stale")
+    p.add_argument("--keep", help="write the reruns here and keep them")
+    p.add_argument("--only", nargs="+", choices=[o.name for o in OUTPUTS if o.cheap])
+    p = sub.add_parser("ledger", help="print (or --write) the hand-typed numbers left")
+    p.add_argument("--write", action="store_true")
+    args = parser.parse_args(argv)
+    if args.verb == "fill":
+        for doc in doc_files():
+            text = doc.read_text()
+            filled = fill_text(text)
+            if filled != text:
+                doc.write_text(filled)
+                print(f"filled {doc.relative_to(ROOT)}")
+        return 0
+    if args.verb == "check":
+        problems = [p for doc in doc_files() for p in differences(doc)]
+        print("\n".join(problems) or "every marked passage is in place")
+        return 1 if problems else 0
+    if args.verb == "stale":
+        return stale(args.only, args.keep)
+    text = ledger_text()
+    if args.write:
+        LEDGER.write_text(text)
+        print(f"wrote {LEDGER.relative_to(ROOT)}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
