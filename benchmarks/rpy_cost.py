@@ -90,10 +90,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.scaling:
         return scaling()
     load = os.getloadavg()
-    print(
+    before = (
         f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
         f"{load[2]:.2f} (before)"
     )
+    print(before)
     run(_config("rpy", 1e-3)[0])  # warm-up: load the compiled kernels
     rows = []
     for hydro in ("free-draining", "rpy"):
@@ -117,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     for r in rows:
         out.append(
-            f"| {r['hydrodynamics']} | {r['method']} | {r['rtol']:g} | {r['period']:.5f} | "
+            f"| {r['hydrodynamics']} | {r['method']} | {_short(r['rtol'])} | {r['period']:.5f} | "
             f"{r['error']:.1e} | {r['error_rigid']:.1e} | {r['wall_per_period_s']:.4f} | "
             f"{r['steps_per_period']:.0f} | {r['substeps_per_period']:.0f} |"
         )
@@ -134,8 +135,8 @@ def main(argv: list[str] | None = None) -> int:
             if ok:
                 best = min(ok, key=lambda r: r["wall_per_period_s"])
                 out.append(
-                    f"{hydro}, {method}: cheapest period error <= {ERROR_BOUND:g}: rtol "
-                    f"{best['rtol']:g}, error {best['error']:.1e}, "
+                    f"{hydro}, {method}: cheapest period error <= {_short(ERROR_BOUND)}: rtol "
+                    f"{_short(best['rtol'])}, error {best['error']:.1e}, "
                     f"{best['wall_per_period_s']:.4f} s per period"
                     + (f" (target {TARGET_S:g} s)" if hydro == "rpy" else "")
                 )
@@ -145,14 +146,14 @@ def main(argv: list[str] | None = None) -> int:
             f"{hydro}: period at rtol 1e-9 {ref:.5f}, rigid chain {rigid:.5f}, "
             f"a_re from it {_aspect(ref):.4f}"
         )
+    load = os.getloadavg()
+    out += ["", before, f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after)"]
     print("\n" + "\n".join(out))
     if args.out:
         title = "# RPY cost of the stiff standard fiber (benchmarks/rpy_cost.py)\n\n"
         write_text(
             os.path.join(check_out_dir(args.out), "rpy-cost.md"), title + "\n".join(out) + "\n"
         )
-    load = os.getloadavg()
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after)")
     return 0
 
 
@@ -196,6 +197,12 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
             )
             print(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
     return 0
+
+
+def _short(x: float) -> str:
+    """A tolerance as the docs write it: 5e-4, not 0.0005."""
+    mant, _, exp = f"{x:e}".partition("e")
+    return f"{float(mant):g}e{int(exp)}"
 
 
 def _aspect(period: float) -> float:

@@ -17,14 +17,19 @@ A doc marks what it quotes, and ``fill`` rewrites the marked text from the commi
     decimals or significant digits, an explicit ``+``, the exponent's form), so a doc
     rounds an output to fewer digits by writing fewer digits once.
 
-Usage (``make reproduce-docs`` runs ``fill`` after regenerating the outputs, ``make
-check-docs`` runs ``stale``; ``tests/test_docs_numbers.py`` runs ``check``'s comparison)::
+Usage (``make reproduce-docs`` runs ``reproduce``, ``make check-docs`` runs ``check`` and
+``stale``; ``tests/test_docs_numbers.py`` runs ``check``'s comparison and the ledger's)::
 
-    python -m tools.docgen fill            # rewrite every marked passage of docs/*.md
-    python -m tools.docgen check           # exit 1 listing each passage that differs
+    python -m tools.docgen reproduce [--only NAME ...] [--cheap]
+                        # rerun outputs (OUTPUTS: each with its command), copy them into
+                        # docs/reproduce/, then fill
+    python -m tools.docgen fill         # rewrite every marked passage of docs/*.md
+    python -m tools.docgen check        # exit 1 listing each passage that differs
     python -m tools.docgen stale [--keep DIR] [--only NAME ...]
-                                           # rerun the cheap outputs, compare with docs/reproduce
-    python -m tools.docgen ledger [--write]  # the hand-typed numbers (docs/hand-typed-numbers.txt)
+                        # rerun the cheap outputs into a temporary folder, exit 1 when a
+                        # committed one differs beyond its rounding (wall times excluded)
+    python -m tools.docgen ledger [--write]
+                        # the hand-typed numbers left (docs/hand-typed-numbers.txt)
 
 The tool is developer tooling over this repository's docs, not part of the product: it lives
 outside the ``fibersim`` layers (docs/ARCHITECTURE.md, "Docs tooling") and only runs the
@@ -43,7 +48,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -323,34 +328,62 @@ def ledger_text(docs: Path = DOCS) -> str:
 # Stale outputs -----------------------------------------------------------------------
 @dataclass(frozen=True)
 class Output:
-    """A committed output the docs quote, and the command that writes it.
+    """Committed outputs the docs quote, and the one command that writes them.
 
-    ``command`` runs with ``{out}`` (a fresh folder) and ``{py}`` (this Python); ``files``
-    maps a file it writes to the committed name under docs/reproduce/. ``cheap``: rerun by
-    ``stale`` (``make check-docs``); the others only by ``make reproduce-docs``.
+    ``command`` runs from the repository root with ``{out}`` (its folder) and ``{py}`` (this
+    Python); ``files`` maps each file it writes to its committed name under docs/reproduce/.
+    ``cheap``: rerun by ``stale`` (``make check-docs``, a few minutes in all), with
+    ``stale_args`` appended (fewer repeats of a timing: wall times are not compared); every
+    output is rerun by ``reproduce`` (``make reproduce-docs``).
     """
 
     name: str
     command: str
     files: dict[str, str]
-    cheap: bool
+    cheap: bool = False
+    stale_args: str = ""
 
 
-def _quick_table2(suffix: str, extra: str) -> Output:
-    return Output(
-        f"table2-quick{suffix}",
-        f"{{py}} -m fibersim reproduce table2 --quick {extra} --out {{out}}".replace("  ", " "),
-        {
-            f"table2{suffix}.md": f"table2-quick{suffix}.md",
-            f"table2{suffix}.csv": f"table2-quick{suffix}.csv",
-        },
-        cheap=True,
-    )
+def _reproduce(name: str, args: str, results: tuple[str, ...], suffix: str, cheap: bool) -> Output:
+    """``fibersim reproduce ARGS``: RESULT.md/.csv committed as RESULT{suffix}.md/.csv."""
+    files = {f"{r}.{ext}": f"{r}{suffix}.{ext}" for r in results for ext in ("md", "csv")}
+    return Output(name, f"{{py}} -m fibersim reproduce {args} --out {{out}}", files, cheap)
 
 
+PAPER_RESULTS = (
+    *("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12"),
+    *("table2", "table3", "figs13-17"),
+)
 OUTPUTS: tuple[Output, ...] = (
-    _quick_table2("", ""),
-    _quick_table2("-rpy", "--hydrodynamics rpy"),
+    Output(
+        "paper",
+        "{py} -m fibersim reproduce all --out {out}",
+        {
+            **{f"{r}.{e}": f"{r}.{e}" for r in PAPER_RESULTS for e in ("md", "csv")},
+            "timings.md": "timings.md",
+        },
+    ),
+    _reproduce(
+        "table2-equivalent", "table2 --c0-mapping equivalent", ("table2",), "-equivalent", False
+    ),
+    _reproduce(
+        "table2-curvature-0.02",
+        "table2 --intrinsic-curvature 0.02",
+        ("table2",),
+        "-curvature-0.02",
+        False,
+    ),
+    Output(
+        "rigid-rpy",
+        "{py} -m fibersim reproduce fig4 fig5 --hydrodynamics rpy --out {out}",
+        {f"{r}-rpy.{e}": f"{r}-rpy.{e}" for r in ("fig4", "fig5") for e in ("md", "csv")},
+    ),
+    _reproduce("table2-rpy", "table2 --hydrodynamics rpy", ("table2",), "-rpy", False),
+    _reproduce("table3-rpy", "table3 --hydrodynamics rpy", ("table3",), "-rpy", False),
+    _reproduce("table2-quick", "table2 --quick", ("table2",), "-quick", True),
+    _reproduce(
+        "table2-quick-rpy", "table2 --quick --hydrodynamics rpy", ("table2",), "-quick-rpy", True
+    ),
     Output(
         "survey",
         "{py} -m fibersim.studies.survey 10 --out {out}",
@@ -362,11 +395,19 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} benchmarks/rpy_cost.py --out {out}",
         {"rpy-cost.md": "rpy-cost.md"},
         cheap=True,
+        stale_args=" --repeats 1",
+    ),
+    Output(
+        "accuracy-claims",
+        "{py} benchmarks/accuracy_claims.py --out {out}",
+        {"accuracy-claims.md": "accuracy-claims.md"},
+        cheap=True,
     ),
 )
-"""The outputs ``stale`` reruns; the full reproductions are rerun by ``make reproduce-docs``."""
+"""Every output under docs/reproduce/ and its command: the one list ``make reproduce-docs``
+(all of them) and ``make check-docs`` (the cheap ones) read."""
 
-WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|\bs\)$|per period \(s\)", re.I)
+WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|per period \(s\)|load average", re.I)
 """Headers of table columns holding wall times (not compared: they measure the machine)."""
 
 
@@ -404,17 +445,52 @@ def compare_outputs(committed: str, fresh: str) -> list[str]:
     return out
 
 
-def compare_csv(committed: str, fresh: str, wall: Callable[[str], bool]) -> list[str]:
-    """Row-by-row differences of two CSV outputs (columns ``wall(name)`` skipped)."""
+CSV_RTOL = 1e-6
+"""Relative tolerance of a CSV number (written with 10 significant digits, which round-off in
+the last steps of a run may change; a result that moved shows in the Markdown's rounding)."""
+
+
+def compare_csv(committed: str, fresh: str) -> list[str]:
+    """Row-by-row differences of two CSV outputs beyond ``CSV_RTOL`` (wall-time columns
+    skipped; text cells compared as written)."""
     ra, rb = list(csv.DictReader(committed.splitlines())), list(csv.DictReader(fresh.splitlines()))
     if len(ra) != len(rb):
         return [f"{len(ra)} rows committed, {len(rb)} regenerated"]
     out = []
     for i, (a, b) in enumerate(zip(ra, rb, strict=True)):
         for k in a:
-            if not wall(k) and a.get(k) != b.get(k):
-                out.append(f"row {i + 1}, column {k!r}: {a.get(k)!r} -> {b.get(k)!r}")
+            x, y = a.get(k) or "", b.get(k) or ""
+            if WALL_TIME.search(k) or x == y:
+                continue
+            try:
+                fx, fy = float(x), float(y)
+            except ValueError:
+                out.append(f"row {i + 1}, column {k!r}: {x!r} -> {y!r}")
+                continue
+            if not math.isclose(fx, fy, rel_tol=CSV_RTOL, abs_tol=CSV_RTOL * 1e-3):
+                out.append(f"row {i + 1}, column {k!r}: {x!r} -> {y!r}")
     return out
+
+
+def compare_file(committed: Path, fresh: Path) -> list[str]:
+    """``compare_csv`` or ``compare_outputs`` of two files, each difference named by the file."""
+    if not committed.is_file():
+        return [f"{committed.name}: not committed"]
+    if not fresh.is_file():
+        return [f"{committed.name}: not written by the command"]
+    a, b = committed.read_text(), fresh.read_text()
+    found = compare_csv(a, b) if committed.suffix == ".csv" else compare_outputs(a, b)
+    return [f"{committed.name}: {p}" for p in found]
+
+
+def run_output(o: Output, out: Path, extra: str = "") -> tuple[int, str, float]:
+    """Run ``o``'s command into ``out`` (created); (exit code, stderr tail, seconds)."""
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = o.command.format(py=sys.executable, out=out) + extra
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, shell=True, cwd=ROOT, env=env, capture_output=True, text=True)
+    return proc.returncode, proc.stderr[-2000:], time.perf_counter() - start
 
 
 def stale(names: list[str] | None = None, keep: str | None = None) -> int:
@@ -422,39 +498,21 @@ def stale(names: list[str] | None = None, keep: str | None = None) -> int:
     failures = 0
     chosen = [o for o in OUTPUTS if o.cheap and (not names or o.name in names)]
     base = Path(keep) if keep else Path(tempfile.mkdtemp(prefix="check-docs-"))
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
     try:
         for o in chosen:
-            out = base / o.name
-            out.mkdir(parents=True, exist_ok=True)
-            cmd = o.command.format(py=sys.executable, out=out)
-            start = time.perf_counter()
-            proc = subprocess.run(
-                cmd, shell=True, cwd=ROOT, env=env, capture_output=True, text=True
-            )
-            took = time.perf_counter() - start
-            if proc.returncode != 0:
-                print(f"FAIL {o.name}: `{cmd}` exited {proc.returncode}\n{proc.stderr[-2000:]}")
+            code, err, took = run_output(o, base / o.name, o.stale_args)
+            if code != 0:
+                print(f"FAIL {o.name}: exited {code} after {took:.1f} s\n{err}")
                 failures += 1
                 continue
-            problems = []
-            for made, committed in o.files.items():
-                a, b = DOCS / "reproduce" / committed, out / made
-                if not a.is_file() or not b.is_file():
-                    problems.append(
-                        f"{committed}: missing ({'committed' if not a.is_file() else 'written'})"
-                    )
-                elif committed.endswith(".csv"):
-                    problems += [
-                        f"{committed}: {p}"
-                        for p in compare_csv(a.read_text(), b.read_text(), WALL_TIME.search)
-                    ]
-                else:
-                    problems += [
-                        f"{committed}: {p}" for p in compare_outputs(a.read_text(), b.read_text())
-                    ]
-            status = "FAIL" if problems else "ok"
-            print(f"{status} {o.name} ({took:.1f} s): {cmd}")
+            problems = [
+                p
+                for made, committed in o.files.items()
+                for p in compare_file(DOCS / "reproduce" / committed, base / o.name / made)
+            ]
+            print(
+                f"{'FAIL' if problems else 'ok'} {o.name} ({took:.1f} s): {o.command}{o.stale_args}"
+            )
             for p in problems:
                 print(f"    {p}")
             failures += bool(problems)
@@ -463,10 +521,42 @@ def stale(names: list[str] | None = None, keep: str | None = None) -> int:
             shutil.rmtree(base, ignore_errors=True)
     if failures:
         print(
-            f"{failures} output(s) stale: rerun `make reproduce-docs` (or the command above "
-            "into docs/reproduce/) and commit"
+            f"{failures} committed output(s) differ from what today's code writes: run "
+            "`make reproduce-docs` (or `python -m tools.docgen reproduce --only NAME`) and commit"
         )
     return 1 if failures else 0
+
+
+def reproduce(names: list[str] | None, out_root: str, cheap_only: bool = False) -> int:
+    """Rerun outputs (fresh folders under ``out_root``), copy them into docs/reproduce/, fill."""
+    chosen = [o for o in OUTPUTS if (not names or o.name in names) and (o.cheap or not cheap_only)]
+    for o in chosen:
+        out = Path(out_root) / o.name
+        shutil.rmtree(out, ignore_errors=True)  # no stored runs of older code are reused
+        print(f"{o.name}: {o.command}", flush=True)
+        code, err, took = run_output(o, out)
+        if code != 0:
+            print(f"FAIL {o.name}: exited {code} after {took:.1f} s\n{err}")
+            return 1
+        for made, committed in o.files.items():
+            shutil.copyfile(out / made, DOCS / "reproduce" / committed)
+        print(f"  {took:.1f} s, copied {', '.join(o.files.values())}", flush=True)
+    return fill_docs()
+
+
+def fill_docs(docs: Path = DOCS) -> int:
+    """Rewrite every marked passage of docs/*.md; 1 (naming it) when a marker has no source."""
+    for doc in doc_files(docs):
+        text = doc.read_text()
+        try:
+            filled = fill_text(text, docs)
+        except DocError as exc:
+            print(f"{doc.name}: {exc}")
+            return 1
+        if filled != text:
+            doc.write_text(filled)
+            print(f"filled {doc.relative_to(ROOT) if doc.is_relative_to(ROOT) else doc}")
+    return 0
 
 
 # CLI ----------------------------------------------------------------------------------
@@ -475,28 +565,29 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m tools.docgen", description=__doc__.splitlines()[0]
     )
     sub = parser.add_subparsers(dest="verb", required=True)
+    names = [o.name for o in OUTPUTS]
     sub.add_parser("fill", help="rewrite every marked passage of docs/*.md from its output")
     sub.add_parser("check", help="exit 1 when a marked passage differs from its output")
     p = sub.add_parser("stale", help="rerun the cheap outputs; exit 1 when one is stale")
     p.add_argument("--keep", help="write the reruns here and keep them")
     p.add_argument("--only", nargs="+", choices=[o.name for o in OUTPUTS if o.cheap])
+    p = sub.add_parser("reproduce", help="rerun outputs into docs/reproduce/, then fill")
+    p.add_argument("--only", nargs="+", choices=names)
+    p.add_argument("--cheap", action="store_true", help="only the outputs `stale` reruns")
+    p.add_argument("--out", default="out/docs", help="work folder (default out/docs)")
     p = sub.add_parser("ledger", help="print (or --write) the hand-typed numbers left")
     p.add_argument("--write", action="store_true")
     args = parser.parse_args(argv)
     if args.verb == "fill":
-        for doc in doc_files():
-            text = doc.read_text()
-            filled = fill_text(text)
-            if filled != text:
-                doc.write_text(filled)
-                print(f"filled {doc.relative_to(ROOT)}")
-        return 0
+        return fill_docs()
     if args.verb == "check":
         problems = [p for doc in doc_files() for p in differences(doc)]
         print("\n".join(problems) or "every marked passage is in place")
         return 1 if problems else 0
     if args.verb == "stale":
         return stale(args.only, args.keep)
+    if args.verb == "reproduce":
+        return reproduce(args.only, args.out, args.cheap)
     text = ledger_text()
     if args.write:
         LEDGER.write_text(text)
