@@ -71,7 +71,8 @@ def test_a_value_from_another_cell_is_caught(outputs):
 
 def test_a_generated_block_is_the_output_byte_for_byte(outputs):
     table = "\n".join(TABLE.splitlines()[2:7]) + "\n"
-    block = f"<!-- generated: reproduce/t.md#table1 begin -->\n{table}<!-- generated: reproduce/t.md#table1 end -->"
+    name = "reproduce/t.md#table1"
+    block = f"<!-- generated: {name} begin -->\n{table}<!-- generated: {name} end -->"
     assert docgen.fill_text(block, outputs) == block
     edited = block.replace("1.000168", "1.000082")
     assert docgen.fill_text(edited, outputs) == block

@@ -186,10 +186,10 @@ def cell_token(spec: str, docs: Path) -> str:
         cells = []
         for t in found:
             heads = [_plain(h) for h in t.header]
-            want = _row_filter(row, heads)
+            by = _row_filter(row, heads)
             for r in t.rows:
                 named = dict(zip(heads, map(_plain, r), strict=False))
-                hit = _plain(r[0]) == row if want is None else want.items() <= named.items()
+                hit = _plain(r[0]) == row if by is None else by.items() <= named.items()
                 if hit and col in heads:
                     cells.append(r[heads.index(col)])
         if len(cells) > 1:
@@ -483,6 +483,11 @@ def compare_file(committed: Path, fresh: Path) -> list[str]:
     return [f"{committed.name}: {p}" for p in found]
 
 
+def _shown(o: Output) -> str:
+    """``o``'s command as a person would type it."""
+    return o.command.format(py="python", out="DIR")
+
+
 def run_output(o: Output, out: Path, extra: str = "") -> tuple[int, str, float]:
     """Run ``o``'s command into ``out`` (created); (exit code, stderr tail, seconds)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -511,7 +516,7 @@ def stale(names: list[str] | None = None, keep: str | None = None) -> int:
                 for p in compare_file(DOCS / "reproduce" / committed, base / o.name / made)
             ]
             print(
-                f"{'FAIL' if problems else 'ok'} {o.name} ({took:.1f} s): {o.command}{o.stale_args}"
+                f"{'FAIL' if problems else 'ok'} {o.name} ({took:.1f} s): {_shown(o)}{o.stale_args}"
             )
             for p in problems:
                 print(f"    {p}")
@@ -533,7 +538,7 @@ def reproduce(names: list[str] | None, out_root: str, cheap_only: bool = False) 
     for o in chosen:
         out = Path(out_root) / o.name
         shutil.rmtree(out, ignore_errors=True)  # no stored runs of older code are reused
-        print(f"{o.name}: {o.command}", flush=True)
+        print(f"{o.name}: {_shown(o)}", flush=True)
         code, err, took = run_output(o, out)
         if code != 0:
             print(f"FAIL {o.name}: exited {code} after {took:.1f} s\n{err}")
