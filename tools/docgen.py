@@ -57,10 +57,11 @@ DOCS = ROOT / "docs"
 LEDGER = DOCS / "hand-typed-numbers.txt"
 
 BLOCK = re.compile(
-    r"(<!-- generated: (?P<name>\S+) begin -->\n)(?P<body>.*?)(<!-- generated: (?P=name) end -->)",
+    r"(?<!`)(<!-- generated: (?P<name>\S+) begin -->\n)(?P<body>.*?)"
+    r"(<!-- generated: (?P=name) end -->)",
     re.S,
 )
-VALUE = re.compile(r"(<!-- value: (?P<spec>[^>]*?) -->)(?P<text>.*?)(<!-- /value -->)")
+VALUE = re.compile(r"(?<!`)(<!-- value: (?P<spec>[^>]*?) -->)(?P<text>.*?)(<!-- /value -->)")
 TOKEN = re.compile(r"(?<![\w.])[-+\u2212]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![\w])")
 SHAPE = re.compile(
     r"(?P<sign>[-+]?)(?P<int>\d*)(?:\.(?P<frac>\d*))?(?:[eE](?P<esign>[-+]?)(?P<exp>\d+))?"
@@ -68,6 +69,9 @@ SHAPE = re.compile(
 DECIMAL = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d+|\d+(?:\.\d+)?[eE][-+]?\d+)(?![\w.])")
 """A hand-typed number the ledger counts: one with a decimal point or an exponent (counts and
 integers in prose are not measurements in these docs, or are named by their command)."""
+
+
+# A marker quoted in backticks (`<!-- value: ... -->`) documents the syntax and is left alone.
 
 
 class DocError(ValueError):
