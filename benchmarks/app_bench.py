@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/app_bench.py            # everything (~2 min)
     .venv/bin/python benchmarks/app_bench.py --no-browser
+    .venv/bin/python benchmarks/app_bench.py --no-browser --out docs/reproduce   # app-bench.md
 
 1. Real-time factor: the largest speed (multiple of x1 = 8 time units per wall
    second) the simulation alone sustains for k_b* = 10, 100, 2500 (N = 15, C0 = inf),
@@ -26,11 +27,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import psutil
 import viser
@@ -42,6 +45,7 @@ from app.panels import fmt_number  # noqa: E402
 from app.presets import BASE_RATE, AppSettings  # noqa: E402
 from app.server import FiberApp, round_sig  # noqa: E402
 from app.sim import Simulation  # noqa: E402
+from fibersim.io.atomic import write_text  # noqa: E402
 
 CHROMIUM_ARGS = [
     "--headless",
@@ -62,17 +66,53 @@ FPS_JS = """() => { window.__fps = {frames: 0, changes: 0, last: null};
 
 
 def max_speed(kb: float, sim_time: float = 400.0) -> dict[str, float]:
+    """Simulated time per CPU second of this thread (what one free core sustains; a loaded
+    machine changes it much less than it changes the wall time) and per wall second."""
     sim = Simulation(AppSettings(bending_stiffness=kb, orbit_constant=math.inf))
     sim.advance_time(5.0)  # warm-up (compiled kernels)
-    start = time.perf_counter()
+    start, cpu0 = time.perf_counter(), time.thread_time()
     sim.advance_time(sim_time)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.thread_time() - cpu0
     return {
         "kb": kb,
+        "time_units_per_cpu_s": sim_time / cpu,
         "time_units_per_s": sim_time / wall,
-        "max_speed_multiple": sim_time / wall / BASE_RATE,
+        "max_speed_multiple": sim_time / cpu / BASE_RATE,
         "steps_per_time": sim.stepper.stats.steps / (sim.stepper.t),
     }
+
+
+def sim_table(results: dict[str, Any]) -> str:
+    """The Markdown table of docs/APP.md ("Measured"): simulation alone and the app loop."""
+    speed, loop = results["max_speed"], results["loop_x8"]
+    load = os.getloadavg()
+    rows = [
+        (
+            "simulation alone: time units per CPU second (N = 15, C0 = inf)",
+            [f"{r['time_units_per_cpu_s']:.0f}" for r in speed],
+        ),
+        (
+            "largest sustainable speed on one free core (multiple of x1)",
+            [f"x{r['max_speed_multiple']:.0f}" for r in speed],
+        ),
+        (
+            "app loop at x8, no browser: real-time factor",
+            [f"{r['real_time_factor']:.2f}" for r in loop],
+        ),
+        (
+            "same: simulation thread's share of one core",
+            [f"{100 * r['sim_thread_core_share']:.0f} %" for r in loop],
+        ),
+    ]
+    head = "| quantity | " + " | ".join(f"k_b* = {r['kb']:g}" for r in speed) + " |"
+    lines = [head, "|---|" + "---|" * len(speed)]
+    lines += [f"| {name} | " + " | ".join(cells) + " |" for name, cells in rows]
+    return (
+        "# App benchmark: simulation alone and the frame loop (benchmarks/app_bench.py)\n\n"
+        + "\n".join(lines)
+        + f"\n\nMachine: {os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} "
+        f"{load[2]:.1f} (after the run).\n"
+    )
 
 
 def loop_rtf(kb: float, speed: float = 8.0, seconds: float = 5.0) -> dict[str, float]:
@@ -306,6 +346,11 @@ def main() -> int:
         default=10.0,
         help="measured seconds per visitor count (default 10)",
     )
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="also write app-bench.md (the simulation and frame-loop table) into this folder",
+    )
     args = parser.parse_args()
     if args.visitors:
         visitors(1, 2.0)  # warm-up (imports, compiled kernels): not reported
@@ -324,6 +369,11 @@ def main() -> int:
         results["browser_x1"] = browser(speed=1.0)
         results["browser_x8"] = browser(speed=8.0, seconds=10.0)
     print(json.dumps(results, indent=1))
+    table = sim_table(results)
+    print(table)
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        write_text(os.path.join(args.out, "app-bench.md"), table)
     return 0
 
 

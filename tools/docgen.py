@@ -402,6 +402,11 @@ OUTPUTS: tuple[Output, ...] = (
         stale_args=" --repeats 1",
     ),
     Output(
+        "app-bench",  # timings only (nothing a rerun must reproduce): not rerun by `stale`
+        "{py} benchmarks/app_bench.py --no-browser --out {out}",
+        {"app-bench.md": "app-bench.md"},
+    ),
+    Output(
         "accuracy-claims",
         "{py} benchmarks/accuracy_claims.py --out {out}",
         {"accuracy-claims.md": "accuracy-claims.md"},
