@@ -37,15 +37,10 @@ from fibersim.io.atomic import write_text  # noqa: E402
 from fibersim.model import initial  # noqa: E402
 from fibersim.params import ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
-from fibersim.studies.reproduce.output import check_out_dir  # noqa: E402
+from fibersim.studies.reproduce.output import check_out_dir, tolerance  # noqa: E402
 
 PERIOD_RTOLS = (1e-4, 1e-5)
 DRIFT_RTOLS = (1e-5, 1e-7)
-
-
-def _sci(x: float) -> str:
-    mant, _, exp = f"{x:e}".partition("e")
-    return f"{float(mant):g}e{int(exp)}"
 
 
 def period_error(rtol: float) -> float:
@@ -67,9 +62,10 @@ def drift_per_half_period(rtol: float) -> float:
 def claims() -> list[str]:
     """The lines of ``accuracy-claims.md`` (each ``- name: value``)."""
     fiber = ModelParams().fiber
-    lines = [f"- period error, rtol {_sci(r)}: {period_error(r):.2e}" for r in PERIOD_RTOLS]
+    lines = [f"- period error, rtol {tolerance(r)}: {period_error(r):.2e}" for r in PERIOD_RTOLS]
     lines += [
-        f"- drift per half period at C0 = 0.05, rtol {_sci(r)}: {drift_per_half_period(r):+.6f}"
+        f"- drift per half period at C0 = 0.05, rtol {tolerance(r)}: "
+        f"{drift_per_half_period(r):+.6f}"
         for r in DRIFT_RTOLS
     ]
     a_r = fiber.aspect_ratio

@@ -32,7 +32,7 @@ from fibersim.io.atomic import write_text  # noqa: E402
 from fibersim.model import rpy  # noqa: E402
 from fibersim.params import FiberParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
-from fibersim.studies.reproduce.output import check_out_dir  # noqa: E402
+from fibersim.studies.reproduce.output import check_out_dir, tolerance  # noqa: E402
 
 RTOLS = (1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
 METHODS = ("seulex3", "ros34pw2")
@@ -118,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     ]
     for r in rows:
         out.append(
-            f"| {r['hydrodynamics']} | {r['method']} | {_short(r['rtol'])} | {r['period']:.5f} | "
+            f"| {r['hydrodynamics']} | {r['method']} | {tolerance(r['rtol'])} | "
+            f"{r['period']:.5f} | "
             f"{r['error']:.1e} | {r['error_rigid']:.1e} | {r['wall_per_period_s']:.4f} | "
             f"{r['steps_per_period']:.0f} | {r['substeps_per_period']:.0f} |"
         )
@@ -135,8 +136,8 @@ def main(argv: list[str] | None = None) -> int:
             if ok:
                 best = min(ok, key=lambda r: r["wall_per_period_s"])
                 out.append(
-                    f"{hydro}, {method}: cheapest period error <= {_short(ERROR_BOUND)}: rtol "
-                    f"{_short(best['rtol'])}, error {best['error']:.1e}, "
+                    f"{hydro}, {method}: cheapest period error <= {tolerance(ERROR_BOUND)}: rtol "
+                    f"{tolerance(best['rtol'])}, error {best['error']:.1e}, "
                     f"{best['wall_per_period_s']:.4f} s per period"
                     + (f" (target {TARGET_S:g} s)" if hydro == "rpy" else "")
                 )
@@ -197,12 +198,6 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
             )
             print(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
     return 0
-
-
-def _short(x: float) -> str:
-    """A tolerance as the docs write it: 5e-4, not 0.0005."""
-    mant, _, exp = f"{x:e}".partition("e")
-    return f"{float(mant):g}e{int(exp)}"
 
 
 def _aspect(period: float) -> float:

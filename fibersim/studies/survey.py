@@ -18,7 +18,12 @@ from fibersim.params import FiberParams, ModelParams
 from fibersim.science.classify import classify_run
 from fibersim.science.drift import drift_of_run
 from fibersim.simulate import RunConfig, run
-from fibersim.studies.reproduce.output import check_out_dir, markdown_table, write_rounded_csv
+from fibersim.studies.reproduce.output import (
+    check_out_dir,
+    markdown_table,
+    tolerance,
+    write_rounded_csv,
+)
 
 ORBIT_CONSTANTS = (math.inf, 0.5, 0.2, 0.1, 0.05)
 """The survey's orbit constants ``C0``."""
@@ -80,12 +85,6 @@ def survey(
     return rows
 
 
-def _sci(x: float) -> str:
-    """1e-4, not 0.0001 (as the docs write tolerances)."""
-    mant, _, exp = f"{x:e}".partition("e")
-    return f"{float(mant):g}e{int(exp)}"
-
-
 def _kb(x: float) -> str:
     return f"{x:g}"
 
@@ -122,10 +121,11 @@ def survey_markdown(rows: list[dict[str, Any]], periods: float) -> str:
     wall = sum(r["wall_time_s"] for r in rows)
     return (
         f"# Classifier survey ({periods:g} periods)\n\n"
-        f"Standard fiber, simple shear, rtol {_sci(RTOL)}, atol {_sci(ATOL)}, frames every "
-        f"{SAVE_EVERY:g}; method auto ({', '.join(methods)}); {len(rows)} runs, wall time "
-        f"{wall:.1f} s. The class of the last period (confidence below 1 in parentheses):\n\n"
+        f"Standard fiber, simple shear, rtol {tolerance(RTOL)}, atol {tolerance(ATOL)}, "
+        f"frames every {SAVE_EVERY:g}; method auto ({', '.join(methods)}); {len(rows)} runs. "
+        "The class of the last period (confidence below 1 in parentheses):\n\n"
         f"{table}\n"
+        f"Wall time of the runs: {wall:.1f} s.\n\n"
         "## Drift\n\nDirection for each k_b* and rate [deg of lambda_xz per period]:\n\n"
         + "\n".join(drift)
         + "\n"

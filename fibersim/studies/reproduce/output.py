@@ -67,6 +67,12 @@ def number(x: float, fmt: str) -> str:
     return "-" if isinstance(x, float) and math.isnan(x) else format(x, fmt)
 
 
+def tolerance(x: float) -> str:
+    """A tolerance as the docs write it: ``1e-4``, ``5e-4`` (not 0.0001, 1e-04)."""
+    mant, _, exp = f"{x:e}".partition("e")
+    return f"{float(mant):g}e{int(exp)}"
+
+
 def degrees(x: float | None, fmt: str = ".2f") -> str:
     """An angle for a table or title; "-" when there is none (never "nan")."""
     return "-" if x is None else format(x, fmt)
