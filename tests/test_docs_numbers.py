@@ -105,7 +105,7 @@ def test_the_docs_quote_their_outputs_through_markers():
         for doc in DOC_FILES
         for marker, _ in docgen.passages(doc.read_text())
     }
-    committed = {f"reproduce/{name}" for o in docgen.OUTPUTS for name in o.files.values()}
+    committed = {name for o in docgen.OUTPUTS for name in o.files.values()}
     assert {
         "reproduce/fig4.md",
         "reproduce/table1.md",
@@ -123,7 +123,9 @@ def test_the_docs_quote_their_outputs_through_markers():
 
 
 def test_every_committed_output_has_its_command():
-    committed = {p.name for p in (DOCS / "reproduce").iterdir() if p.suffix in (".md", ".csv")}
+    committed = {
+        f"reproduce/{p.name}" for p in (DOCS / "reproduce").iterdir() if p.suffix in (".md", ".csv")
+    }
     written = {name for o in docgen.OUTPUTS for name in o.files.values()}
     assert committed <= written, f"no command writes {sorted(committed - written)}"
 

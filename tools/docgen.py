@@ -335,7 +335,7 @@ class Output:
     """Committed outputs the docs quote, and the one command that writes them.
 
     ``command`` runs from the repository root with ``{out}`` (its folder) and ``{py}`` (this
-    Python); ``files`` maps each file it writes to its committed name under docs/reproduce/.
+    Python); ``files`` maps each file it writes to its committed path under docs/.
     ``cheap``: rerun by ``stale`` (``make check-docs``, a few minutes in all), with
     ``stale_args`` appended (fewer repeats of a timing: wall times are not compared); every
     output is rerun by ``reproduce`` (``make reproduce-docs``).
@@ -350,7 +350,7 @@ class Output:
 
 def _reproduce(name: str, args: str, results: tuple[str, ...], suffix: str, cheap: bool) -> Output:
     """``fibersim reproduce ARGS``: RESULT.md/.csv committed as RESULT{suffix}.md/.csv."""
-    files = {f"{r}.{ext}": f"{r}{suffix}.{ext}" for r in results for ext in ("md", "csv")}
+    files = {f"{r}.{ext}": f"reproduce/{r}{suffix}.{ext}" for r in results for ext in ("md", "csv")}
     return Output(name, f"{{py}} -m fibersim reproduce {args} --out {{out}}", files, cheap)
 
 
@@ -363,8 +363,8 @@ OUTPUTS: tuple[Output, ...] = (
         "paper",
         "{py} -m fibersim reproduce all --out {out}",
         {
-            **{f"{r}.{e}": f"{r}.{e}" for r in PAPER_RESULTS for e in ("md", "csv")},
-            "timings.md": "timings.md",
+            **{f"{r}.{e}": f"reproduce/{r}.{e}" for r in PAPER_RESULTS for e in ("md", "csv")},
+            "timings.md": "reproduce/timings.md",
         },
     ),
     _reproduce(
@@ -380,7 +380,7 @@ OUTPUTS: tuple[Output, ...] = (
     Output(
         "rigid-rpy",
         "{py} -m fibersim reproduce fig4 fig5 --hydrodynamics rpy --out {out}",
-        {f"{r}-rpy.{e}": f"{r}-rpy.{e}" for r in ("fig4", "fig5") for e in ("md", "csv")},
+        {f"{r}-rpy.{e}": f"reproduce/{r}-rpy.{e}" for r in ("fig4", "fig5") for e in ("md", "csv")},
     ),
     _reproduce("table2-rpy", "table2 --hydrodynamics rpy", ("table2",), "-rpy", False),
     _reproduce("table3-rpy", "table3 --hydrodynamics rpy", ("table3",), "-rpy", False),
@@ -391,29 +391,44 @@ OUTPUTS: tuple[Output, ...] = (
     Output(
         "survey",
         "{py} -m fibersim.studies.survey 10 --out {out}",
-        {"survey.md": "survey.md", "survey.csv": "survey.csv"},
+        {"survey.md": "reproduce/survey.md", "survey.csv": "reproduce/survey.csv"},
         cheap=True,
     ),
     Output(
         "rpy-cost",
         "{py} benchmarks/rpy_cost.py --out {out}",
-        {"rpy-cost.md": "rpy-cost.md"},
+        {"rpy-cost.md": "reproduce/rpy-cost.md"},
         cheap=True,
         stale_args=" --repeats 1",
     ),
     Output(
+        "bench",  # wall times choose the cheapest runs of its tables: not rerun by `stale`
+        "{py} -m fibersim bench --out {out}",
+        {
+            f"{name}": f"figures/{name}"
+            for name in (
+                "summary.md",
+                "work_precision.csv",
+                "stability.csv",
+                "scaling.csv",
+                "targets.csv",
+            )
+        },
+    ),
+    Output(
         "app-bench",  # timings only (nothing a rerun must reproduce): not rerun by `stale`
         "{py} benchmarks/app_bench.py --no-browser --out {out}",
-        {"app-bench.md": "app-bench.md"},
+        {"app-bench.md": "reproduce/app-bench.md"},
     ),
     Output(
         "accuracy-claims",
         "{py} benchmarks/accuracy_claims.py --out {out}",
-        {"accuracy-claims.md": "accuracy-claims.md"},
+        {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
         cheap=True,
     ),
 )
-"""Every output under docs/reproduce/ and its command: the one list ``make reproduce-docs``
+"""Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
+command: the one list ``make reproduce-docs``
 (all of them) and ``make check-docs`` (the cheap ones) read."""
 
 WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|per period \(s\)|load average", re.I)
@@ -522,7 +537,7 @@ def stale(names: list[str] | None = None, keep: str | None = None) -> int:
             problems = [
                 p
                 for made, committed in o.files.items()
-                for p in compare_file(DOCS / "reproduce" / committed, base / o.name / made)
+                for p in compare_file(DOCS / committed, base / o.name / made)
             ]
             print(
                 f"{'FAIL' if problems else 'ok'} {o.name} ({took:.1f} s): {_shown(o)}{o.stale_args}"
@@ -553,7 +568,7 @@ def reproduce(names: list[str] | None, out_root: str, cheap_only: bool = False) 
             print(f"FAIL {o.name}: exited {code} after {took:.1f} s\n{err}")
             return 1
         for made, committed in o.files.items():
-            shutil.copyfile(out / made, DOCS / "reproduce" / committed)
+            shutil.copyfile(out / made, DOCS / committed)
         print(f"  {took:.1f} s, copied {', '.join(o.files.values())}", flush=True)
     return fill_docs()
 
