@@ -384,3 +384,6 @@ def test_modes_cli_finds_the_buckling_threshold(tmp_path, capsys):
     grows, decays = (r.split(",") for r in rows[1:])
     assert float(grows[3]) > 0 > float(decays[3]) and float(grows[4]) > 0 > float(decays[4])
     assert (out / "buckling.png").stat().st_size > 1000
+    # the thresholds table: the same critical value as the printed line, in its row
+    table = (out / "buckling.md").read_text()
+    assert "| planar | 8 | 141.3" in table and "| continuum rod |" in table

@@ -421,6 +421,18 @@ OUTPUTS: tuple[Output, ...] = (
         {"app-bench.md": "reproduce/app-bench.md"},
     ),
     Output(
+        "buckling",
+        "{py} -m fibersim modes --flow planar-extension --beads 8 15 30 --out {out}/planar && "
+        "{py} -m fibersim modes --flow uniaxial-extension --beads 15 --out {out}/uniaxial",
+        {
+            "planar/buckling.md": "reproduce/buckling-planar.md",
+            "uniaxial/buckling.md": "reproduce/buckling-uniaxial.md",
+            "planar/buckling.csv": "figures/buckling.csv",
+            "planar/buckling.png": "figures/buckling.png",
+        },
+        cheap=True,
+    ),
+    Output(
         "accuracy-claims",
         "{py} benchmarks/accuracy_claims.py --out {out}",
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
@@ -502,6 +514,8 @@ def compare_file(committed: Path, fresh: Path) -> list[str]:
         return [f"{committed.name}: not committed"]
     if not fresh.is_file():
         return [f"{committed.name}: not written by the command"]
+    if committed.suffix not in (".md", ".csv"):
+        return []  # a chart: copied by `reproduce`, not compared
     a, b = committed.read_text(), fresh.read_text()
     found = compare_csv(a, b) if committed.suffix == ".csv" else compare_outputs(a, b)
     return [f"{committed.name}: {p}" for p in found]

@@ -294,9 +294,29 @@ def buckling(
     )
 
 
+def thresholds_markdown(results: list[BucklingResult]) -> str:
+    """``buckling.md``: one row per result, the three critical ``k_b*`` per unit strain rate
+    (6 significant digits) and how far the continuum rod is from the chain's linear value."""
+    lines = [
+        "# Buckling along the compressional axis (fibersim modes)",
+        "",
+        "| flow | N | critical k_b*/rate: linear | numerical (nonlinear runs) | continuum rod "
+        "| continuum / linear - 1 | numerical / linear - 1 |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        lines.append(
+            f"| {r.kind.removesuffix('-extension')} | {r.beads} | {r.critical_linear:.6g} | "
+            f"{r.critical_numerical:.6g} | {r.critical_continuum:.6g} | "
+            f"{100 * (r.critical_continuum / r.critical_linear - 1):.2g} % | {r.agreement:.1e} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def write_outputs(results: list[BucklingResult], out: str | os.PathLike) -> dict[str, str]:
-    """``buckling.csv`` and ``buckling.png`` in ``out``, each written atomically."""
-    from fibersim.io.atomic import save_figure, write_csv
+    """``buckling.csv``, ``buckling.png`` and ``buckling.md`` (``thresholds_markdown``) in
+    ``out``, each written atomically."""
+    from fibersim.io.atomic import save_figure, write_csv, write_text
     from fibersim.studies.modes import check_output_folder
 
     out = check_output_folder(out)
@@ -315,7 +335,9 @@ def write_outputs(results: list[BucklingResult], out: str | os.PathLike) -> dict
     write_csv(csv_path, rows, CSV_COLUMNS)
     png_path = os.path.join(out, "buckling.png")
     save_figure(plot_buckling(results), png_path)
-    return {"csv": csv_path, "png": png_path}
+    md_path = os.path.join(out, "buckling.md")
+    write_text(md_path, thresholds_markdown(results))
+    return {"csv": csv_path, "png": png_path, "md": md_path}
 
 
 def plot_buckling(results: list[BucklingResult]):
