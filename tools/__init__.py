@@ -1,0 +1,1 @@
+"""Developer tooling over this repository (not part of the installed package): docgen."""

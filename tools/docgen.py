@@ -56,6 +56,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 LEDGER = DOCS / "hand-typed-numbers.txt"
 
+# A marker quoted in backticks (`<!-- value: ... -->`) documents the syntax and is left alone.
 BLOCK = re.compile(
     r"(?<!`)(<!-- generated: (?P<name>\S+) begin -->\n)(?P<body>.*?)"
     r"(<!-- generated: (?P=name) end -->)",
@@ -69,9 +70,6 @@ SHAPE = re.compile(
 DECIMAL = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d+|\d+(?:\.\d+)?[eE][-+]?\d+)(?![\w.])")
 """A hand-typed number the ledger counts: one with a decimal point or an exponent (counts and
 integers in prose are not measurements in these docs, or are named by their command)."""
-
-
-# A marker quoted in backticks (`<!-- value: ... -->`) documents the syntax and is left alone.
 
 
 class DocError(ValueError):
