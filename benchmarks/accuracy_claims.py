@@ -17,7 +17,7 @@ runs its rigid results), the same runs as the documented commands:
    longer it is than the rigid chain's (closed forms).
 
 ``make check-docs`` reruns this and compares it with the committed file; the docs quote it
-through ``<!-- value: reproduce/accuracy-claims.md | ... -->`` markers (tools/docgen.py).
+through ``<!-- value: reproduce/accuracy-claims.md :: ... -->`` markers (tools/docgen.py).
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ A doc marks what it quotes, and ``fill`` rewrites the marked text from the commi
     a block copied from the Markdown output ``SOURCE`` (a path relative to docs/):
     ``#tableN`` its N-th table (1-based), ``#section:HEADING`` the lines under that heading
     (up to the next heading), ``#line:KEY`` the one line holding KEY.
-``<!-- value: SOURCE | ROW | COL [| K] -->TEXT<!-- /value -->``
+``<!-- value: SOURCE :: ROW :: COL [:: K] -->TEXT<!-- /value -->``
     one number. In a Markdown table (``SOURCE@N``: only its N-th table) ROW is the first
     cell and COL the header of the cell; elsewhere ROW is a text the one line holding it
     contains and COL counts the numbers after it (1 = the first). In a CSV file ROW is
@@ -15,7 +15,8 @@ A doc marks what it quotes, and ``fill`` rewrites the marked text from the commi
     first column does not name a row alone) and COL a column. K picks the K-th
     number of the cell (default 1). The number is written in the shape TEXT has (its
     decimals or significant digits, an explicit ``+``, the exponent's form), so a doc
-    rounds an output to fewer digits by writing fewer digits once.
+    rounds an output to fewer digits by writing fewer digits once. (``::``, not ``|``: a pipe
+    would split a Markdown table's cell even inside a comment.)
 
 Usage (``make reproduce-docs`` runs ``reproduce``, ``make check-docs`` runs ``check`` and
 ``stale``; ``tests/test_docs_numbers.py`` runs ``check``'s comparison and the ledger's)::
@@ -162,9 +163,9 @@ def _numbers(text: str) -> list[str]:
 
 def cell_token(spec: str, docs: Path) -> str:
     """The number (as the output writes it) a ``value:`` marker names."""
-    parts = [p.strip() for p in spec.split("|")]
+    parts = [p.strip() for p in spec.split("::")]
     if len(parts) not in (3, 4):
-        raise DocError(f"value {spec!r}: want 'SOURCE | ROW | COL [| K]'")
+        raise DocError(f"value {spec!r}: want 'SOURCE :: ROW :: COL [:: K]'")
     source, row, col = parts[:3]
     k = int(parts[3]) if len(parts) == 4 else 1
     source, _, only = source.partition("@")
