@@ -1,6 +1,7 @@
 """The near-wall grid: does every start near the wall run to the end? (docs/VALIDATION.md)
 
-    .venv/bin/python benchmarks/near_wall_grid.py            # the full grid (~10-20 min)
+    .venv/bin/python benchmarks/near_wall_grid.py            # the full grid (~1 min)
+    .venv/bin/python benchmarks/near_wall_grid.py --out docs/reproduce   # also near-wall-grid.md
     .venv/bin/python benchmarks/near_wall_grid.py --quick    # the corners only
     .venv/bin/python benchmarks/near_wall_grid.py --wall-roughness 0   # the smooth wall
 
@@ -12,20 +13,25 @@ a bead surface 0.5 clear of the wall up to H/2, at every stiffness 10..2500, wit
 wall hydrodynamics. A run passes when it reaches its end time ("ok") and no bead surface was
 ever inside the wall (the smallest surface-to-wall gap over every accepted step is > 0).
 
-Prints one row per run: status, end time, smallest gap, steps, right-hand sides, seconds.
+Prints one row per run: status, end time, smallest gap, steps, right-hand sides, seconds;
+``--out DIR`` also writes the table to ``DIR/near-wall-grid.md`` (docs/VALIDATION.md quotes
+it; ``make check-docs`` reruns it and compares everything but the seconds).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 
 from fibersim.integrators import StepFailure
+from fibersim.io.atomic import write_text
 from fibersim.model.fiber import FiberModel
 from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
 from fibersim.simulate import RunConfig, Stepper, UnstableError, choose_method
+from fibersim.studies.reproduce.output import check_out_dir
 
 DISTANCES = (1.0, 2.0, 4.1, 8.2, 16.4, 25.0)
 """Centre-of-mass starts: bead surface 0.5 clear, 1.5, a quarter and half the fiber length
@@ -106,15 +112,17 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="delta_r (default: WallParams' default; 0: the smooth wall)",
     )
+    ap.add_argument("--out", help="also write near-wall-grid.md into this folder")
     args = ap.parse_args(argv)
     wall_kw = {} if args.wall_roughness is None else {"roughness": args.wall_roughness}
     distances = QUICK["distances"] if args.quick else DISTANCES
     stiffnesses = QUICK["stiffnesses"] if args.quick else STIFFNESSES
-    print(
+    lines = [
         "| wall hydro | k_b* | d_cm | status | method | t reached / t end | smallest gap "
-        "| steps | rhs | rejected | s |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+        "| steps | rhs | rejected | s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    print(*lines, sep="\n")
     failures = 0
     total = time.perf_counter()
     for hydro in (True, False):
@@ -122,18 +130,24 @@ def main(argv: list[str] | None = None) -> int:
             for d in distances:
                 r = grid_run(grid_config(d, kb, hydro, periods=args.periods, wall_kw=wall_kw))
                 failures += not r["passed"]
-                print(
+                lines.append(
                     f"| {'on' if hydro else 'off'} | {kb:g} | {d:g} | {r['status']} | "
                     f"{r['method']} | {r['t']:.4g} / {r['t_end']:.4g} | {r['min_gap']:.2g} | "
-                    f"{r['steps']} | {r['nfev']} | {r['nrejected']} | {r['seconds']:.1f} |",
-                    flush=True,
+                    f"{r['steps']} | {r['nfev']} | {r['nrejected']} | {r['seconds']:.1f} |"
                 )
+                print(lines[-1], flush=True)
                 if r["message"]:
                     print(f"<!-- {r['message']} -->", file=sys.stderr, flush=True)
-    print(
-        f"\n{failures} of {len(distances) * len(stiffnesses) * 2} runs did not pass; "
-        f"total {time.perf_counter() - total:.0f} s"
-    )
+    summary = f"{failures} of {len(distances) * len(stiffnesses) * 2} runs did not pass."
+    print(f"\n{summary} Wall time {time.perf_counter() - total:.0f} s.")
+    if args.out:
+        title = "# Near-wall grid (benchmarks/near_wall_grid.py)"
+        if args.wall_roughness is not None:
+            title += f", wall roughness {args.wall_roughness:g}"
+        write_text(
+            os.path.join(check_out_dir(args.out), "near-wall-grid.md"),
+            "\n".join([title, "", *lines, "", summary]) + "\n",
+        )
     return 1 if failures else 0
 
 

@@ -432,6 +432,12 @@ OUTPUTS: tuple[Output, ...] = (
         cheap=True,
     ),
     Output(
+        "near-wall-grid",
+        "{py} benchmarks/near_wall_grid.py --out {out}",
+        {"near-wall-grid.md": "reproduce/near-wall-grid.md"},
+        cheap=True,
+    ),
+    Output(
         "accuracy-claims",
         "{py} benchmarks/accuracy_claims.py --out {out}",
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
@@ -442,7 +448,7 @@ OUTPUTS: tuple[Output, ...] = (
 command: the one list ``make reproduce-docs``
 (all of them) and ``make check-docs`` (the cheap ones) read."""
 
-WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|per period \(s\)|load average", re.I)
+WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|per period \(s\)|load average|^s$", re.I)
 """Headers of table columns holding wall times (not compared: they measure the machine)."""
 
 
