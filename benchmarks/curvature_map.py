@@ -10,7 +10,8 @@ rtol 1e-5), curvature 0, 0.05, 0.1, 0.2, 0.5, 1 degrees per joint at azimuth 0 (
 +Y, in the plane of the fiber and the flow gradient) and 90 (normal to it), at C0 = inf and
 at the Table III orbits 0.5, 0.2, 0.1. Each cell: the class of every full period; the table
 shows the most frequent class of the last three periods (ties: the later one), with the
-number of 3B periods among all. Prints the tables and writes ``curvature_map.csv``.
+number of 3B periods among all. Prints the tables and writes ``curvature_map.csv`` and
+``curvature_map.md`` (the tables, which docs/VALIDATION.md quotes) into ``--out``.
 """
 
 from __future__ import annotations
@@ -125,13 +126,14 @@ def main(argv: list[str] | None = None) -> int:
         (r["orbit_constant"], r["azimuth_deg"], r["curvature_deg"], r["bending_stiffness"]): r
         for r in rows
     }
+    lines = ["# Class map of a slightly curved fiber (benchmarks/curvature_map.py)"]
     for c0, az in sorted(
         {(r["orbit_constant"], r["azimuth_deg"]) for r in rows}, key=lambda t: (-t[0], t[1])
     ):
         degs = sorted({k[2] for k in by if k[0] == c0 and k[1] == az})
-        print(f"\nC0 = {c0:g}, azimuth {az:g} deg: late class (3B periods / periods)")
-        print("| k_b* \\ deg/joint | " + " | ".join(f"{d:g}" for d in degs) + " |")
-        print("|---" * (len(degs) + 1) + "|")
+        lines += ["", f"## C0 = {c0:g}, azimuth {az:g} deg: late class (3B periods / periods)", ""]
+        lines.append("| k_b* \\ deg/joint | " + " | ".join(f"{d:g}" for d in degs) + " |")
+        lines.append("|---" * (len(degs) + 1) + "|")
         for kb in stiff:
             cells_txt = []
             for d in degs:
@@ -139,8 +141,11 @@ def main(argv: list[str] | None = None) -> int:
                 cells_txt.append(
                     f"{r['late_class'] or 'undecided'} ({r['u_turn_periods']}/{r['periods']})"
                 )
-            print(f"| {kb:g} | " + " | ".join(cells_txt) + " |")
-    print(f"\nwrote {os.path.join(args.out, 'curvature_map.csv')}", file=sys.stderr)
+            lines.append(f"| {kb:g} | " + " | ".join(cells_txt) + " |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    write_text(os.path.join(args.out, "curvature_map.md"), text)
+    print(f"wrote curvature_map.csv and .md to {args.out}", file=sys.stderr)
     return 0
 
 

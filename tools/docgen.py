@@ -438,6 +438,31 @@ OUTPUTS: tuple[Output, ...] = (
         cheap=True,
     ),
     Output(
+        "curvature-map",
+        "{py} benchmarks/curvature_map.py --orbits inf --stiffnesses 20 50 100 200 --periods 5 "
+        "--jobs 2 --out {out}",
+        {"curvature_map.md": "reproduce/curvature-map.md"},
+        cheap=True,
+    ),
+    Output(
+        "curvature-map-table3-orbits",
+        "{py} benchmarks/curvature_map.py --orbits 0.1 0.2 0.5 --stiffnesses 20 50 100 200 "
+        "--periods 5 --jobs 2 --out {out}",
+        {
+            "curvature_map.md": "reproduce/curvature-map-table3-orbits.md",
+            "curvature_map.csv": "figures/flex/curvature_map_table3_orbits.csv",
+        },
+    ),
+    Output(
+        "curvature-map-table3-orbits-azimuth90",
+        "{py} benchmarks/curvature_map.py --orbits 0.1 0.2 0.5 --stiffnesses 20 50 100 200 "
+        "--periods 5 --jobs 2 --azimuths 90 --out {out}",
+        {
+            "curvature_map.md": "reproduce/curvature-map-table3-orbits-azimuth90.md",
+            "curvature_map.csv": "figures/flex/curvature_map_table3_orbits_azimuth90.csv",
+        },
+    ),
+    Output(
         "accuracy-claims",
         "{py} benchmarks/accuracy_claims.py --out {out}",
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
