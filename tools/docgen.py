@@ -357,6 +357,11 @@ PAPER_RESULTS = (
     *("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9", "fig10", "fig11", "fig12"),
     *("table2", "table3", "figs13-17"),
 )
+PAPER_CHARTS = ("fig4", "fig5", "fig6", "table1", "fig7", "fig8", "fig9")
+FLEX_CHARTS = (
+    *("fig10", "fig11", "fig12", "table2", "table3", "classes"),
+    *("fig13", "fig14", "fig15", "fig16", "fig17"),
+)
 OUTPUTS: tuple[Output, ...] = (
     Output(
         "paper",
@@ -364,6 +369,9 @@ OUTPUTS: tuple[Output, ...] = (
         {
             **{f"{r}.{e}": f"reproduce/{r}.{e}" for r in PAPER_RESULTS for e in ("md", "csv")},
             "timings.md": "reproduce/timings.md",
+            # the charts the docs show, beside the numbers they are drawn from
+            **{f"{r}.png": f"figures/{r}.png" for r in PAPER_CHARTS},
+            **{f"{r}.png": f"figures/flex/{r}.png" for r in FLEX_CHARTS},
         },
     ),
     _reproduce(
@@ -411,6 +419,9 @@ OUTPUTS: tuple[Output, ...] = (
                 "stability.csv",
                 "scaling.csv",
                 "targets.csv",
+                "work_precision.png",
+                "stability.png",
+                "scaling.png",
             )
         },
     ),
