@@ -125,6 +125,14 @@ def type_keys(page, element, text: str, sim=None, setting: str | None = None) ->
     return seen
 
 
+def enter(page, label: str, text: str):
+    """Type ``text`` key by key into the box labelled ``label`` and press Enter."""
+    element = box(page, label)
+    type_keys(page, element, text)
+    page.keyboard.press("Enter")
+    return element
+
+
 def page_text(page) -> str:
     return page.evaluate("document.body.innerText")
 
@@ -191,9 +199,7 @@ def test_typed_stiffness_applies_on_enter_and_the_box_is_never_rewritten(hands) 
 def test_inf_can_be_typed_into_the_orbit_constant(hands) -> None:
     page, session = hands.page("desktop")
     sim = session.sim
-    c0 = box(page, LABELS["c0_text"])
-    type_keys(page, c0, "0.5")
-    page.keyboard.press("Enter")
+    c0 = enter(page, LABELS["c0_text"], "0.5")
     wait(lambda: sim.settings.orbit_constant == 0.5, what="C0 = 0.5 (a restart)")
     seen = type_keys(page, c0, "inf", sim, "orbit_constant")
     assert [s[0] for s in seen] == ["i", "in", "inf"], seen
@@ -222,9 +228,7 @@ def test_a_refused_value_shows_a_message_that_stays(hands, label, typed) -> None
     page, session = hands.page("desktop")
     sim = session.sim
     before = sim.settings
-    element = box(page, LABELS[label])
-    type_keys(page, element, typed)
-    page.keyboard.press("Enter")
+    element = enter(page, LABELS[label], typed)
     page.wait_for_function(
         "document.querySelector('.fs-notice')?.innerText.startsWith('not applied')",
         timeout=TIMEOUT_MS,
@@ -334,9 +338,7 @@ def test_desktop_keeps_projections_and_tabs_above_the_fold(hands) -> None:
     page, session = hands.page("desktop")
     sim = session.sim
     # a two-line message (a refusal) ...
-    kb = box(page, LABELS["kb_number"])
-    type_keys(page, kb, "5")
-    page.keyboard.press("Enter")
+    enter(page, LABELS["kb_number"], "5")
     page.wait_for_function(
         "document.querySelector('.fs-notice')?.innerText.startsWith('not applied')",
         timeout=TIMEOUT_MS,
@@ -466,9 +468,7 @@ def test_phone_sheet_leaves_the_scene_visible_and_collapsing_reframes(hands) -> 
 def test_words_in_readouts_notices_scene_and_help(hands) -> None:
     page, session = hands.page("desktop")
     sim = session.sim
-    kb = box(page, LABELS["kb_number"])
-    type_keys(page, kb, "10000")
-    page.keyboard.press("Enter")
+    enter(page, LABELS["kb_number"], "10000")
     wait(lambda: sim.settings.bending_stiffness == 10000.0, what="k_b* = 10000")
     page.wait_for_function(
         "document.querySelector('table.fs-readout').innerText.includes('10000, 0.667')",
