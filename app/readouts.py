@@ -11,6 +11,8 @@ import math
 
 import viser
 
+from fibersim.model.elastoviscous import elastoviscous_number
+
 from .panels import fmt_number, readout_html, scatter_svg
 from .sim import Simulation
 
@@ -50,10 +52,17 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     r = sim.readouts()
     s = sim.settings
     wall = f"on, d_cm start {s.wall_distance:g}" if s.wall else "off"
+    model = s.model_params()  # the field's number beside k_b* (fibersim.model.elastoviscous)
+    mu_bar = elastoviscous_number(model.fiber, model.flow)
+    mu_row = (
+        "mu_bar (eps = d/L)",
+        "none (no flow)" if mu_bar is None else f"{mu_bar:.4g} (B = k_b* l, L = N l)",
+    )
     if s.extension:  # no rotation: no period, no orbit (the start is along Y, not on C0)
         none = "none: the extensional flow does not turn the fiber"
         return [
             ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+            mu_row,
             ("beads N, C0", f"{s.beads}, not used (the start is along the compressional axis Y)"),
             ("flow, wall", f"{s.flow}, {wall}"),
             ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
@@ -76,6 +85,7 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
         ]
     return [
         ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+        mu_row,
         ("beads N, C0", f"{s.beads}, {fmt_number(s.orbit_constant)}"),
         ("flow, wall", f"{s.flow}, {wall}"),
         ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),

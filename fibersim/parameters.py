@@ -913,6 +913,23 @@ TABLE: tuple[Parameter, ...] = (
         "refuse a fixed explicit step beyond the stability estimate",
         cli=False,
     ),
+    Parameter(
+        "elastoviscous_number",
+        "run",
+        "elastoviscous_number",
+        float,
+        None,
+        "",
+        "elasto-viscous number mu_bar",
+        "sets k_b* from mu_bar = 8 pi eta gammadot L^4/(B c), B = k_b* l, L = N l, "
+        "c = -ln(eps^2 e), eps = d/L (not with --bending-stiffness)",
+        0.0,
+        1e9,
+        low_open=True,
+        metavar="MU",
+        default_words="none: --bending-stiffness sets k_b*",
+        doc="the summary's mu_bar is this number (docs/MODEL.md, fibersim.model.elastoviscous)",
+    ),
 )
 """Every flat parameter, in the order of the sweeps' table columns."""
 

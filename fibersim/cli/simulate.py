@@ -19,6 +19,7 @@ MODEL_OPTIONS = {
         "beads",
         "kappa1",
         "bending_stiffness",
+        "elastoviscous_number",
         "twist_ratio",
         "repulsion_strength",
         "neighbour_repulsion",
@@ -66,7 +67,7 @@ ONLY_WITH = {
 }
 """Options that act only with another option's value; given without it they would be ignored,
 so the command refuses them (exit 2). Their argparse default is None ("not given")."""
-NOT_GIVEN = (*ONLY_WITH, "rtol")
+NOT_GIVEN = (*ONLY_WITH, "rtol", "bending_stiffness")
 """Options whose "not given" the command must see (None on the command line; the table's
 default is filled in after the checks)."""
 
@@ -117,6 +118,12 @@ def _refuse_ignored(args: argparse.Namespace) -> None:
         problems.append(
             "--out needs a file name, got an empty one (drop --out to write no trajectory)"
         )
+    if args.elastoviscous_number is not None and args.bending_stiffness is not None:
+        problems.append(
+            f"{BY_NAME['elastoviscous_number'].flag} and {BY_NAME['bending_stiffness'].flag} "
+            f"both set the bending stiffness (mu_bar = 8 pi eta gammadot L^4/(B c), "
+            f"B = k_b* l): give one of them"
+        )
     if problems:
         raise ValueError("; ".join(problems))
 
@@ -134,7 +141,10 @@ def _run_config(args: argparse.Namespace):
                 f"flow {args.flow} has no Jeffery period: give --time (in 1/rate, the strain)"
             )
         args.periods = DEFAULT_PERIODS
-    return run_config_from_flat(flat_values(args, _option_names()))
+    names = _option_names()
+    if args.elastoviscous_number is not None:  # k_b* comes from mu_bar (RunConfig)
+        names.remove("bending_stiffness")
+    return run_config_from_flat(flat_values(args, names))
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -12,7 +12,8 @@ Layout (a public interface, docs/H5MD.md)::
     /observables/end_to_end/{step, time, value}        value (T, 3)
     /observables/elastic_energy/{step, time, value}    value (T,)
     /parameters                attrs: every input parameter (JSON-encoded ``config``,
-                               plus flat scalar attributes), status, message
+                               plus flat scalar attributes), mu_bar, mu_bar_eps, status,
+                               message
     /parameters/summary        attrs: the run's ``--json`` summary (JSON-encoded)
 
 The file is written to a temporary name in the same folder and renamed into place
@@ -120,6 +121,11 @@ def write_trajectory(path: str | os.PathLike, result, extra: dict[str, Any] | No
         _flatten("", config_dict, flat)
         for key, value in flat.items():
             params.attrs[key] = value
+        # the field's number beside k_b* (model.fiber.bending_stiffness): B = k_b* l,
+        # L = N l, eps = d/L (fibersim.model.elastoviscous); absent in a still fluid
+        if summary.get("mu_bar") is not None:
+            params.attrs["mu_bar"] = float(summary["mu_bar"])
+            params.attrs["mu_bar_eps"] = float(summary["mu_bar_eps"])
         params.attrs["status"] = result.status
         params.attrs["message"] = result.message
         params.create_group("summary").attrs["json"] = json.dumps(summary, default=float)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from fibersim.integrators import get_integrator
 from fibersim.model import flows, initial
+from fibersim.model.elastoviscous import bending_stiffness_for
 from fibersim.model.fiber import FiberModel
 from fibersim.parameters import ATOL_PER_RTOL, BY_NAME, INITIAL_KINDS
 from fibersim.parameters import default as _default
@@ -60,6 +61,11 @@ class RunConfig:
         Time between saved frames (None: 1/100 of a rigid period).
     check_stability : bool
         Refuse a fixed explicit step beyond the linear stability estimate at start.
+    elastoviscous_number : float or None
+        ``mu_bar`` (``fibersim.model.elastoviscous``): when given, the fiber's bending
+        stiffness is replaced by the ``k_b*`` that has it in this flow (uniform over the
+        joints; the twist follows ``twist_ratio`` unless ``twisting_stiffness`` is set).
+        None (the default): the fiber's own ``k_b*``.
     """
 
     # the defaults are declared once, in fibersim.parameters.TABLE
@@ -80,9 +86,23 @@ class RunConfig:
     atol: float | None = _default("atol")  # None: rtol * ATOL_PER_RTOL
     save_every: float | None = _default("save_every")
     check_stability: bool = _default("check_stability")
+    elastoviscous_number: float | None = _default("elastoviscous_number")
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.elastoviscous_number is not None:
+            mu_bar = _declared("elastoviscous_number", self.elastoviscous_number)
+            kb = bending_stiffness_for(mu_bar, self.model.fiber, self.model.flow)
+            hi = BY_NAME["bending_stiffness"].high
+            if hi is not None and kb > hi:
+                raise ValueError(
+                    f"elastoviscous_number {mu_bar:g} needs k_b* = {kb:.4g}, above the "
+                    f"largest bending stiffness {hi:g}; give mu_bar >= "
+                    f"{mu_bar * kb / hi:.3g}"
+                )
+            fiber = replace(self.model.fiber, bending_stiffness=kb)
+            set_(self, "elastoviscous_number", mu_bar)
+            set_(self, "model", replace(self.model, fiber=fiber))
         if self.initial not in INITIAL_KINDS:
             raise ValueError(f"initial must be one of {INITIAL_KINDS}, got {self.initial!r}")
         set_(self, "orbit_constant", _declared("orbit_constant", self.orbit_constant))
@@ -210,6 +230,13 @@ def run_config_from_flat(values: Mapping[str, Any]) -> RunConfig:
     RunConfig
         Validated (``ValueError`` naming the parameter and its valid range otherwise).
     """
+    if values.get("elastoviscous_number") is not None:
+        if values.get("bending_stiffness") is not None:
+            raise ValueError(
+                "elastoviscous_number and bending_stiffness both set the bending stiffness "
+                "(mu_bar = 8 pi eta gammadot L^4/(B c), B = k_b* l); give one of them"
+            )
+        values = {k: v for k, v in values.items() if k != "bending_stiffness"}
     run_kw = split_flat(values)["run"]
     model = model_params_from_flat({k: v for k, v in values.items() if BY_NAME[k].section != "run"})
     return RunConfig(model=model, **run_kw)

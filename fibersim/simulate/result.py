@@ -10,6 +10,8 @@ import numpy as np
 
 from fibersim.integrators import SimulationError
 from fibersim.model import initial
+from fibersim.model.elastoviscous import elastoviscous_number, slenderness
+from fibersim.science.bend import largest_even_bend
 from fibersim.science.orbits import OrbitSummary
 from fibersim.simulate.config import RunConfig
 
@@ -61,6 +63,12 @@ class SimulationResult:
             "beads": fib.beads,
             "hydrodynamics": self.config.model.hydrodynamics,
             "aspect_ratio": fib.aspect_ratio,
+            "bending_stiffness": fib.uniform_bending_stiffness,
+            # the field's number beside k_b* (fibersim.model.elastoviscous: B = k_b* l,
+            # L = N l, eps = d/L); None in a still fluid
+            "mu_bar": elastoviscous_number(fib, self.config.model.flow),
+            "mu_bar_eps": slenderness(fib),
+            "max_even_bend_deg": float(np.degrees(largest_even_bend(self.directors))),
             "flow": self.config.model.flow.kind,
             "velocity_gradient": (
                 self.config.model.flow.gradient.tolist() if self.config.model.flow.linear else None

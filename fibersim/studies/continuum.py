@@ -1,7 +1,8 @@
 """The continuum reference for buckling: an inextensible elastic rod in a linear flow.
 
-Written independently of the bead model (numpy and scipy only; nothing here imports
-``fibersim``), so that the chain's thresholds (``fibersim.studies.buckling``) can be compared
+Written independently of the bead model (numpy and scipy; of ``fibersim`` only the
+slender-body log ``c(eps)``, ``fibersim.model.elastoviscous``, the one place of the
+``mu_bar`` formula), so that the chain's thresholds (``fibersim.studies.buckling``) can be compared
 with a continuous rod. docs/VALIDATION.md, "The continuum limit", has the comparison;
 ``benchmarks/continuum_limit.py`` prints it.
 
@@ -92,6 +93,8 @@ import numpy as np
 from numpy.polynomial import legendre as leg
 from scipy.linalg import eig
 
+from fibersim.model.elastoviscous import slenderness_log
+
 FLOW_GRADIENTS: dict[str, np.ndarray] = {
     "planar-extension": np.diag([1.0, -1.0, 0.0]),
     "uniaxial-extension": np.diag([1.0, -0.5, -0.5]),
@@ -108,15 +111,12 @@ leading order of slender-body theory); ``nonlocal``: Keller-Rubinow at finite ``
 
 PARITIES = ("even", "odd")
 DEFAULT_DEGREE = 24
-EULER_E = math.e
 
 
 def elastoviscous_log(eps: float) -> float:
     """``c = -ln(eps^2 e)`` of slender-body theory; ``eps`` the slenderness (radius over
     length for the spheroid of Tornberg & Shelley; the chain comparison uses ``d/L``)."""
-    if not (0.0 < eps < 1.0 and math.isfinite(eps)):
-        raise ValueError(f"eps must be in (0, 1), got {eps!r}")
-    return -math.log(eps * eps * EULER_E)
+    return slenderness_log(eps)
 
 
 def _check_parity(parity: str) -> int:
