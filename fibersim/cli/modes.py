@@ -5,10 +5,12 @@ straight fiber along the compressional axis (``fibersim.studies.buckling``)."""
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
 from fibersim.cli.common import float_arg as _float
+from fibersim.cli.options import add_option
 from fibersim.parameters import TWIST_DEFINITIONS, default
 
 MIN_MODE_BEADS = 3
@@ -35,15 +37,61 @@ def _check_arguments(args: argparse.Namespace) -> None:
             raise ValueError(f"orbit-constant must be in [0, inf], got {c0!r}")
     if not (args.epsilon > 0 and math.isfinite(args.epsilon)):
         raise ValueError(f"epsilon must be a positive finite number, got {args.epsilon!r}")
+    if args.onset_only and (args.bending_stiffness or args.quick):
+        given = "--bending-stiffness" if args.bending_stiffness else "--quick"
+        raise ValueError(
+            f"{given} sets the runs, and --onset-only makes none (the frozen criterion "
+            f"alone): drop one of them"
+        )
+
+
+def _log(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _print_json(args: argparse.Namespace, entries: list[dict], paths: dict[str, str]) -> None:
+    """One JSON object on stdout (docs/CLI.md, ``fibersim modes --json``)."""
+    from fibersim.io.jsonsafe import to_json_safe
+
+    doc = {
+        "flow": args.flow,
+        "hydrodynamics": args.hydrodynamics,
+        "mu_bar_convention": "mu_bar = 8 pi eta gammadot L^4/(B c), B = k_b* l, L = N l, "
+        "c = -ln(eps^2 e), eps = d/L; k_b* at unit rate",
+        "beads": entries,
+        "files": paths,
+    }
+    print(json.dumps(to_json_safe(doc)))
+
+
+def _onsets(args: argparse.Namespace) -> list:
+    from fibersim.params import FiberParams
+    from fibersim.studies.buckling import onset
+
+    out = []
+    for n in args.beads:
+        o = onset(
+            FiberParams(beads=n, twist_definition=args.twist_definition),
+            args.flow,
+            args.hydrodynamics,
+        )
+        _log(o.text())
+        out.append(o)
+    return out
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
     from fibersim.studies.modes import check_output_folder, format_row, sweep_modes, write_outputs
 
     _check_arguments(args)
-    out = check_output_folder(args.out)  # before any run: a bad folder fails at once
+    # before any run: a bad folder fails at once (the onset alone writes no file)
+    out = "" if args.onset_only else check_output_folder(args.out)
     if args.flow != "shear":
         return _cmd_buckling(args, out)
+    onsets = _onsets(args)
+    entries = [o.to_dict() for o in onsets]
+    if args.onset_only:
+        return _finish_onsets(args, onsets, entries)
     stiffnesses = args.bending_stiffness or (
         [50.0] if args.quick else [10.0, 20.0, 30.0, 50.0, 70.0, 100.0, 200.0]
     )
@@ -55,12 +103,51 @@ def cmd_modes(args: argparse.Namespace) -> int:
         samples=40 if args.quick else 100,
         settle_periods=1.0 if args.quick else 2.0,
         epsilon=args.epsilon,
-        log=lambda m: print(m, file=sys.stderr, flush=True),
+        hydrodynamics=args.hydrodynamics,
+        log=_log,
     )
+    amplification = _flip_amplifications(args, stiffnesses)
+    for r in results:
+        key = (r.params["beads"], r.params["bending_stiffness"])
+        r.params["flip_amplification_compression"] = amplification[key]
     paths = write_outputs(results, out)
+    for entry in entries:
+        entry["modes"] = [r.row() for r in results if r.params["beads"] == entry["beads"]]
+    if args.json:
+        _print_json(args, entries, paths)
+        return 0
+    for o in onsets:
+        print(o.text())
     for r in results:
         print(format_row(r.row()))
     print(f"wrote {paths['csv']} and {paths['png']}")
+    return 0
+
+
+def _flip_amplifications(args: argparse.Namespace, stiffnesses) -> dict:
+    """``(N, k_b*) -> `` the one-flip amplification from the start of compression."""
+    from fibersim.params import FiberParams
+    from fibersim.studies.buckling import flip_amplification
+
+    out = {}
+    for n in args.beads:
+        for kb in stiffnesses:
+            fib = FiberParams(beads=n, bending_stiffness=kb, twist_definition=args.twist_definition)
+            a = flip_amplification(fib, args.hydrodynamics, samples=40 if args.quick else 80)
+            _log(
+                f"N={n} k_b*={kb:g}: one-flip amplification from the start of compression "
+                f"{a.amplification:.4g}"
+            )
+            out[(n, float(kb))] = a.amplification
+    return out
+
+
+def _finish_onsets(args: argparse.Namespace, onsets: list, entries: list[dict]) -> int:
+    if args.json:
+        _print_json(args, entries, {})
+    else:
+        for o in onsets:
+            print(o.text())
     return 0
 
 
@@ -69,6 +156,9 @@ def _cmd_buckling(args: argparse.Namespace, out: str) -> int:
     from fibersim.params import FiberParams
     from fibersim.studies.buckling import buckling, write_outputs
 
+    if args.onset_only:
+        onsets = _onsets(args)
+        return _finish_onsets(args, onsets, [o.to_dict() for o in onsets])
     results = []
     for n in args.beads:
         fiber = FiberParams(beads=n, twist_definition=args.twist_definition)
@@ -77,10 +167,14 @@ def _cmd_buckling(args: argparse.Namespace, out: str) -> int:
             args.flow,
             stiffnesses=args.bending_stiffness,
             numerical_rel=1e-2 if args.quick else 1e-5,
+            hydrodynamics=args.hydrodynamics,
         )
-        print(r.text(), file=sys.stderr, flush=True)
+        _log(r.text())
         results.append(r)
     paths = write_outputs(results, out)
+    if args.json:
+        _print_json(args, [r.to_dict() for r in results], paths)
+        return 0
     for r in results:
         print(r.text())
     print(f"wrote {paths['csv']} and {paths['png']}")
@@ -139,5 +233,13 @@ def add_parser(sub) -> None:
         action="store_true",
         help="k_b* = 50 only, 40 samples, 1 settling period (about a minute)",
     )
+    add_option(p, "hydrodynamics")  # fibersim.parameters.TABLE: the model's mobility
+    p.add_argument(
+        "--onset-only",
+        action="store_true",
+        help="the buckling onset alone: the frozen-time criterion's critical k_b* and "
+        "mu_bar for each N and the continuum rod's, no runs (seconds)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--out", default="modes-out", help="output folder (modes-out)")
     p.set_defaults(func=cmd_modes)

@@ -48,6 +48,8 @@ CSV_COLUMNS = (
     "multiplier_odd",
     "leak",
     "epsilon",
+    "hydrodynamics",
+    "flip_amplification_compression",
 )
 
 
@@ -94,6 +96,9 @@ class ModeResult:
             "multiplier_odd": self.multiplier_odd,
             "leak": self.leak,
             "epsilon": p["epsilon"],
+            "hydrodynamics": p.get("hydrodynamics", "free-draining"),
+            # fibersim.studies.buckling.flip_amplification (set by `fibersim modes`)
+            "flip_amplification_compression": p.get("flip_amplification_compression"),
         }
 
 
@@ -199,6 +204,7 @@ def modes(
     method: str = "dopri5",
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    hydrodynamics: str = "free-draining",
 ) -> ModeResult:
     """Even and odd growth over one period of the motion a straight start settles into.
 
@@ -218,12 +224,14 @@ def modes(
     method, rtol, atol : str, float, float
         Integrator of the flow map (default the explicit ``dopri5`` with tight tolerances,
         the fastest for ``k_b* <= 200``; use ``seulex3`` for stiffer fibers).
+    hydrodynamics : {"free-draining", "rpy"}
+        The mobility of the model (``ModelParams.hydrodynamics``).
     """
     if not (epsilon > 0 and math.isfinite(epsilon)):
         raise ValueError(f"epsilon must be a positive finite number, got {epsilon!r}")
     if samples < 4:
         raise ValueError(f"samples must be >= 4, got {samples!r}")
-    params = ModelParams(fiber=fiber, flow=FlowParams(kind="shear"))
+    params = ModelParams(fiber=fiber, flow=FlowParams(kind="shear"), hydrodynamics=hydrodynamics)
     config = RunConfig(model=params, orbit_constant=orbit_constant, periods=1.0)
     y0, period = base_state(config, settle_periods, method, rtol)
     model = FiberModel(params)
@@ -256,6 +264,7 @@ def modes(
         "twist_definition": fiber.twist_definition,
         "intrinsic_curvature_deg": float(np.degrees(np.mean(fiber.intrinsic_curvature))),
         "epsilon": epsilon,
+        "hydrodynamics": hydrodynamics,
     }
     return ModeResult(
         params=info,
