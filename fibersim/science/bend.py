@@ -34,14 +34,18 @@ def bead_bend(axes: np.ndarray) -> np.ndarray:
 
 
 def even_bend(axes: np.ndarray) -> np.ndarray:
-    """The even (C) part of the joints' bend, per joint [rad], of one or more frames.
+    """The C bend of one or more frames: the magnitude of the mean bend vector of the
+    middle third of the joints [rad per joint].
 
     Each joint's bend vector is ``theta_j n_j`` (``n_j`` the unit axis of
-    ``e_j x e_{j+1}``, world frame); the chain's 180-degree symmetry about its centre maps
-    joint ``j`` to ``N-2-j``, so ``(theta_j n_j + theta_{N-2-j} n_{N-2-j}) / 2`` is the
-    part that breaks it: a C (the bow of a buckled or curved fiber), while the S of a
-    straight fiber's flip cancels (``fibersim.studies.modes`` splits deformations the same
-    way).
+    ``e_j x e_{j+1}``, world frame). The chain's 180-degree symmetry about its centre maps
+    joint ``j`` to ``N-2-j``; over a window symmetric about the centre the odd part (an S,
+    the flex of a straight fiber's flip) cancels in the mean and the even part (a C: the
+    bow of a buckled or curved fiber) stays; a planar arc of ``beta`` per joint gives
+    ``beta``. The middle third (joints within ``N/6`` of the centre, at least one) is where
+    the first buckling mode of a free fiber bends most (its curvature vanishes at the
+    ends); a mean, not the largest joint, so that a stiff fiber's joint-to-joint
+    integration noise averages out.
 
     Parameters
     ----------
@@ -50,22 +54,25 @@ def even_bend(axes: np.ndarray) -> np.ndarray:
 
     Returns
     -------
-    (..., N-1) array
-        The magnitude of the even part per joint (empty for one bead).
+    (...) array
+        0 for one bead.
     """
     e = np.asarray(axes, float)
-    if e.shape[-2] < 2:
-        return np.zeros((*e.shape[:-2], 0))
-    cross = np.cross(e[..., :-1, :], e[..., 1:, :])
+    n = e.shape[-2]
+    if n < 2:
+        return np.zeros(e.shape[:-2])
+    offset = np.abs(np.arange(n - 1) - 0.5 * (n - 2))
+    middle = offset <= max(n / 6.0, offset.min())
+    e0, e1 = e[..., :-1, :][..., middle, :], e[..., 1:, :][..., middle, :]
+    cross = np.cross(e0, e1)
     sin_t = np.linalg.norm(cross, axis=-1)
-    theta = np.arctan2(sin_t, np.einsum("...i,...i->...", e[..., :-1, :], e[..., 1:, :]))
+    theta = np.arctan2(sin_t, np.einsum("...i,...i->...", e0, e1))
     scale = np.divide(theta, sin_t, out=np.zeros_like(theta), where=sin_t > 1e-300)
-    v = cross * scale[..., None]
-    return np.linalg.norm(0.5 * (v + v[..., ::-1, :]), axis=-1)
+    return np.linalg.norm((cross * scale[..., None]).mean(axis=-2), axis=-1)
 
 
 def largest_even_bend(directors: np.ndarray) -> float:
-    """The largest ``even_bend`` of any joint in any frame of ``directors`` (T, N, 3) [rad]
+    """The largest ``even_bend`` over the frames of ``directors`` (T, N, 3) [rad per joint]
     (0 for one bead or no frame)."""
     b = even_bend(directors)
     return float(b.max()) if b.size else 0.0
