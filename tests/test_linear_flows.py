@@ -353,7 +353,7 @@ def test_uniaxial_compression_buckles_at_a_lower_stiffness():
     )
     assert 0.5 * 1764.2 < crit < 0.7 * 1764.2
     with pytest.raises(ValueError, match="planar-extension"):
-        bk.critical_stiffness_linear(fib, "shear")
+        bk.critical_stiffness_linear(fib, "parabolic")  # shear: frozen (test_buckling_onset)
 
 
 @pytest.mark.slow
