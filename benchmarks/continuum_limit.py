@@ -1,25 +1,22 @@
 """The bead chain against the continuous rod: buckling thresholds and the rigid period
 (docs/VALIDATION.md, "The continuum limit"; issue 24).
 
-    .venv/bin/python benchmarks/continuum_limit.py                 # ~4 min of CPU
-    .venv/bin/python benchmarks/continuum_limit.py --chart out.png --beads 15 22 30 60
+    .venv/bin/python benchmarks/continuum_limit.py                 # ~1 min of CPU
+    .venv/bin/python benchmarks/continuum_limit.py --chart docs/figures/continuum_limit.png
 
-**Buckling.** The straight chain along the compressional axis of planar (and uniaxial)
-extension, standard kappas 0.1 (``l = 1.2``), its C-mode threshold ``k_b*_c`` from the
-Jacobian of the shape dynamics (the even block, ``fibersim.studies.buckling``):
+**Buckling.** The straight chain along the compressional axis of planar and uniaxial
+extension and of shear (frozen at 45 degrees: the rotation dropped), standard kappas 0.1
+(``l = 1.2``), its C-mode threshold ``k_b*_c`` by the frozen criterion
+(``fibersim.studies.buckling.onset``: the even block of the shape dynamics' Jacobian, affine
+in ``k_b*``, the same numbers as ``fibersim modes --flow F --beads N --onset-only --json``),
+for both mobilities:
 
-* free-draining: ``buckling.critical_stiffness_linear`` (the project's code), given as
-  ``zeta gammadot L^4 / B = 3 N^4 l^2 / k_b*`` (``zeta = 3/l``, ``L = N l``, ``B = k_b l``),
-  against the isotropic-drag rod of ``fibersim.studies.continuum``;
-* RPY: ``buckling`` builds free-draining models only, so this script builds
-  ``FiberModel(..., hydrodynamics="rpy")`` and differentiates the joints' relative
-  rotation rates by central differences at the straight compressed state, exactly as
-  ``buckling.even_shape_jacobian`` does. The Jacobian is affine in ``k_b*`` (the flow part
-  does not depend on it, the elastic part is proportional to it at a fixed twist ratio), so
-  two Jacobians give it at every ``k_b*`` and the threshold is bisected on their
-  combination (checked against ``critical_stiffness_linear`` for free-draining). Given as
-  ``mu_bar = 8 pi eta gammadot L^4 / (B c)``, ``c = -ln(eps^2 e)``, ``eps = d/L = 1/(N l)``,
-  against the nonlocal slender-body rod (Keller-Rubinow) at the same ``eps``.
+* free-draining: given as ``zeta gammadot L^4 / B = 3 N^4 l^2 / k_b*`` (``zeta = 3/l``,
+  ``L = N l``, ``B = k_b l``), against the isotropic-drag rod of
+  ``fibersim.studies.continuum``;
+* RPY: given as ``mu_bar = 8 pi eta gammadot L^4 / (B c)``, ``c = -ln(eps^2 e)``,
+  ``eps = d/L = 1/(N l)`` (``fibersim.model.elastoviscous``), against the nonlocal
+  slender-body rod (Keller-Rubinow) at the same ``eps``.
 
 The error's order in ``N`` is the least-squares slope of ``log|error|`` against ``log N``.
 
@@ -40,7 +37,6 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -48,56 +44,14 @@ import numpy as np
 # this checkout's fibersim (not an installed one)
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from fibersim.model import elastoviscous as ev  # noqa: E402
 from fibersim.model import initial, rpy  # noqa: E402
-from fibersim.model.fiber import FiberModel  # noqa: E402
-from fibersim.params import FiberParams, FlowParams, ModelParams  # noqa: E402
+from fibersim.params import FiberParams  # noqa: E402
 from fibersim.studies import buckling  # noqa: E402
 from fibersim.studies import continuum as cont  # noqa: E402
-from fibersim.studies.modes import deformed, parity_bases  # noqa: E402
 
 BEADS = (15, 22, 30, 60)
-FLOWS = ("planar-extension", "uniaxial-extension")
-EPSILON = 1e-6
-
-
-def even_jacobian(fiber: FiberParams, kind: str, hydrodynamics: str) -> np.ndarray:
-    """The even block of ``d(d_dot)/d(d)`` at the straight compressed state."""
-    model = FiberModel(
-        ModelParams(fiber=fiber, flow=FlowParams(kind=kind), hydrodynamics=hydrodynamics)
-    )
-    y0 = buckling.compressed_state(fiber)
-    n = fiber.beads
-    even = parity_bases(n)[0]
-
-    def rate(y: np.ndarray) -> np.ndarray:
-        return np.diff(model.velocities(y)[1], axis=0).reshape(-1)
-
-    cols = [
-        (rate(deformed(y0, EPSILON * v, n)) - rate(deformed(y0, -EPSILON * v, n))) / (2.0 * EPSILON)
-        for v in even
-    ]
-    return even.reshape(len(even), -1) @ np.array(cols).T
-
-
-def critical_stiffness(beads: int, kind: str, hydrodynamics: str) -> float:
-    """``k_b*_c`` (unit strain rate) from the affine Jacobian ``J0 + k_b* J1``."""
-    fib = FiberParams(beads=beads)
-    k1, k2 = 500.0, 2000.0
-    j1 = even_jacobian(replace(fib, bending_stiffness=k1), kind, hydrodynamics)
-    j2 = even_jacobian(replace(fib, bending_stiffness=k2), kind, hydrodynamics)
-    slope = (j2 - j1) / (k2 - k1)
-    base = j1 - k1 * slope
-
-    def grows(kb: float) -> bool:
-        return float(np.max(np.linalg.eigvals(base + kb * slope).real)) > 0.0
-
-    lo, hi = 1.0, 1e7
-    if not grows(lo) or grows(hi):
-        raise RuntimeError(f"no threshold in [{lo}, {hi}] for N={beads} {kind} {hydrodynamics}")
-    while hi / lo > 1.0 + 1e-9:
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if grows(mid) else (lo, mid)
-    return math.sqrt(lo * hi)
+FLOWS = ("planar-extension", "uniaxial-extension", "shear")
 
 
 def order(ns, errors) -> float:
@@ -111,30 +65,25 @@ def order(ns, errors) -> float:
 
 def buckling_table(beads, flows) -> list[dict]:
     rows = []
-    spacing = FiberParams(beads=15).spacing
     for kind in flows:
         iso = cont.flow_threshold(kind, "isotropic")
         for n in beads:
             fib = FiberParams(beads=n)
-            length = n * spacing
-            eps = 1.0 / length
-            c = cont.elastoviscous_log(eps)
-            kb_fd = buckling.critical_stiffness_linear(fib, kind, lo=10.0, hi=1e7, rel=1e-7)
-            kb_fd_affine = critical_stiffness(n, kind, "free-draining")
-            kb_rpy = critical_stiffness(n, kind, "rpy")
+            fd = buckling.onset(fib, kind, "free-draining")
+            hi = buckling.onset(fib, kind, "rpy")
             rows.append(
                 {
                     "flow": kind,
                     "beads": n,
-                    "eps": eps,
-                    "c": c,
-                    "fd": 3.0 * n**4 * spacing**2 / kb_fd,
-                    "fd_check": kb_fd_affine / kb_fd - 1,
+                    "eps": fd.mu_bar_eps,
+                    "c": ev.slenderness_log(fd.mu_bar_eps),
+                    "fd": fd.critical_drag_number,
                     "iso": iso,
-                    "rpy": 8.0 * length**4 / (kb_rpy * spacing * c),
-                    "kr": cont.flow_threshold(kind, "nonlocal", eps=eps),
-                    "kb_fd": kb_fd,
-                    "kb_rpy": kb_rpy,
+                    "rpy": hi.mu_bar,
+                    "kr": cont.flow_threshold(kind, "nonlocal", eps=fd.mu_bar_eps),
+                    "kb_fd": fd.critical_bending_stiffness,
+                    "kb_rpy": hi.critical_bending_stiffness,
+                    "mu_fd": fd.mu_bar,
                 }
             )
     return rows
@@ -185,17 +134,18 @@ def print_continuum() -> None:
 
 
 def print_tables(brows, prows) -> None:
-    print("Buckling of the straight chain on the compressional axis, C mode (kappas 0.1)")
+    print("Buckling of the straight chain on the compressional axis, C mode (kappas 0.1;")
+    print("frozen criterion, shear at 45 degrees): `fibersim modes --flow F --onset-only`")
     print(
-        "| flow | N | free-draining 3N^4l^2/k_b*_c | isotropic rod | error | "
-        "RPY mu_bar (eps = d/L) | Keller-Rubinow rod, same eps | difference |"
+        "| flow | N | k_b*_c free-draining | 3N^4l^2/k_b*_c | isotropic rod | error | "
+        "k_b*_c RPY | RPY mu_bar (eps = d/L) | Keller-Rubinow rod, same eps | difference |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in brows:
         print(
-            f"| {r['flow']} | {r['beads']} | {r['fd']:.3f} | {r['iso']:.3f} | "
-            f"{r['fd'] / r['iso'] - 1:+.2%} | {r['rpy']:.2f} | {r['kr']:.2f} | "
-            f"{r['rpy'] / r['kr'] - 1:+.1%} |"
+            f"| {r['flow']} | {r['beads']} | {r['kb_fd']:.6g} | {r['fd']:.3f} | {r['iso']:.3f} | "
+            f"{r['fd'] / r['iso'] - 1:+.2%} | {r['kb_rpy']:.6g} | {r['rpy']:.2f} | "
+            f"{r['kr']:.2f} | {r['rpy'] / r['kr'] - 1:+.1%} |"
         )
     for kind in dict.fromkeys(r["flow"] for r in brows):
         rs = [r for r in brows if r["flow"] == kind]
@@ -203,14 +153,12 @@ def print_tables(brows, prows) -> None:
         print(
             f"{kind}: error order in N, free-draining vs isotropic rod: "
             f"{order(ns, [r['fd'] / r['iso'] - 1 for r in rs]):.2f}; "
-            f"RPY vs Keller-Rubinow: {order(ns, [r['rpy'] / r['kr'] - 1 for r in rs]):.2f}; "
-            f"affine-Jacobian check of the free-draining k_b*_c: "
-            f"{max(abs(r['fd_check']) for r in rs):.1e}"
+            f"RPY vs Keller-Rubinow: {order(ns, [r['rpy'] / r['kr'] - 1 for r in rs]):.2f}"
         )
     sb = {k: cont.flow_threshold(k, "slender-body") for k in FLOWS}
     print(
-        f"local slender-body rod (eps -> 0), mu_bar: planar {sb[FLOWS[0]]:.2f}, "
-        f"uniaxial {sb[FLOWS[1]]:.2f}"
+        "local slender-body rod (eps -> 0), mu_bar: "
+        + ", ".join(f"{k} {v:.2f}" for k, v in sb.items())
     )
     print()
     print("Rigid period [strain] against Cox's slender cylinder (r = L/d = N l; nominal a_r)")
