@@ -185,7 +185,7 @@ def chart(brows, prows, path: str) -> None:
     from fibersim.io.atomic import save_figure
 
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
-    for kind, mk in zip(dict.fromkeys(r["flow"] for r in brows), "os", strict=False):
+    for kind, mk in zip(dict.fromkeys(r["flow"] for r in brows), "osD", strict=False):
         rs = [r for r in brows if r["flow"] == kind]
         ns = np.array([r["beads"] for r in rs])
         axes[0].plot(ns, [r["fd"] for r in rs], mk + "-", label=f"chain, free-draining, {kind}")
