@@ -3,6 +3,7 @@
 
     .venv/bin/python benchmarks/continuum_limit.py                 # ~1 min of CPU
     .venv/bin/python benchmarks/continuum_limit.py --chart docs/figures/continuum_limit.png
+    .venv/bin/python benchmarks/continuum_limit.py --class-map    # the class map on mu_bar, ~5 s
 
 **Buckling.** The straight chain along the compressional axis of planar and uniaxial
 extension and of shear (frozen at 45 degrees: the rotation dropped), standard kappas 0.1
@@ -222,12 +223,82 @@ def chart(brows, prows, path: str) -> None:
     save_figure(fig, path)
 
 
+CLASS_MAP = Path(__file__).resolve().parent.parent / "docs/figures/flex/curvature_map_inf.csv"
+"""The class map at C = inf, azimuth 0 (``benchmarks/curvature_map.py --orbits inf --azimuths
+0 --stiffnesses 10 20 50 70 100 200 300 500 --periods 5``), committed."""
+
+
+def class_map_on_mu_bar(path: Path) -> None:
+    """The class map of ``path`` (a ``curvature_map.csv``, the standard N = 15 fiber at unit
+    shear rate) with ``k_b*`` converted to ``mu_bar`` (no run), against the frozen buckling
+    onset in shear; and where the S-turn (3C1) and U-turn (3B) onsets sit on it."""
+    import csv
+
+    fib = FiberParams(beads=15)
+    onset = buckling.onset(fib, "shear")
+    onset_rpy = buckling.onset(fib, "shear", "rpy")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for c0, az in dict.fromkeys((r["orbit_constant"], r["azimuth_deg"]) for r in rows):
+        cells = {
+            (float(r["curvature_deg"]), float(r["bending_stiffness"])): r
+            for r in rows
+            if (r["orbit_constant"], r["azimuth_deg"]) == (c0, az)
+        }
+        degs = sorted({d for d, _ in cells})
+        kbs = sorted({k for _, k in cells})
+        mu = {kb: ev.elastoviscous_number(fib, 1.0, kb) for kb in kbs}
+        print(
+            f"\nClass map on mu_bar (C0 = {c0}, azimuth {az} deg; {path.name}), buckling "
+            f"onset in shear mu_bar_c = {onset.mu_bar:.1f} "
+            f"(k_b* {onset.critical_bending_stiffness:.1f}; RPY {onset_rpy.mu_bar:.1f})"
+        )
+        print(
+            "| k_b* | mu_bar | mu_bar / mu_bar_c | " + " | ".join(f"{d:g} deg" for d in degs) + " |"
+        )
+        print("|---" * (len(degs) + 3) + "|")
+        for kb in kbs:
+            txt = [
+                f"{cells[d, kb]['late_class'] or 'undecided'} ({cells[d, kb]['u_turn_periods']}/"
+                f"{cells[d, kb]['periods']})"
+                for d in degs
+            ]
+            print(
+                f"| {kb:g} | {mu[kb]:.0f} | {mu[kb] / onset.mu_bar:.1f} | " + " | ".join(txt) + " |"
+            )
+        for d in degs:
+            for label, name in (("3B", "U-turn"), ("3C1", "S-turn")):
+                have = [kb for kb in kbs if cells[d, kb]["late_class"] == label]
+                if not have:
+                    continue
+                stiffest = max(have)
+                above = [kb for kb in kbs if kb > stiffest]
+                lo = mu[min(above)] if above else 0.0
+                print(
+                    f"{d:g} deg: {name} ({label}) from mu_bar between {lo:.0f} and "
+                    f"{mu[stiffest]:.0f} ({lo / onset.mu_bar:.1f}-{mu[stiffest] / onset.mu_bar:.1f}"
+                    f" x the buckling onset)"
+                )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--beads", type=int, nargs="+", default=list(BEADS))
     ap.add_argument("--flows", nargs="+", default=list(FLOWS), choices=FLOWS)
     ap.add_argument("--chart", metavar="PNG", help="write the chart to this file")
+    ap.add_argument(
+        "--class-map",
+        nargs="*",
+        metavar="CSV",
+        default=None,
+        help="only the class map on mu_bar, from these curvature_map.csv files "
+        f"(none given: {CLASS_MAP.relative_to(CLASS_MAP.parents[3])})",
+    )
     args = ap.parse_args(argv)
+    if args.class_map is not None:
+        for path in args.class_map or [CLASS_MAP]:
+            class_map_on_mu_bar(Path(path))
+        return 0
     if any(n < 4 or n > 200 for n in args.beads):
         ap.error("--beads must be in [4, 200]")
     t0 = time.perf_counter()
