@@ -188,3 +188,23 @@ def test_southwell_plot_of_an_imperfect_fiber_finds_the_onset(capsys):
     assert intercept == pytest.approx(1.0, abs=0.1)  # A -> 1 for a rigid fiber
     southwell = -slope / intercept  # 1/A = 0 at 1/k_b* = -intercept/slope
     assert southwell == pytest.approx(crit, rel=0.2)
+
+
+def test_app_readout_shows_mu_bar_beside_k_b():
+    """One readout row, ``mu_bar (eps = d/L)``, right after k_b*: the formula of the
+    standard fiber at the app's rate (1 in shear), 146 387 / k_b*."""
+    from app.presets import PRESETS
+    from app.readouts import readout_rows
+    from app.sim import Simulation
+
+    sim = Simulation(next(iter(PRESETS.values())))
+    rows = readout_rows(sim, 1.0)
+    names = [k for k, _ in rows]
+    i = names.index("mu_bar (eps = d/L)")
+    assert names[i - 1] == "k_b*, k_t*/k_b*"
+    s = sim.settings
+    fib = FiberParams(beads=s.beads)
+    expected = ev.elastoviscous_number(
+        fib, s.model_params().flow.shear_rate, bending_stiffness=s.bending_stiffness
+    )
+    assert rows[i][1] == f"{expected:.4g} (B = k_b* l, L = N l)"
