@@ -131,3 +131,11 @@ def test_modes_refuses_an_unknown_mobility(capsys):
         main(["modes", "--hydrodynamics", "stokesian", "--onset-only"])
     assert exc.value.code == 2
     assert "free-draining" in capsys.readouterr().err
+
+
+def test_a_short_rpy_chain_has_no_keller_rubinow_rod():
+    """N = 8 (eps = d/L = 0.104) is too thick for slender-body theory: the onset is still
+    given, its continuum reference is None (null in --json), not an error."""
+    o = bk.onset(FiberParams(beads=8), "shear", "rpy")
+    assert o.continuum_model == "nonlocal" and o.continuum_bending_stiffness is None
+    assert o.critical_bending_stiffness > 0 and "undefined" in o.text()

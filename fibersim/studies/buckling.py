@@ -353,7 +353,9 @@ class Onset:
         extension, 247.01 in shear)
     continuum_model : ``isotropic`` (free-draining: local isotropic drag) or ``nonlocal``
         (RPY: Keller-Rubinow at the same ``eps``), ``fibersim.studies.continuum``
-    continuum_bending_stiffness : that rod's threshold as a ``k_b*`` of this chain
+    continuum_bending_stiffness : that rod's threshold as a ``k_b*`` of this chain; None
+        where the rod is not defined (Keller-Rubinow needs ``eps <= 0.088``: N >= 10 for the
+        standard kappas)
     """
 
     beads: int
@@ -364,7 +366,7 @@ class Onset:
     mu_bar_eps: float
     critical_drag_number: float
     continuum_model: str
-    continuum_bending_stiffness: float
+    continuum_bending_stiffness: float | None
 
     def to_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
@@ -372,12 +374,16 @@ class Onset:
         return asdict(self)
 
     def text(self) -> str:
+        rod = (
+            "undefined at this eps (> 0.088)"
+            if self.continuum_bending_stiffness is None
+            else f"{self.continuum_bending_stiffness:.6g}"
+        )
         return (
             f"N={self.beads} {self.kind} {self.hydrodynamics}: buckling onset (frozen "
             f"criterion) k_b*/rate = {self.critical_bending_stiffness:.6g}, mu_bar = "
             f"{self.mu_bar:.5g} (eps = d/L = {self.mu_bar_eps:.4g}), zeta gammadot L^4/B = "
-            f"{self.critical_drag_number:.5g}; {self.continuum_model} rod "
-            f"{self.continuum_bending_stiffness:.6g}"
+            f"{self.critical_drag_number:.5g}; {self.continuum_model} rod {rod}"
         )
 
 
@@ -392,10 +398,14 @@ def onset(
     length, spacing = ev.contour_length(fiber), fiber.spacing
     eps = ev.slenderness(fiber)
     zeta_factor = 3.0 / spacing * length**4 / spacing  # zeta L^4 / B = this / k_b*
+    kb_rod: float | None
     if hydrodynamics == "rpy":
         model = "nonlocal"
-        mu_rod = continuum.flow_threshold(kind, "nonlocal", eps=eps)
-        kb_rod = ev.bending_stiffness_for(mu_rod, fiber)
+        try:
+            mu_rod = continuum.flow_threshold(kind, "nonlocal", eps=eps)
+            kb_rod = ev.bending_stiffness_for(mu_rod, fiber)
+        except ValueError:  # too thick for slender-body theory (eps > 0.088, N <= 9)
+            kb_rod = None
     else:
         model = "isotropic"
         kb_rod = zeta_factor / continuum.flow_threshold(kind, "isotropic")
@@ -548,7 +558,9 @@ def buckling(
         kind,
         crit_lin,
         crit_num,
-        first.continuum_bending_stiffness,
+        math.nan
+        if first.continuum_bending_stiffness is None
+        else first.continuum_bending_stiffness,
         grid,
         lin,
         num,
