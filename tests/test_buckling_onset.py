@@ -133,6 +133,7 @@ def test_modes_refuses_an_unknown_mobility(capsys):
     assert "free-draining" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_short_rpy_chain_has_no_keller_rubinow_rod():
     """N = 8 (eps = d/L = 0.104) is too thick for slender-body theory: the onset is still
     given, its continuum reference is None (null in --json), not an error."""
