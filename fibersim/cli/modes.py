@@ -1,6 +1,8 @@
-"""`fibersim modes`: even (C, U-turn) and odd (S) deformations of a straight start's motion
-in shear; with ``--flow planar-extension`` (or ``uniaxial-extension``) the buckling of a
-straight fiber along the compressional axis (``fibersim.studies.buckling``)."""
+"""`fibersim modes`: the buckling onset of a straight fiber on the compressional axis of every
+flow (``fibersim.studies.buckling.onset``, ``--onset-only``); in shear the one-flip
+amplification from the start of compression and the even (C, U-turn) and odd (S)
+deformations of a straight start's motion; with ``--flow planar-extension`` (or
+``uniaxial-extension``) the buckling runs along the compressional axis Y."""
 
 from __future__ import annotations
 
@@ -192,7 +194,9 @@ def add_parser(sub) -> None:
         "--flow",
         choices=["shear", "planar-extension", "uniaxial-extension"],
         default="shear",
-        help="shear: the deformations of a straight start's flips; an extensional "
+        help="every flow: the buckling onset (frozen criterion) per N; shear: also the "
+        "one-flip amplification from the start of compression and the deformations of a "
+        "straight start's flips; an extensional "
         "flow: the buckling of a straight fiber along the compressional axis "
         "Y, its critical k_b* per unit strain rate (linear, nonlinear runs, "
         "continuum rod) and the growth rates around it (shear)",
