@@ -78,8 +78,10 @@ def test_options_not_given_take_the_tables_defaults():
     assert NOT_GIVEN
     for name in NOT_GIVEN:
         section = BY_NAME[name].section
-        holder = {"run": config, "wall": config.model.wall}[section]
-        assert getattr(holder, BY_NAME[name].field) == BY_NAME[name].default, name
+        holder = {"run": config, "wall": config.model.wall, "fiber": config.model.fiber}[section]
+        # per-joint fields (bending_stiffness) hold one value per joint
+        value = np.asarray(getattr(holder, BY_NAME[name].field))
+        assert np.all(value == BY_NAME[name].default), name
 
 
 def test_degree_options_are_reported_in_degrees(capsys):
