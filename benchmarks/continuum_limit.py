@@ -2,8 +2,10 @@
 (docs/VALIDATION.md, "The continuum limit"; issue 24).
 
     .venv/bin/python benchmarks/continuum_limit.py                 # ~1 min of CPU
-    .venv/bin/python benchmarks/continuum_limit.py --chart docs/figures/continuum_limit.png
-    .venv/bin/python benchmarks/continuum_limit.py --class-map    # the class map on mu_bar, ~5 s
+    .venv/bin/python benchmarks/continuum_limit.py --chart docs/figures/continuum_limit.png \
+        --markdown docs/reproduce/continuum_limit.md
+    .venv/bin/python benchmarks/continuum_limit.py --class-map \
+        --markdown docs/reproduce/continuum_class_map.md     # the class map on mu_bar, ~5 s
 
 **Buckling.** The straight chain along the compressional axis of planar and uniaxial
 extension and of shear (frozen at 45 degrees: the rotation dropped), standard kappas 0.1
@@ -35,6 +37,8 @@ end correction.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import math
 import sys
 import time
@@ -105,7 +109,7 @@ def period_table(beads) -> list[dict]:
 
 def print_continuum() -> None:
     """The rod's own thresholds (``fibersim.studies.continuum``, degree 24)."""
-    print("Continuum rod on the compressional axis (frozen flows): C mode / S mode")
+    print("Continuum rod on the compressional axis (frozen flows): C mode / S mode\n")
     print(
         "| flow | isotropic drag, zeta gammadot L^4/B | slender-body local (ratio 1/2), "
         "mu_bar | same without the tilt coupling |"
@@ -122,7 +126,7 @@ def print_continuum() -> None:
         ]
         print(f"| {kind} | " + " | ".join(cells) + " |")
     print()
-    print("Keller-Rubinow rod, planar extension, C mode: mu_bar against eps")
+    print("Keller-Rubinow rod, planar extension, C mode: mu_bar against eps\n")
     print("| eps | c = -ln(eps^2 e) | mu_bar |")
     print("|---|---|---|")
     for eps in (1 / 18, 1 / 36, 1 / 72, 1e-2, 1e-3, 1e-4, 1e-6, 1e-10):
@@ -136,7 +140,7 @@ def print_continuum() -> None:
 
 def print_tables(brows, prows) -> None:
     print("Buckling of the straight chain on the compressional axis, C mode (kappas 0.1;")
-    print("frozen criterion, shear at 45 degrees): `fibersim modes --flow F --onset-only`")
+    print("frozen criterion, shear at 45 degrees): `fibersim modes --flow F --onset-only`\n")
     print(
         "| flow | N | k_b*_c free-draining | 3N^4l^2/k_b*_c | isotropic rod | error | "
         "k_b*_c RPY | RPY mu_bar (eps = d/L) | Keller-Rubinow rod, same eps | difference |"
@@ -148,6 +152,7 @@ def print_tables(brows, prows) -> None:
             f"{r['fd'] / r['iso'] - 1:+.2%} | {r['kb_rpy']:.6g} | {r['rpy']:.2f} | "
             f"{r['kr']:.2f} | {r['rpy'] / r['kr'] - 1:+.1%} |"
         )
+    print()
     for kind in dict.fromkeys(r["flow"] for r in brows):
         rs = [r for r in brows if r["flow"] == kind]
         ns = [r["beads"] for r in rs]
@@ -162,7 +167,7 @@ def print_tables(brows, prows) -> None:
         + ", ".join(f"{k} {v:.2f}" for k, v in sb.items())
     )
     print()
-    print("Rigid period [strain] against Cox's slender cylinder (r = L/d = N l; nominal a_r)")
+    print("Rigid period [strain] against Cox's slender cylinder (r = L/d = N l; nominal a_r)\n")
     print("| N | free-draining | RPY | Cox, r = N l | RPY/Cox - 1 | Cox, r = a_r |")
     print("|---|---|---|---|---|---|")
     for r in prows:
@@ -170,6 +175,7 @@ def print_tables(brows, prows) -> None:
             f"| {r['beads']} | {r['fd']:.2f} | {r['rpy']:.2f} | {r['cox']:.2f} | "
             f"{r['rpy'] / r['cox'] - 1:+.1%} | {r['cox_nominal']:.2f} |"
         )
+    print()
     ns = [r["beads"] for r in prows]
     print(
         f"order in N of RPY/Cox - 1: {order(ns, [r['rpy'] / r['cox'] - 1 for r in prows]):.2f}"
@@ -251,7 +257,7 @@ def class_map_on_mu_bar(path: Path) -> None:
         print(
             f"\nClass map on mu_bar (C0 = {c0}, azimuth {az} deg; {path.name}), buckling "
             f"onset in shear mu_bar_c = {onset.mu_bar:.1f} "
-            f"(k_b* {onset.critical_bending_stiffness:.1f}; RPY {onset_rpy.mu_bar:.1f})"
+            f"(k_b* {onset.critical_bending_stiffness:.1f}; RPY {onset_rpy.mu_bar:.1f})\n"
         )
         print(
             "| k_b* | mu_bar | mu_bar / mu_bar_c | " + " | ".join(f"{d:g} deg" for d in degs) + " |"
@@ -266,6 +272,7 @@ def class_map_on_mu_bar(path: Path) -> None:
             print(
                 f"| {kb:g} | {mu[kb]:.0f} | {mu[kb] / onset.mu_bar:.1f} | " + " | ".join(txt) + " |"
             )
+        print()
         for d in degs:
             for label, name in (("3B", "U-turn"), ("3C1", "S-turn")):
                 have = [kb for kb in kbs if cells[d, kb]["late_class"] == label]
@@ -281,11 +288,29 @@ def class_map_on_mu_bar(path: Path) -> None:
                 )
 
 
+class _Tee(io.StringIO):
+    """stdout that also keeps what it printed (for ``--markdown``)."""
+
+    def __init__(self, out) -> None:
+        super().__init__()
+        self.out = out
+
+    def write(self, text: str) -> int:
+        self.out.write(text)
+        return super().write(text)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--beads", type=int, nargs="+", default=list(BEADS))
     ap.add_argument("--flows", nargs="+", default=list(FLOWS), choices=FLOWS)
     ap.add_argument("--chart", metavar="PNG", help="write the chart to this file")
+    ap.add_argument(
+        "--markdown",
+        metavar="MD",
+        help="also write the tables to this Markdown file (docs/VALIDATION.md quotes "
+        "docs/reproduce/continuum_limit.md and continuum_class_map.md)",
+    )
     ap.add_argument(
         "--class-map",
         nargs="*",
@@ -295,21 +320,30 @@ def main(argv=None) -> int:
         f"(none given: {CLASS_MAP.relative_to(CLASS_MAP.parents[3])})",
     )
     args = ap.parse_args(argv)
-    if args.class_map is not None:
-        for path in args.class_map or [CLASS_MAP]:
-            class_map_on_mu_bar(Path(path))
-        return 0
-    if any(n < 4 or n > 200 for n in args.beads):
+    if args.class_map is None and any(n < 4 or n > 200 for n in args.beads):
         ap.error("--beads must be in [4, 200]")
-    t0 = time.perf_counter()
-    print_continuum()
-    brows = buckling_table(args.beads, args.flows)
-    prows = period_table(args.beads)
-    print_tables(brows, prows)
-    if args.chart:
-        chart(brows, prows, args.chart)
-        print(f"chart: {args.chart}")
-    print(f"({time.perf_counter() - t0:.0f} s)")
+    tee = _Tee(sys.stdout)
+    with contextlib.redirect_stdout(tee):
+        if args.class_map is not None:
+            print("# The class map on mu_bar (benchmarks/continuum_limit.py --class-map)")
+            for path in args.class_map or [CLASS_MAP]:
+                class_map_on_mu_bar(Path(path))
+        else:
+            t0 = time.perf_counter()
+            print("# The chain against the continuous rod (benchmarks/continuum_limit.py)\n")
+            print_continuum()
+            brows = buckling_table(args.beads, args.flows)
+            prows = period_table(args.beads)
+            print_tables(brows, prows)
+    if args.markdown:  # the results only: no path, no wall time (make check-docs compares it)
+        from fibersim.io.atomic import write_text
+
+        write_text(args.markdown, tee.getvalue())
+    if args.class_map is None:
+        if args.chart:
+            chart(brows, prows, args.chart)
+            print(f"\nchart: {args.chart}")
+        print(f"\n({time.perf_counter() - t0:.0f} s)")
     return 0
 
 

@@ -474,6 +474,28 @@ OUTPUTS: tuple[Output, ...] = (
         },
     ),
     Output(
+        "continuum-limit",
+        "{py} benchmarks/continuum_limit.py --chart {out}/continuum_limit.png "
+        "--markdown {out}/continuum_limit.md",
+        {
+            "continuum_limit.md": "reproduce/continuum_limit.md",
+            "continuum_limit.png": "figures/continuum_limit.png",
+        },
+        cheap=True,
+    ),
+    Output(
+        "curvature-map-inf-mu-bar",
+        "{py} benchmarks/curvature_map.py --orbits inf --azimuths 0 --stiffnesses 10 20 50 70 "
+        "100 200 300 500 --periods 5 --jobs 2 --out {out}",
+        {"curvature_map.csv": "figures/flex/curvature_map_inf.csv"},
+    ),
+    Output(
+        "continuum-class-map",
+        "{py} benchmarks/continuum_limit.py --class-map --markdown {out}/continuum_class_map.md",
+        {"continuum_class_map.md": "reproduce/continuum_class_map.md"},
+        cheap=True,
+    ),
+    Output(
         "accuracy-claims",
         "{py} benchmarks/accuracy_claims.py --out {out}",
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
