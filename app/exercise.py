@@ -10,6 +10,7 @@ start-up, the app's own ``Simulation``), so a student sees the class at once.
 
 from __future__ import annotations
 
+import math
 import random
 import threading
 from typing import Any
@@ -17,7 +18,13 @@ from typing import Any
 import numpy as np
 import viser
 
-from .presets import EXERCISE_POOL, ExerciseCase, describe_settings, exercise_choices
+from .presets import (
+    EXERCISE_POOL,
+    AppSettings,
+    ExerciseCase,
+    describe_settings,
+    exercise_choices,
+)
 from .sim import Simulation, label_in_words
 
 _WARM: dict[int, np.ndarray] = {}
@@ -38,6 +45,23 @@ def warm_state(case: ExerciseCase) -> np.ndarray | None:
     with _WARM_LOCK:
         _WARM[key] = sim.stepper.y.copy()
         return _WARM[key]
+
+
+def watch(
+    settings: AppSettings, rigid_periods: float, state: np.ndarray | None = None
+) -> Simulation:
+    """Run ``settings`` for ``rigid_periods`` rigid periods the way the app does (its
+    ``Simulation``, display integrator), reading the class after every period as the
+    readouts do; returns the simulation (its ``eye`` holds the periods and classes)."""
+    sim = Simulation(settings)
+    if state is not None:
+        sim.submit_case(settings, state, hidden=False)
+        sim.drain()
+    for _ in range(math.ceil(rigid_periods)):
+        if not sim.advance_time(sim.rigid_period):
+            break
+        sim.class_label()
+    return sim
 
 
 def prepare_in_background(pool: tuple[ExerciseCase, ...] = EXERCISE_POOL) -> threading.Thread:
@@ -147,18 +171,21 @@ class Exercise:
             self.result.content = "Pick a class in *your answer* first."
             return None
         case, sim = self.case, self.sim
+        sim.class_label()  # read the periods completed so far
+        if sim.eye.completed < 1:
+            self.result.content = (
+                "Watch at least one full turn first: the fiber has not completed one yet "
+                "(*periods completed* in the readouts)."
+            )
+            return None
         right = picked == case.answer
         self.rounds += 1
         self.score += int(right)
-        code = sim.class_code if sim.crossing_count >= 2 else None
-        if sim.crossing_count < 2:
-            machine = "the classifier has not seen a full turn yet"
-        else:
-            machine = f"**{sim.class_label()}**"
-            if sim.class_reason:
-                machine += f" ({sim.class_reason})"
-            if code != case.answer:
-                machine += "; it differs from the case's class here, so look again"
+        code = sim.class_code
+        machine = f"**{sim.class_label()}**; its periods: {sim.eye.row_text()}"
+        machine += f" (last: {sim.eye.measures_text()})"
+        if code is not None and code != case.answer:
+            machine += "; it differs from the case's class here, so look again"
         self.result.content = (
             ("**Right!** " if right else f"**Not quite**: you said {label_in_words(picked)}. ")
             + f"This is **{label_in_words(case.answer)}**: {case.look_for}.  \n"

@@ -258,33 +258,21 @@ STRAIGHT_COMPRESSION_PRESET = (
 U_TURN_PRESET = "U-turn (a slightly curved fiber: k_b*=50, C0=inf, 0.5 deg per joint)"
 CURVED_BOW_PRESET = "springy bow of a curved fiber (k_b*=500, C0=inf, 2 deg per joint)"
 U_TURN_OUT_OF_PLANE_PRESET = (
-    "U-turn out of the shear plane, the paper's Fig. 16 with a curved "
-    "fiber (k_b*=50, C0=0.5, 0.1 deg per joint)"
+    "U-turn out of the shear plane (a slightly curved fiber: k_b*=50, C0=0.5, 0.5 deg per joint)"
 )
+SPRINGY_PRESET = "springy rotation (k_b*=130, C0=inf)"
+S_TURN_PRESET = "S-turn (k_b*=20, C0=inf)"
+S_LOOP_PRESET = "S-loop turn, at the paper's U-turn case (k_b*=50, C0=0.5)"
+RIGID_SPIN_PRESET = "flexible spin-rotation, the paper's case (k_b*=70, C0=0.1): rigid here"
 
 PRESETS: dict[str, AppSettings] = {
     "rigid Jeffery orbit (k_b*=2500, C0=1)": AppSettings(
         bending_stiffness=2500.0, orbit_constant=1.0
     ),
-    "springy rotation (k_b*=70, C0=inf)": AppSettings(
-        bending_stiffness=70.0, orbit_constant=math.inf
-    ),
-    "S-turn (k_b*=20, C0=inf)": AppSettings(bending_stiffness=20.0, orbit_constant=math.inf),
-    "U-turn, the paper's case (k_b*=50, C0=0.5): an out-of-plane S here": AppSettings(
-        bending_stiffness=50.0, orbit_constant=0.5
-    ),
-    "S-loop turn, the paper's case (k_b*=10, C0=0.5): S-turns here": AppSettings(
-        bending_stiffness=10.0, orbit_constant=0.5
-    ),
-    "flexible spin-rotation, the paper's case (k_b*=70, C0=0.1): rigid here": AppSettings(
-        bending_stiffness=70.0, orbit_constant=0.1
-    ),
-    "S-loop turn, as this model shows it (k_b*=10, C0=0.2)": AppSettings(
-        bending_stiffness=10.0, orbit_constant=0.2
-    ),
-    "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)": AppSettings(
-        bending_stiffness=20.0, orbit_constant=0.1
-    ),
+    SPRINGY_PRESET: AppSettings(bending_stiffness=130.0, orbit_constant=math.inf),
+    S_TURN_PRESET: AppSettings(bending_stiffness=20.0, orbit_constant=math.inf),
+    S_LOOP_PRESET: AppSettings(bending_stiffness=50.0, orbit_constant=0.5),
+    RIGID_SPIN_PRESET: AppSettings(bending_stiffness=70.0, orbit_constant=0.1),
     "pole-vault near a wall (k_b*=2500, C0=inf, d_cm=4.5)": AppSettings(
         bending_stiffness=2500.0,
         orbit_constant=math.inf,
@@ -300,7 +288,9 @@ PRESETS: dict[str, AppSettings] = {
     U_TURN_OUT_OF_PLANE_PRESET: AppSettings(
         bending_stiffness=CURVED_OUT_OF_PLANE_CASE["bending_stiffness"],
         orbit_constant=CURVED_OUT_OF_PLANE_CASE["orbit_constant"],
-        curvature=round(math.degrees(CURVED_OUT_OF_PLANE_CASE["intrinsic_curvature"]), 6),
+        # the U-turn's 0.5 deg per joint, not the study's 0.1: at 0.1 the bend's
+        # one-sidedness falls to 0.58 in some periods, near the 0.4 cut (docs/CLASSIFY.md)
+        curvature=round(math.degrees(U_TURN_CASE["intrinsic_curvature"]), 6),
     ),
     CURVED_BOW_PRESET: AppSettings(
         bending_stiffness=CURVED_BOW_CASE["bending_stiffness"],
@@ -310,23 +300,38 @@ PRESETS: dict[str, AppSettings] = {
     BUCKLING_PRESET: AppSettings(bending_stiffness=500.0, flow="planar-extension"),
     STRAIGHT_COMPRESSION_PRESET: AppSettings(bending_stiffness=2500.0, flow="planar-extension"),
 }
-"""The paper's cases (Skjetne et al. 1997: Figs. 7, 11-16), N = 15, kappas 0.1,
-``k_t*/k_b* = 2/3``, and two cases where this model shows a class the paper's case does not
-show here (the classifier's label in the live app, display integrator): the paper's S-loop
-case (k_b* = 10, C0 = 0.5) reaches the XY plane within 3 periods and S-turns there, while
-k_b* = 10, C0 = 0.2 S-loops in periods 2-5; the paper's spin-rotation case (k_b* = 70,
-C0 = 0.1) bends less than the 2-degree "rigid" limit here, while k_b* = 20, C0 = 0.1 is
-Group 2 from period 8. No perfectly straight fiber makes a U-turn (docs/VALIDATION.md): at
-the paper's U-turn case it shows an out-of-plane S. A slightly curved fiber does
-(``fibersim.studies.cases``): the U-turn preset (3B every period) and a curved springy bow
-(3A). The
-two compression presets start a straight fiber along the compressional axis of planar
-extension (``EXTENSION_START_BEND_DEG``): below the critical ``k_b*/rate = 1764`` of N = 15
+"""The examples, N = 15, kappas 0.1, ``k_t*/k_b* = 2/3``. Each shows its class in every
+period after the first over 15 periods, with the app's own integrator and per-period classes
+(``fibersim.science.periods``; tests/test_eye.py, margins from every cut in docs/APP.md);
+a name says what the motion is where it is not the paper's class at the paper's setting.
+The paper's springy case (k_b* = 70, C0 = inf) turns its ends 130 degrees, an S-turn by the
+90-degree cut, so the springy example is k_b* = 130 (ends turn at most 41 degrees). At the
+paper's U-turn case (50, 0.5) a straight fiber S-loops for 15 periods and more (no
+perfectly straight fiber U-turns, docs/VALIDATION.md); the paper's S-loop case (10, 0.5) and
+the former "as this model shows it" S-loop (10, 0.2) and spin-rotation (20, 0.1) change class
+within 15 periods (they drift) and are no examples. A slightly curved fiber U-turns
+(``fibersim.studies.cases``): the U-turn presets (3B) and a curved springy bow (3A). The two
+compression presets start a straight fiber along the compressional axis of planar extension
+(``EXTENSION_START_BEND_DEG``): below the critical ``k_b*/rate = 1764`` of N = 15
 (``fibersim modes --flow planar-extension``, docs/VALIDATION.md) it buckles into a C, above
 it stays straight; either way round-off tilts it after ~15 strain units and the stretching
-axis X takes it over. The
-pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall with ``H = 50`` and
-``delta_shift = 0.05`` (the paper's third wall treatment)."""
+axis X takes it over. The pole-vault starts at ``d_cm`` = half of ``a_r/2`` from the wall
+with ``H = 50`` and ``delta_shift = 0.05`` (the paper's third wall treatment)."""
+
+
+EXAMPLE_CLASSES: dict[str, str] = {
+    "rigid Jeffery orbit (k_b*=2500, C0=1)": "rigid",
+    SPRINGY_PRESET: "3A",
+    S_TURN_PRESET: "3C1",
+    S_LOOP_PRESET: "3C2",
+    RIGID_SPIN_PRESET: "rigid",
+    "pole-vault near a wall (k_b*=2500, C0=inf, d_cm=4.5)": "rigid",
+    U_TURN_PRESET: "3B",
+    U_TURN_OUT_OF_PLANE_PRESET: "3B",
+    CURVED_BOW_PRESET: "3A",
+}
+"""The class each example in shear shows in every period after the first (tested over 15
+periods, tests/test_eye.py). The compression presets have none: nothing turns there."""
 
 
 def matching_preset(s: AppSettings) -> str | None:
@@ -351,18 +356,18 @@ def describe_settings(s: AppSettings) -> str:
 
 
 GALLERY_PRESETS: dict[str, str] = {
-    "springy_rotation": "springy rotation (k_b*=70, C0=inf)",
-    "s_turn": "S-turn (k_b*=20, C0=inf)",
+    "springy_rotation": SPRINGY_PRESET,
+    "s_turn": S_TURN_PRESET,
     "u_turn": U_TURN_PRESET,
-    "s_loop_turn": "S-loop turn, as this model shows it (k_b*=10, C0=0.2)",
-    "flexible_spin_rotation": "flexible spin-rotation, as this model shows it (k_b*=20, C0=0.1)",
+    "s_loop_turn": S_LOOP_PRESET,
 }
-"""File stem -> preset name of the five flexible classes in the gallery (for the S-loop and
-the spin-rotation, the cases where this model shows them)."""
+"""File stem -> preset name of the flexible classes in the gallery: the examples whose class
+holds over 15 periods (tests/test_eye.py). No flexible spin-rotation: in this model it drifts
+towards Z and its bend falls below the 2-degree rigid cut within ~15 periods (docs/APP.md)."""
 
-GALLERY_PERIODS: dict[str, float] = {"s_loop_turn": 4.0, "flexible_spin_rotation": 10.0}
-"""Rigid periods simulated before the recorded last two, where the class needs time to show
-(the S-loop while it drifts, periods 2-5; the spin-rotation from period 8); others 3."""
+GALLERY_PERIODS: dict[str, float] = {}
+"""Rigid periods simulated before the recorded last two, where a class needs time to show
+(none does now: every gallery class holds from the second period); others 3."""
 
 
 @dataclass(frozen=True)
@@ -403,39 +408,34 @@ EXERCISE_POOL: tuple[ExerciseCase, ...] = (
     ),
     ExerciseCase(
         "3A",
-        AppSettings(bending_stiffness=70.0, orbit_constant=math.inf),
+        PRESETS[SPRINGY_PRESET],
         0.0,
-        "it bows only a little while it flips, like a leaf spring",
+        "it bows only a little while it flips, like a leaf spring: its ends never hook over",
     ),
     ExerciseCase(
         "3C1",
-        AppSettings(bending_stiffness=20.0, orbit_constant=math.inf),
+        PRESETS[S_TURN_PRESET],
         0.0,
         "a clear S while it flips, in the flow plane, straight again afterwards",
     ),
     ExerciseCase(
         "3C2",
-        AppSettings(bending_stiffness=10.0, orbit_constant=0.2),
-        2.0,
-        "an S that leaves the flow plane and curls into a loop",
-    ),
-    ExerciseCase(
-        "2",
-        AppSettings(bending_stiffness=20.0, orbit_constant=0.1),
-        8.0,
-        "it stays near the Z axis, bent, spinning and wobbling about itself",
+        PRESETS[S_LOOP_PRESET],
+        0.0,
+        "an S whose bend leaves the flow plane: seen along the flow it curls into a loop",
     ),
     ExerciseCase(
         "3B",
         PRESETS[U_TURN_PRESET],
         0.0,
-        "one bend starts at the leading end and runs along the fiber to the "
-        "other end, like a U rolling along it",
+        "one bend, all to one side: the leading end hooks over into a U that rolls along the "
+        "fiber to the other end",
     ),
 )
-"""The exercise's cases, one class each at least (checked by the tests with the app's own
-classifier). A case of another class is one more entry: e.g. a slightly curved fiber for
-3B (the U-turn) once the model has intrinsic curvature; its class then becomes a choice."""
+"""The exercise's cases: each holds its class in every period after the first over 15
+periods with the app's own integrator and classes (tests/test_eye.py). Flexible
+spin-rotation (2) is not in the pool: in this model its bend fades below the rigid cut
+within ~15 periods (docs/APP.md)."""
 
 
 def exercise_choices(pool: tuple[ExerciseCase, ...] = EXERCISE_POOL) -> tuple[str, ...]:

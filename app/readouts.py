@@ -11,8 +11,10 @@ import math
 
 import viser
 
+from .classview import Strip, StripPanel
 from .panels import fmt_number, readout_html, scatter_svg
-from .sim import Simulation
+from .presets import describe_settings
+from .sim import MIN_CLASSIFY_BEADS, Simulation
 
 APPARENT_INF = 100.0
 """Apparent orbit constants above this are shown as ``inf``: the rock angle is then within
@@ -36,7 +38,14 @@ def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) 
 
 
 HIDDEN = "hidden (exercise)"
-HIDDEN_ROWS = ("k_b*, k_t*/k_b*", "beads N, C0", "apparent orbit constant", "class of motion")
+HIDDEN_ROWS = (
+    "k_b*, k_t*/k_b*",
+    "beads N, C0",
+    "apparent orbit constant",
+    "class of motion",
+    "what the eye sees",
+    "last periods' classes",
+)
 
 
 def readout_rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
@@ -79,11 +88,12 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
         ("beads N, C0", f"{s.beads}, {fmt_number(s.orbit_constant)}"),
         ("flow, wall", f"{s.flow}, {wall}"),
         ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
-        ("periods completed", str(r.periods_completed)),
+        ("periods completed", sim.eye.periods_text()),
         ("last period (strain)", fmt_number(r.last_period)),
         ("rigid Jeffery period", f"{r.rigid_period:.1f} (a_re = {r.equivalent_aspect_ratio:.2f})"),
         ("apparent orbit constant", fmt_apparent_orbit_constant(r.apparent_orbit_constant)),
         ("class of motion", r.class_label),
+        *class_rows(sim),
         ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
         (
             "real-time factor",
@@ -94,8 +104,29 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     ]
 
 
-def orbit_plots(sim: Simulation) -> tuple[str, str]:
-    """The live rock-angle and period plots (the paper's Figs. 11-12) as SVG."""
+def class_rows(sim: Simulation) -> list[tuple[str, str]]:
+    """Beside the class: the last period's measures and the row of the last periods."""
+    if sim.settings.beads < MIN_CLASSIFY_BEADS:
+        return []
+    return [
+        ("what the eye sees", sim.eye.measures_text()),
+        ("last periods' classes", sim.eye.row_text()),
+    ]
+
+
+def strip_of(sim: Simulation) -> Strip | None:
+    """The snapshot strip of the last completed half period (drawn once per half period);
+    while an exercise case plays its title names no parameters."""
+    title = "snapshot strip" if sim.hidden else describe_settings(sim.settings)
+    try:
+        return sim.eye.strip(title)
+    except Exception:  # a drawing failure must not stop the frame loop; no strip then
+        return None
+
+
+def orbit_plots(sim: Simulation) -> tuple[str, str, Strip | None]:
+    """The live rock-angle and period plots (the paper's Figs. 11-12) as SVG, and the
+    snapshot strip (redrawn by the caller at each XZ crossing, like the plots)."""
     r = sim.readouts()
     # both against the turns completed at the crossing (two XZ crossings per turn); a
     # period is measured from the crossing two before, so it starts at the third crossing
@@ -117,7 +148,7 @@ def orbit_plots(sim: Simulation) -> tuple[str, str]:
         x_range=(0.0, x_hi),
         title="length of the last full turn, at each XZ crossing",
     )
-    return rock, period
+    return rock, period, None if sim.settings.extension else strip_of(sim)
 
 
 class ReadoutPanel:
@@ -135,6 +166,7 @@ class ReadoutPanel:
     def add_orbit_plots(self, gui: viser.GuiApi) -> None:
         self.rock_plot = gui.add_html("")
         self.period_plot = gui.add_html("")
+        self.strip = StripPanel(gui)
 
     # Showing -----------------------------------------------------------------------
     def set_projections_visible(self, visible: bool) -> None:
@@ -149,6 +181,7 @@ class ReadoutPanel:
     def show(self, readout: str) -> None:
         self.readout.content = readout
 
-    def show_plots(self, rock: str, period: str) -> None:
+    def show_plots(self, rock: str, period: str, strip: Strip | None = None) -> None:
         self.rock_plot.content = rock
         self.period_plot.content = period
+        self.strip.show(strip)

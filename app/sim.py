@@ -17,7 +17,6 @@ into them after every advance.
 
 from __future__ import annotations
 
-import importlib
 import math
 import queue
 import threading
@@ -38,6 +37,7 @@ from fibersim.science.classify import BENT_JOINT_ANGLE, CLASS_NAMES, NO_ROTATION
 from fibersim.science.orbits import Crossing, OrbitSummary, summarize_orbit
 from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
+from .classview import ClassView
 from .presets import BASE_RATE, EXTENSION_BASE_RATE, GUI_RANGES, PRESETS, AppSettings
 
 DISPLAY_RTOL = 1e-4
@@ -170,10 +170,9 @@ class Simulation:
         self.crossings: deque[Crossing] = deque(maxlen=CROSSINGS_KEPT)
         self.changes: deque[tuple[float, dict[str, Any]]] = deque(maxlen=200)
         self.restarts = 0
-        self._class_label = ""
         self.class_code: str | None = None
+        """The headline class (``fibersim.science.periods``): None before it holds."""
         self.class_reason = ""
-        self._class_at_crossing = -1
         self._restart(self.settings)
 
     # Commands (any thread) -------------------------------------------------
@@ -330,9 +329,8 @@ class Simulation:
             self._next_save = 0.0
             self._save()
             self.error = None
-            self._class_label = ""
+            self.eye = ClassView(self.rigid_period)  # periods and classes start again
             self.class_code, self.class_reason = None, ""
-            self._class_at_crossing = -1
         self.restarts += 1
         self.version += 1
         self.settings_version += 1
@@ -454,13 +452,13 @@ class Simulation:
         return Readouts(
             time=st.t,
             strain=st.strain,
-            periods_completed=total // 2,
+            periods_completed=self.eye.completed,
             last_period=float(periods[-1]) if periods.size else math.nan,
             apparent_orbit_constant=apparent,
             rock_angles_deg=np.degrees(lam),
             period_index=index,
             periods=periods,
-            class_label=self.class_label(total),
+            class_label=self.class_label(),
             method=st.method,
             dt=st.integrator.current_dt,
             steps=st.stats.steps,
@@ -484,9 +482,9 @@ class Simulation:
         # negative orbit constant is refused by jeffery.orientation downstream
         return abs(math.tan(rock_angle)) / self.rigid_ratio
 
-    def class_label(self, crossing_total: int | None = None) -> str:
-        """The class of motion from ``fibersim.science.classify``, recomputed once per period."""
-        total = self.crossing_count if crossing_total is None else crossing_total
+    def class_label(self) -> str:
+        """The class of motion: the one that holds over the recent completed periods
+        (``app.classview``, docs/CLASSIFY.md "What the eye sees"), fed the saved frames."""
         if self.settings.extension:
             return self._extension_label()
         if self.settings.beads < MIN_CLASSIFY_BEADS:
@@ -494,20 +492,16 @@ class Simulation:
                 "rigid rotation as far as the classifier can tell (it needs three bead "
                 "centres to see a bend; two beads have only one joint)"
             )
-        if total < 2:
-            return "(after the first period)"
-        if total // 2 != self._class_at_crossing:
-            self._class_at_crossing = total // 2
-            try:  # the window and the classifier: show any failure in the label, never crash
-                window = self.positions_window()
-                classify = importlib.import_module("fibersim.science.classify")
-                result = classify.classify_window(window)
-                self.class_code = result.label
-                self.class_reason = str(getattr(result, "features", {}).get("reason", ""))
-                self._class_label = label_in_words(result.label)
-            except Exception as exc:  # the classifier is another module: show, never crash
-                self._class_label = f"classifier error: {exc}"
-        return self._class_label
+        with self.lock:
+            frames, eye, model = list(self.history), self.eye, self.stepper.model
+        try:  # the classifier is another module: show any failure in the label, never crash
+            eye.feed(frames, lambda y: model.configuration(y).positions)
+            code = eye.headline_code()
+            self.class_code = code if code in CLASS_NAMES else None
+            self.class_reason = eye.measures_text()
+            return eye.label()
+        except Exception as exc:
+            return f"classifier error: {exc}"
 
     def _extension_label(self) -> str:
         """The state in an extensional flow, where the classes of turns in shear do not

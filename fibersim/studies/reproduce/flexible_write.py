@@ -34,6 +34,7 @@ from fibersim.studies.reproduce.paper_data import (
     TABLE3_STRAIN,
     UP,
 )
+from fibersim.studies.strip import snapshot_row
 
 PAPER_SYMBOL = {d: DRIFT_STYLE[d][1] for d in (UP, DOWN, FLAT)}
 """The paper's Table II symbol of each drift direction (arrows and the cross)."""
@@ -281,30 +282,6 @@ def _class_grid_png(
     save_chart(fig, path)
 
 
-def _snapshot_strip(ax, frames: np.ndarray, dims: tuple[int, int], label: str) -> None:
-    """Draw frames (k, N, 3) projected on ``dims`` side by side, time increasing to the right.
-
-    Every strip of a figure uses the same scale (the chain's straight length), so the
-    three projections line up frame by frame, as in the paper's figures.
-    """
-    length = float(np.linalg.norm(frames[0, -1] - frames[0, 0]))
-    length = max(length, float(np.max(np.linalg.norm(np.diff(frames, axis=1), axis=2).sum(1))))
-    span = 1.08 * length
-    for k, f in enumerate(frames):
-        centre = f.mean(axis=0)
-        x = f[:, dims[0]] - centre[dims[0]] + k * span
-        y = f[:, dims[1]] - centre[dims[1]]
-        ax.plot(x, y, "-", color="0.6", lw=0.8)
-        ax.scatter(x, y, s=7, color="#08519c", zorder=3)
-        ax.scatter(x[:1], y[:1], s=10, color="#d7301f", zorder=4)  # bead 1: follow the ends
-    ax.set_xlim(-0.55 * span, (len(frames) - 0.45) * span)
-    ax.set_ylim(-0.55 * length, 0.55 * length)
-    ax.set_aspect("equal")
-    ax.set_ylabel(label, rotation=0, labelpad=14)
-    ax.set_xticks([])
-    ax.set_yticks([])
-
-
 def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
     """``fig13.png`` ... ``fig17.png``, ``classes.png``, ``figs13-17.md`` and ``.csv``."""
     plt = pyplot()
@@ -324,7 +301,7 @@ def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
         c0, kb, call = ex["orbit_constant"], ex["bending_stiffness"], ex["call"]
         fig, axes = plt.subplots(3, 1, figsize=(12, 3.9))
         for ax, dims, label in zip(axes, ((1, 2), (0, 2), (0, 1)), ("YZ", "XZ", "XY")):
-            _snapshot_strip(ax, ex["frames"], dims, label)
+            snapshot_row(ax, ex["frames"], dims, label)
         fig.suptitle(
             f"{fig_name}: {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g}; paper "
             f"{paper_class}, ours {call.label or 'undecided'} "
@@ -417,7 +394,7 @@ def _class_gallery(
     for i, (label, c0, kb, frames) in enumerate(gallery):
         for j, (dims, name) in enumerate((((0, 1), "XY"), ((0, 2), "XZ"))):
             ax = axes[2 * i + j, 0]
-            _snapshot_strip(ax, frames, dims, name)
+            snapshot_row(ax, frames, dims, name)
             if j == 0:
                 ax.set_title(
                     f"{label}: C0 = {fmt_orbit(c0)}, k_b* = {kb:g}", fontsize=9, loc="left"
