@@ -82,7 +82,7 @@ class ClassView:
         self._strip: Strip | None = None
         self._strip_for: tuple[int, str] = (-1, "")  # the crossing count and title drawn
 
-    def feed(self, frames: Iterable[tuple[float, Any]], positions_of: Any) -> None:
+    def feed(self, frames: Iterable[tuple[Any, ...]], positions_of: Any) -> None:
         """Push the saved frames ``(t, strain, steps, y)`` newer than those already seen;
         ``positions_of(y)`` gives the (N, 3) bead centres of a state."""
         with self._lock:

@@ -20,7 +20,6 @@ choice and every disagreement are in docs/VALIDATION.md ("Flexible fibers").
 from __future__ import annotations
 
 import math
-from collections import Counter
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -30,8 +29,9 @@ import numpy as np
 from fibersim.io.jsonsafe import from_json_safe
 from fibersim.model import initial
 from fibersim.params import FiberParams
-from fibersim.science.classify import LABELS, classify_window
+from fibersim.science.classify import LABELS
 from fibersim.science.orbits import end_to_end
+from fibersim.science.periods import PeriodClass, headline, periods_of_trajectory, strip_frames
 from fibersim.studies import sweep
 from fibersim.studies.reproduce import flexible_write as write
 from fibersim.studies.reproduce.base import Job, Reproduction, Session
@@ -65,7 +65,8 @@ RIGID_STIFFNESS = STIFF_BENDING
 FRAMES_PER_PERIOD = 100
 """Saved frames per rigid period: the classifier's window (one period) gets ~100 frames."""
 LATE_PERIODS = 5
-"""Table III: the class is also taken as the most frequent label of the last 5 periods."""
+"""Table III shows the classes of the last 5 periods (and Figs. 11-12 average their periods);
+the headline class is the one of all of the last ``periods.RECENT_PERIODS``, else "changing"."""
 
 TABLE2_QUICK: dict[str, Any] = {
     "name": "table2-quick",
@@ -294,31 +295,10 @@ def compute_table2(job: Job) -> dict[str, Any]:
 # ---------------------------------------------------------------------------------------
 # Table III and Figs. 13-17: classes of configurational dynamics
 # ---------------------------------------------------------------------------------------
-def period_labels(
-    times: np.ndarray, positions: np.ndarray, crossings: np.ndarray, last: int = LATE_PERIODS
-) -> list[str | None]:
-    """Class of each of the ``last`` full periods (crossing k-2 to k), oldest first.
-
-    The newest window always ends at the last crossing; fewer windows come back when the run
-    has fewer than ``2 last + 1`` crossings.
-    """
-    labels: list[str | None] = []
-    ends = list(range(len(crossings) - 1, 1, -2))[:last][::-1]
-    for k in ends:
-        idx = np.nonzero((times >= crossings[k - 2]) & (times <= crossings[k]))[0]
-        if idx.size >= 4:
-            labels.append(classify_window(positions[idx]).label)
-    return labels
-
-
-def late_class(labels: list[str | None]) -> str | None:
-    """Most frequent decided label (ties: the later one); None if none is decided."""
-    decided = [x for x in labels if x is not None]
-    if not decided:
-        return None
-    counts = Counter(decided)
-    top = max(counts.values())
-    return next(x for x in reversed(decided) if counts[x] == top)
+def period_labels(times: np.ndarray, positions: np.ndarray, last: int = LATE_PERIODS) -> list[str]:
+    """Class of each of the ``last`` completed periods (``fibersim.science.periods``: two
+    flips each, classed from the measures a person can check), oldest first."""
+    return periods_of_trajectory(times, positions).labels()[-last:]
 
 
 def table3_cells(
@@ -328,11 +308,12 @@ def table3_cells(
     records = _run_grid(out_dir, table3_spec(reading, quick))
     cells = []
     for (c0, kb, _flow), rec in records.items():
-        times, pos, crossings = _trajectory(rec["trajectory_path"])
-        # classes come from the stored trajectory with the current classifier (the summary's
-        # `classification` was computed by the classifier of the run's day)
-        labels = period_labels(times, pos, crossings)
-        last, late = (labels[-1] if labels else None), late_class(labels)
+        times, pos, _ = _trajectory(rec["trajectory_path"])
+        # classes come from the stored trajectory with the current per-period rule (the
+        # summary's `classification` was computed by the window classifier of the run's day)
+        all_labels = periods_of_trajectory(times, pos).labels()
+        labels = all_labels[-LATE_PERIODS:]
+        last, held = (labels[-1] if labels else None), headline(all_labels)
         paper, source = PAPER_TABLE3.get((c0, kb), (None, "not in the quick grid"))
         s = rec["summary"]
         cells.append(
@@ -340,14 +321,14 @@ def table3_cells(
                 "orbit_constant": c0,
                 "bending_stiffness": kb,
                 "last_class": last,
-                "late_class": late,
+                "headline_class": held,
                 "late_labels": labels,
                 "drift": s["drift"],
                 "rock_angle_last_deg": _last(s["rock_angles_deg"]),
                 "paper": sorted(paper) if paper else None,
                 "paper_source": source,
                 "agrees": None if paper is None else last in paper,
-                "agrees_late": None if paper is None else late in paper,
+                "agrees_headline": None if paper is None else held in paper,
                 "trajectory": rec["trajectory_path"],
             }
         )
@@ -368,7 +349,7 @@ def table3_agreement(cells: list[dict[str, Any]]) -> dict[str, dict[str, int]]:
     matching, compared = _count("agrees", cells)
     return {
         "agreement": {"matching": matching, "compared": compared, "cells": len(cells)},
-        "agreement_late": dict(zip(("matching", "compared"), _count("agrees_late", cells))),
+        "agreement_headline": dict(zip(("matching", "compared"), _count("agrees_headline", cells))),
         "agreement_independent": dict(zip(("matching", "compared"), _count("agrees", independent))),
     }
 
@@ -387,14 +368,14 @@ def _example_spec(reading: Reading, quick: bool) -> dict[str, Any]:
     return _spec("fig14" + ("-quick" if quick else ""), reading, axes, duration, "trajectory")
 
 
-def _last_half_period(path: str, what: str, count: int = 11) -> tuple[np.ndarray, Any]:
-    """``count`` frames of a stored run's last half period and the last full period's class."""
-    times, pos, crossings = _trajectory(path)
-    if len(crossings) < 3:
-        raise RuntimeError(f"{what}: fewer than three XZ crossings; run longer")
-    call = classify_window(pos[(times >= crossings[-3]) & (times <= crossings[-1])])
-    half = np.nonzero((times >= crossings[-2]) & (times <= crossings[-1]))[0]
-    return pos[half[np.linspace(0, half.size - 1, count).round().astype(int)]], call
+def _last_half_period(path: str, what: str) -> tuple[np.ndarray, PeriodClass]:
+    """The strip's frames (``periods.STRIP_SNAPSHOTS``) of a stored run's last completed half
+    period and the last completed period's class."""
+    times, pos, _ = _trajectory(path)
+    tracker = periods_of_trajectory(times, pos)
+    if not tracker.periods or tracker.last_half is None:
+        raise RuntimeError(f"{what}: no completed period (fewer than three flips); run longer")
+    return strip_frames(tracker.last_half), tracker.periods[-1]
 
 
 def _gallery(
@@ -747,8 +728,8 @@ def table3(
 ) -> dict[str, Any]:
     """Table III: class of the dynamics, simple shear, to a strain of 1000.
 
-    Returns ``agreement`` (last-period class, as ``classification`` in ``simulate --json``),
-    ``agreement_late`` (most frequent class of the last five periods),
+    Returns ``agreement`` (the class of the last completed period, ``science.periods``),
+    ``agreement_headline`` (the class of all of the last three periods, else "changing"),
     ``agreement_independent`` (without the calibration cells) and the ``cells``.
     """
     return TABLE3.run(out_dir, quick, reading, session)

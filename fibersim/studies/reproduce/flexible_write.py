@@ -16,6 +16,7 @@ import numpy as np
 
 from fibersim.io.atomic import write_text
 from fibersim.science.orbits import fmt_orbit
+from fibersim.science.periods import describe_measures
 from fibersim.studies.plot import DRIFT_STYLE
 from fibersim.studies.reproduce.core import STIFF_BENDING
 from fibersim.studies.reproduce.output import (
@@ -34,7 +35,7 @@ from fibersim.studies.reproduce.paper_data import (
     TABLE3_STRAIN,
     UP,
 )
-from fibersim.studies.strip import snapshot_row
+from fibersim.studies.strip import draw_strip, snapshot_row
 
 PAPER_SYMBOL = {d: DRIFT_STYLE[d][1] for d in (UP, DOWN, FLAT)}
 """The paper's Table II symbol of each drift direction (arrows and the cross)."""
@@ -183,25 +184,27 @@ def write_table3(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
 
     counts, late, untuned = (
         data["agreement"],
-        data["agreement_late"],
+        data["agreement_headline"],
         data["agreement_independent"],
     )
     md = [
         f"# Table III: class of the configurational dynamics (reading: {reading.tag}, "
         f"{'quick' if quick else 'full'})\n",
         "Simple shear, started straight in the XZ plane, run to a shear strain of "
-        f"{TABLE3_STRAIN:g} (quick: 5 periods). Each cell: our class of the last period "
-        "(the `classification` key) [classes of the last five periods, oldest first] "
-        "(our drift over the run) / the paper's class; - where the paper lists none.\n",
+        f"{TABLE3_STRAIN:g} (quick: 5 periods). Each cell: our class of the last completed "
+        "period [classes of the last five periods, oldest first] (our drift over the run) / "
+        "the paper's class; - where the paper lists none. Classes per period from what the "
+        "eye sees (`fibersim.science.periods`, docs/CLASSIFY.md): largest joint bend, how "
+        "far the ends turn, one- or two-sided bend, out-of-plane share.\n",
         markdown_table(
             ["k_b* \\ C0"] + [fmt_orbit(c) for c in orbits],
             [[f"{kb:g}"] + [cell_text(c0, kb) for c0 in orbits] for kb in kbs],
         ),
         f"\n**Agreement (last period): {counts['matching']} / {counts['compared']}** cells "
-        f"the paper classifies; most frequent class of the last five periods: "
-        f"{late['matching']} / {late['compared']}.\n",
+        f"the paper classifies; the class that holds over the last three periods (else "
+        f"changing): {late['matching']} / {late['compared']}.\n",
         f"**Independent of calibration: {untuned['matching']} / {untuned['compared']}** "
-        "(the cells above without the ones a classifier threshold or reading was tuned on: "
+        "(the cells above without the ones a lenient reading of the paper was chosen for: "
         + "; ".join(
             f"C0 = {fmt_orbit(c0)}, k_b* = {kb:g}: {why}"
             for (c0, kb), why in CALIBRATION_CELLS.items()
@@ -213,13 +216,13 @@ def write_table3(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
         "orbit_constant",
         "bending_stiffness",
         "last_class",
-        "late_class",
+        "headline_class",
         "drift",
         "rock_angle_last_deg",
         "paper",
         "paper_source",
         "agrees",
-        "agrees_late",
+        "agrees_headline",
     ]
     write_rounded_csv(
         os.path.join(out_dir, "table3.csv"),
@@ -235,7 +238,7 @@ def write_table3(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
     _class_grid_png(os.path.join(out_dir, "table3.png"), cells, orbits, kbs)
     return {
         "agreement": counts,
-        "agreement_late": late,
+        "agreement_headline": late,
         "agreement_independent": untuned,
         "cells": cells,
         "reading": asdict(reading),
@@ -284,46 +287,42 @@ def _class_grid_png(
 
 def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
     """``fig13.png`` ... ``fig17.png``, ``classes.png``, ``figs13-17.md`` and ``.csv``."""
-    plt = pyplot()
     reading, quick = data["reading"], data["quick"]
     numbers: dict[str, Any] = {}
     md = [
         f"# Figs. 13-17: the paper's five examples (reading: {reading.tag}, "
         f"{'quick' if quick else 'full'})\n",
-        "Snapshots of the last half period (between the last two XZ-plane crossings), "
-        "time increasing to the right, each frame centred; bead 1 is red. The class is "
-        "`classify_window` of the last full period.\n",
-        "| figure | case | paper | ours | confidence | reason |",
-        "|---|---|---|---|---|---|",
+        "Snapshots of the last completed half period (one flip, between the last two XZ-plane "
+        "crossings), time increasing to the right, each frame centred; bead 1 is red (the "
+        "app's strip, `fibersim plot RUN.h5 --strip`). The class is that of the last "
+        "completed period, from what the eye sees (`fibersim.science.periods`, "
+        "docs/CLASSIFY.md).\n",
+        "| figure | case | paper | ours | largest joint bend (deg) | ends turned (deg) "
+        "| one-sided | out of plane |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for ex in data["examples"]:
         fig_name, paper_class, flow = ex["figure"], ex["paper"], ex["flow"]
         c0, kb, call = ex["orbit_constant"], ex["bending_stiffness"], ex["call"]
-        fig, axes = plt.subplots(3, 1, figsize=(12, 3.9))
-        for ax, dims, label in zip(axes, ((1, 2), (0, 2), (0, 1)), ("YZ", "XZ", "XY")):
-            snapshot_row(ax, ex["frames"], dims, label)
-        fig.suptitle(
-            f"{fig_name}: {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g}; paper "
-            f"{paper_class}, ours {call.label or 'undecided'} "
-            f"(confidence {call.confidence:.2f})",
-            fontsize=10,
+        m = call.measures
+        fig = draw_strip(
+            ex["frames"],
+            f"{fig_name}: {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g}; paper {paper_class}, "
+            f"ours {call.label} (period {call.index}: {describe_measures(m)})",
         )
         save_chart(fig, os.path.join(out_dir, f"{fig_name}.png"))
         numbers[fig_name] = {
             "paper": paper_class,
             "ours": call.label,
-            "confidence": call.confidence,
             "flow": flow,
             "orbit_constant": c0,
             "bending_stiffness": kb,
-            "max_bend_deg": call.features["max_bend_deg"],
-            "max_end_turn_deg": call.features["max_end_turn_deg"],
-            "reason": call.features["reason"],
+            **m,
         }
         md.append(
             f"| {fig_name} | {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g} | {paper_class} | "
-            f"{call.label or 'undecided'} | {call.confidence:.2f} | "
-            f"{call.features['reason']} |"
+            f"{call.label} | {m['largest_bend_deg']:.1f} | {m['ends_turned_deg']:.1f} | "
+            f"{m['one_sided']:.2f} | {m['loop']:.2f} |"
         )
     agree = sum(v["paper"] == v["ours"] for v in numbers.values())
     untuned = {
@@ -334,9 +333,9 @@ def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
     }
     agree_untuned = sum(v["paper"] == v["ours"] for v in untuned.values())
     md.append(
-        f"\n**Agreement: {agree} / {len(numbers)}** examples; independent of "
-        f"calibration (without Fig. 13, on which the 3A/3C1 threshold was placed): "
-        f"**{agree_untuned} / {len(untuned)}**.\n"
+        f"\n**Agreement: {agree} / {len(numbers)}** examples; without the cells read "
+        f"leniently in Table III: **{agree_untuned} / {len(untuned)}** (no cut of the "
+        "classes was placed on a paper's figure).\n"
     )
     shown = _class_gallery(os.path.join(out_dir, "classes.png"), data["gallery"])
     missing = [c for c in CLASS_COLOURS if c is not None and c not in shown]
@@ -348,19 +347,10 @@ def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
         + ".\n"
     )
     write_text(os.path.join(out_dir, "figs13-17.md"), "\n".join(md) + "\n")
+    columns = ["largest_bend_deg", "ends_turned_deg", "one_sided", "loop", "max_tilt_deg"]
     write_rounded_csv(
         os.path.join(out_dir, "figs13-17.csv"),
-        [
-            "figure",
-            "flow",
-            "orbit_constant",
-            "bending_stiffness",
-            "paper",
-            "ours",
-            "confidence",
-            "max_bend_deg",
-            "max_end_turn_deg",
-        ],
+        ["figure", "flow", "orbit_constant", "bending_stiffness", "paper", "ours", *columns],
         [
             [
                 k,
@@ -368,10 +358,8 @@ def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
                 v["orbit_constant"],
                 v["bending_stiffness"],
                 v["paper"],
-                v["ours"] or "",
-                v["confidence"],
-                v["max_bend_deg"],
-                v["max_end_turn_deg"],
+                v["ours"],
+                *(v[c] for c in columns),
             ]
             for k, v in numbers.items()
         ],

@@ -129,15 +129,13 @@ PAPER_TABLE2 = _paper_table2()
 PAPER_TABLE3 = _paper_table3()
 
 CALIBRATION_CELLS: dict[tuple[float, float], str] = {
-    (math.inf, 50.0): "end-turn threshold (3A vs 3C1) placed from the paper's 50-to-70 "
-    "transition; the cell accepts 3A or 3C1",
-    (math.inf, 70.0): "end-turn threshold placed so that this cell (and Fig. 13) is 3A",
+    (math.inf, 50.0): "reading of the paper's 50-to-70 transition: the cell accepts 3A or 3C1",
     (math.inf, 200.0): "reading chosen to accept 3A or rigid (table vs text)",
-    (0.2, 10.0): "out-of-plane threshold OUT_OF_PLANE_Z set just below this S-loop run's 0.45",
 }
-"""Table III cells a classifier threshold or a lenient reading was tuned on
-(``fibersim.science.classify``, docs/CLASSIFY.md): counted apart, so that the independent
-agreement is visible. Fig. 13 (C0 = inf, k_b* = 70) is the same run as (inf, 70)."""
+"""Table III cells a lenient reading of the paper was chosen for: counted apart, so that the
+independent agreement is visible. No cut of the per-period classes
+(``fibersim.science.periods``, docs/CLASSIFY.md) was placed on a paper's cell: the cuts
+come from the motion (the gaps between the measured classes of the app's examples)."""
 
 EXAMPLES = (
     # (figure, paper's class, flow, C0, k_b)
