@@ -135,7 +135,7 @@ class ClassView:
         if self._strip is not None and self._strip_for == (count, title):
             return self._strip
         t0, t1 = float(half[0][0]), float(half[0][-1])
-        caption = f"{title}; last half period t = {t0:.1f} to {t1:.1f}, time to the right"
+        caption = f"{title}\nlast half period t = {t0:.1f} to {t1:.1f}, time to the right"
         png = strip_png(strip_frames(half), caption, width=STRIP_WIDTH_IN)
         data = base64.b64encode(png).decode("ascii")
         html = (

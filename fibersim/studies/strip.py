@@ -67,9 +67,11 @@ def draw_strip(frames: Any, title: str = "", width: float = 12.0) -> Any:
     axes = fig.subplots(3, 1)
     for ax, (dims, name) in zip(axes, PROJECTIONS):
         snapshot_row(ax, pos, dims, name)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    if title:  # one or two lines (a newline between the case and the measures)
+        fig.suptitle(title, fontsize=9)
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.86 if "\n" in title else 0.93))
+    else:
+        fig.tight_layout()
     return fig
 
 

@@ -14,12 +14,13 @@ from typing import Any
 
 import numpy as np
 
-from fibersim.io.atomic import write_text
+from fibersim.io.atomic import save_figure, write_text
 from fibersim.science.orbits import fmt_orbit
 from fibersim.science.periods import describe_measures
 from fibersim.studies.plot import DRIFT_STYLE
 from fibersim.studies.reproduce.core import STIFF_BENDING
 from fibersim.studies.reproduce.output import (
+    FIGURE_DPI,
     degrees,
     markdown_table,
     pyplot,
@@ -308,9 +309,10 @@ def write_figs13_17(out_dir: str, data: dict[str, Any]) -> dict[str, Any]:
         fig = draw_strip(
             ex["frames"],
             f"{fig_name}: {flow}, C0 = {fmt_orbit(c0)}, k_b* = {kb:g}; paper {paper_class}, "
-            f"ours {call.label} (period {call.index}: {describe_measures(m)})",
+            f"ours {call.label}\n(period {call.index}: {describe_measures(m)})",
         )
-        save_chart(fig, os.path.join(out_dir, f"{fig_name}.png"))
+        # laid out by draw_strip (room for its two-line title): saved as drawn
+        save_figure(fig, os.path.join(out_dir, f"{fig_name}.png"), dpi=FIGURE_DPI)
         numbers[fig_name] = {
             "paper": paper_class,
             "ours": call.label,
