@@ -243,30 +243,19 @@ def test_presets_load_exact_parameters(make_app, name: str) -> None:
 
 def test_paper_presets_are_the_issue_cases() -> None:
     table = {(p.bending_stiffness, p.orbit_constant) for p in PRESETS.values()}
-    for case in [(70.0, math.inf), (20.0, math.inf), (50.0, 0.5), (10.0, 0.5), (70.0, 0.1)]:
+    # the paper's cases whose class holds over 15 periods here (issue 22: the others change
+    # class as they drift and are no examples; docs/APP.md)
+    for case in [(20.0, math.inf), (50.0, 0.5), (70.0, 0.1)]:
         assert case in table
 
 
-@pytest.mark.parametrize(
-    "stem, label, periods",
-    [
-        ("springy_rotation", "3A", 3.0),
-        ("s_turn", "3C1", 3.0),
-        ("u_turn", "3B", 3.0),
-        ("s_loop_turn", "3C2", 4.0),
-        ("flexible_spin_rotation", "2", 10.0),
-    ],
-)
-def test_gallery_presets_show_their_class(stem: str, label: str, periods: float) -> None:
-    # the classroom presets must show the class they are named for, as the app's own
-    # classifier sees it (display integrator, the last period of frames)
-    from app.presets import GALLERY_PRESETS
-    from app.sim import Simulation
-    from fibersim.science.classify import classify_window
+def test_gallery_presets_are_examples_of_their_class() -> None:
+    # the classroom recordings show examples whose class holds over 15 periods (tested with
+    # the app's integrator in tests/test_eye.py): the file stem names that class
+    from app.presets import EXAMPLE_CLASSES, GALLERY_PRESETS
 
-    sim = Simulation(PRESETS[GALLERY_PRESETS[stem]])
-    assert sim.advance_time(periods * sim.config.rigid_period_time()), sim.error
-    assert classify_window(sim.positions_window(1.0)).label == label
+    names = {"springy_rotation": "3A", "s_turn": "3C1", "u_turn": "3B", "s_loop_turn": "3C2"}
+    assert {stem: EXAMPLE_CLASSES[n] for stem, n in GALLERY_PRESETS.items()} == names
 
 
 # Physics through the app -------------------------------------------------------
@@ -285,7 +274,8 @@ def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
     r = app.sim.readouts()
     expected = jeffery.period(rigid_equivalent_aspect_ratio(app.sim.config.model.fiber))
     assert r.last_period == pytest.approx(expected, rel=1e-4)
-    assert r.periods_completed == 2
+    # crossings at T/2, T, 3T/2, 2T (the start in the XZ plane is no flip): one period
+    assert r.periods_completed == 1
     assert math.isinf(r.apparent_orbit_constant) or r.apparent_orbit_constant > 5
     assert app.sim.stepper.integrator.dt_max == DISPLAY_DT_MAX
     assert display_method(app.sim.settings)[0] == app.sim.stepper.method == "ros34pw2"
@@ -346,27 +336,17 @@ def test_cant_keep_up_flag(make_app) -> None:
     assert "can't keep up" not in app.readouts.readout.content
 
 
-def test_class_label_comes_from_fibersim_classify(make_app, monkeypatch) -> None:
+def test_class_label_and_what_the_eye_sees_in_the_readouts(make_app) -> None:
     app = make_app(AppSettings(speed=8.0))
-    assert app.sim.readouts().class_label == "(after the first period)"
-    while app.sim.crossing_count < 2:
+    assert app.sim.readouts().class_label.startswith("watching the first full turn")
+    while app.sim.eye.completed < 3:
         app.tick(FRAME, None)
-    # the real classifier on the default k_b* = 2500 fiber
-    assert app.sim.readouts().class_label == "rigid rotation (rigid)"  # its name and label
-    fake = types.ModuleType("fibersim.science.classify")
-    fake.__spec__ = ModuleSpec("fibersim.science.classify", None)
-    seen = []
-
-    def classify_window(positions):
-        seen.append(positions.shape)
-        return types.SimpleNamespace(label="springy rotation")
-
-    fake.classify_window = classify_window
-    monkeypatch.setitem(sys.modules, "fibersim.science.classify", fake)
-    while app.sim.crossing_count < 4:  # the label is recomputed once per period
-        app.tick(FRAME, None)
-    assert app.sim.readouts().class_label == "springy rotation"
-    assert seen and seen[0][1:] == (15, 3) and seen[0][0] > 50  # one period of frames
+    # the default k_b* = 2500 fiber: rigid in each period, so the headline holds
+    assert app.sim.readouts().class_label.startswith("rigid rotation (rigid)")
+    run_ticks(app, 8)  # the numbers refresh at 5 Hz
+    content = app.readouts.readout.content
+    assert "what the eye sees" in content and "largest joint bend 0 deg" in content
+    assert "rigid rigid rigid" in content
 
 
 # Threads, NaN, memory ----------------------------------------------------------

@@ -252,21 +252,25 @@ def test_exercise_round_hides_reveals_and_scores(make_app) -> None:
     ex.new_case(s_turn)
     ticks(app, 2)
     readout = app.readouts.readout.content
-    assert readout.count("hidden (exercise)") == 4 and "20, 0.667" not in readout
+    assert readout.count("hidden (exercise)") == 6 and "20, 0.667" not in readout
     assert not app.controls.live_folder.visible and not app.controls.preset.visible
-    while app.sim.crossing_count < 3:  # a full turn and a half at x8
-        app.tick(FRAME, None)
     ex.answer.value = "pure S-turn (3C1)"
-    ex.check_button.value = True  # click
+    ex.check_button.value = True  # too early: no full turn watched yet, no score
+    assert ex.rounds == 0 and "Watch at least one full turn" in ex.result.content
+    while app.sim.eye.completed < 1:  # one full turn at x8
+        app.tick(FRAME, None)
+    ex.check_button.value = True  # click (the dropdown still says 3C1)
     assert ex.score == 1 and ex.rounds == 1
     assert "**Right!**" in ex.result.content and "k_b* = 20, C0 = inf" in ex.result.content
-    assert "The classifier says: **pure S-turn (3C1)**" in ex.result.content
+    assert "its periods: 3C1" in ex.result.content
     assert "1 of 1" in ex.score_text.content
-    ticks(app, 1)
+    ticks(app, 8)  # the numbers refresh at 5 Hz
     assert "hidden" not in app.readouts.readout.content and app.controls.live_folder.visible
     # a second round, answered wrongly
     ex.new_case(next(c for c in EXERCISE_POOL if c.answer == "rigid"))
     ticks(app, 2)
+    while app.sim.eye.completed < 1:
+        app.tick(FRAME, None)
     ex.answer.value = "S-loop turn (3C2)"
     ex.check_button.value = True
     assert ex.score == 1 and ex.rounds == 2 and "**Not quite**" in ex.result.content
@@ -274,21 +278,15 @@ def test_exercise_round_hides_reveals_and_scores(make_app) -> None:
 
 
 def test_exercise_pool_covers_the_classes_and_grows_by_one_entry() -> None:
-    from app.exercise import warm_state
     from app.presets import EXERCISE_POOL, ExerciseCase, exercise_choices
-    from fibersim.science.classify import classify_window
 
-    # every class this model shows, the U-turn by a slightly curved fiber
-    assert set(exercise_choices()) == {"rigid", "2", "3A", "3B", "3C1", "3C2"}
+    # every class this model shows steadily, the U-turn by a slightly curved fiber (no
+    # spin-rotation: its bend fades within 15 periods here; tests/test_eye.py runs each case)
+    assert set(exercise_choices()) == {"rigid", "3A", "3B", "3C1", "3C2"}
     without_3b = tuple(c for c in EXERCISE_POOL if c.answer != "3B")
     assert "3B" not in exercise_choices(without_3b)
     curved = ExerciseCase("3B", AppSettings(bending_stiffness=50.0, curvature=0.5), 1.0, "a U")
     assert "3B" in exercise_choices((*without_3b, curved))  # one entry adds a class
-    for case in EXERCISE_POOL:  # what the student is told is what the classifier sees
-        sim = Simulation(case.settings)
-        sim._restart(case.settings, warm_state(case))
-        assert sim.advance_time(1.05 * sim.rigid_period), sim.error
-        assert classify_window(sim.positions_window(1.0)).label == case.answer, case
 
 
 def test_every_control_has_a_plain_label_and_a_hint(make_app) -> None:

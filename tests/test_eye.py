@@ -173,6 +173,7 @@ def test_the_app_says_spinning_for_a_fiber_on_the_vorticity_axis():
     assert sim.crossing_count > 10 and sim.eye.tracker.crossings == 0
 
 
+@pytest.mark.slow  # matplotlib's first import and a drawing: ~4 s here
 def test_the_strip_is_drawn_once_per_half_period_with_the_shared_drawing(monkeypatch):
     import fibersim.studies.strip as strip_module
 

@@ -64,33 +64,22 @@ def test_paper_tables_follow_the_papers_prose():
     assert t3[0.5, 10.0][0] == {"3C2"} and t3[0.5, 50.0][0] == {"3B"}
 
 
-def test_period_labels_take_the_last_full_periods(monkeypatch):
-    # crossings at t = 0, 1, ..., n-1 (two per period); frames every 0.05, each frame's time
-    # written into bead 0's y so the classifier stub can see which window it got
-    seen = []
-
-    def window_times(window):
-        seen.append((round(window[0, 0, 1], 9), round(window[-1, 0, 1], 9)))
-        return type("C", (), {"label": "rigid"})()
-
-    monkeypatch.setattr(rf, "classify_window", window_times)
-    for n in (9, 10):  # odd and even counts: the newest window must end at the last crossing
-        seen.clear()
-        times = np.linspace(0.0, n - 1.0, 20 * (n - 1) + 1)
-        frames = np.zeros((times.size, 15, 3))
-        frames[:, :, 0] = np.arange(15.0)
-        frames[:, 0, 1] = times
-        # asking for 5 periods when the run holds only 4: the 4 newest, ending at crossing n-1
-        labels = rf.period_labels(times, frames, np.arange(float(n)), last=5)
-        assert labels == ["rigid"] * 4
-        ends = (2.0, 4.0, 6.0, 8.0) if n == 9 else (3.0, 5.0, 7.0, 9.0)
-        assert seen == [(e - 2.0, e) for e in ends], (n, seen)
+def test_period_labels_are_the_last_completed_periods_of_the_per_period_rule():
+    # a straight rod turning clockwise in XY, 100 frames per half turn, 9.5 half turns from
+    # along X: crossings at half turns 1..9 (the start is none), so (9 - 1) // 2 = 4 periods
+    t = np.arange(951.0)
+    angle = -math.pi * t / 100.0
+    rod = np.stack([np.arange(15.0) - 7.0, np.zeros(15), np.zeros(15)], axis=1)
+    frames = np.einsum("tij,nj->tni", _rot_z(angle), rod)
+    assert rf.period_labels(t, frames, last=5) == ["rigid"] * 4
+    assert rf.period_labels(t, frames, last=2) == ["rigid"] * 2
 
 
-def test_late_class_is_the_most_frequent_decided_label():
-    assert rf.late_class(["3C2", "3C1", "3C2", None, "3C1"]) == "3C1"  # tie: the later one
-    assert rf.late_class(["2", "2", "3A"]) == "2"
-    assert rf.late_class([None, None]) is None
+def _rot_z(a: np.ndarray) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    out = np.zeros((a.size, 3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1], out[:, 2, 2] = c, -s, s, c, 1.0
+    return out
 
 
 @pytest.mark.slow
@@ -137,11 +126,12 @@ def test_table3_quick_classes(out_dir):
     # documented disagreements (docs/VALIDATION.md): at C0 = 0.5 the k_b* = 20 fiber drifts
     # into the XY plane and S-turns there (paper: S-loops, 3C2), and the straight k_b* = 50
     # fiber makes no U-turn (paper: 3B, Fig. 16)
-    assert by_orbit[0.5, 20.0]["paper"] == ["3C2"] and by_orbit[0.5, 20.0]["late_class"] == "3C1"
+    cell = by_orbit[0.5, 20.0]
+    assert cell["paper"] == ["3C2"] and cell["headline_class"] == "3C1"
     assert by_orbit[0.5, 50.0]["paper"] == ["3B"]
-    assert "3B" not in by_orbit[0.5, 50.0]["late_labels"]
+    assert "3B" not in by_orbit[0.5, 50.0]["late_labels"]  # an S-loop (3C2) here
     assert numbers["agreement"] == {"matching": 3, "compared": 5, "cells": 6}
-    # without the cells a threshold or reading was tuned on ((inf, 50), (inf, 200) here)
+    # without the cells read leniently ((inf, 50), (inf, 200) here)
     assert numbers["agreement_independent"] == {"matching": 1, "compared": 3}
     assert "Independent of calibration: 1 / 3" in open(os.path.join(out_dir, "table3.md")).read()
 
@@ -152,7 +142,7 @@ def test_figs13_17_quick_draws_the_parabolic_s_turn(out_dir):
     # the quick grid holds only Fig. 14's case (parabolic, C0 = 0.5, k_b* = 20): pure S-turn
     assert numbers["fig14"]["paper"] == "3C1"
     assert numbers["fig14"]["ours"] == "3C1", numbers["fig14"]
-    assert numbers["fig14"]["max_end_turn_deg"] > 140.0
+    assert numbers["fig14"]["ends_turned_deg"] > 140.0
     assert os.path.getsize(os.path.join(out_dir, "fig14.png")) > 1000
     assert os.path.getsize(os.path.join(out_dir, "classes.png")) > 1000  # rigid and 3C1 here
 
