@@ -110,7 +110,7 @@ class FrameLoop(BackgroundLoop):
         )
         self._shown_status: tuple = ()
         self._readout = ""
-        self._plots = ("", "")
+        self._plots: tuple[Any, ...] = ("", "")  # rock, period SVG and the snapshot strip
         self._plots_at = -1
         self._frame_counter = 0
         self.fps = FPS

@@ -19,8 +19,6 @@ import sys
 import threading
 import time
 import tracemalloc
-import types
-from importlib.machinery import ModuleSpec
 from pathlib import Path
 
 import h5py
