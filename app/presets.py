@@ -334,6 +334,29 @@ EXAMPLE_CLASSES: dict[str, str] = {
 periods, tests/test_eye.py). The compression presets have none: nothing turns there."""
 
 
+def watched_cases() -> list[tuple[str, AppSettings, str]]:
+    """(name, settings, class) of every example in shear and every exercise case, each
+    distinct setting once (the pool shares most with the examples; an exercise case's class
+    must be its example's): what the 15-period test and ``benchmarks/eye_periods.py`` run."""
+    out, seen = [], set()
+    for name, code in EXAMPLE_CLASSES.items():
+        out.append((name, PRESETS[name], code))
+        seen.add(PRESETS[name])
+    for case in EXERCISE_POOL:
+        if case.settings not in seen:
+            out.append(
+                (
+                    f"exercise {case.answer}: {describe_settings(case.settings)}",
+                    case.settings,
+                    case.answer,
+                )
+            )
+            seen.add(case.settings)
+        elif EXAMPLE_CLASSES[matching_preset(case.settings) or ""] != case.answer:
+            raise ValueError(f"exercise case {case} disagrees with its example's class")
+    return out
+
+
 def matching_preset(s: AppSettings) -> str | None:
     """The name of the preset whose values ``s`` has (the speed is the viewer's)."""
     for name, preset in PRESETS.items():

@@ -15,28 +15,12 @@ import argparse
 import os
 
 from app.exercise import watch
-from app.presets import EXAMPLE_CLASSES, EXERCISE_POOL, PRESETS, describe_settings
+from app.presets import watched_cases
 from fibersim.science.periods import margins, strip_frames
 from fibersim.studies.strip import strip_png
 
 CHECKED = range(2, 16)
 """The periods checked: every one after the first, to the 15th."""
-
-
-def cases() -> list[tuple[str, object, str]]:
-    """(name, settings, class) of every example in shear and every exercise case, each
-    distinct setting once (the examples and the pool share most)."""
-    out, seen = [], set()
-    for name, code in EXAMPLE_CLASSES.items():
-        out.append((name, PRESETS[name], code))
-        seen.add(PRESETS[name])
-    for case in EXERCISE_POOL:
-        if case.settings not in seen:
-            out.append(
-                (f"exercise: {describe_settings(case.settings)}", case.settings, case.answer)
-            )
-            seen.add(case.settings)
-    return out
 
 
 def main() -> None:
@@ -46,7 +30,7 @@ def main() -> None:
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     rows, drawn = [], set()
-    for name, settings, code in cases():
+    for name, settings, code in watched_cases():
         sim = watch(settings, args.periods)
         periods = list(sim.eye.tracker.periods)
         print(f"== {name} (expected {code}): {len(periods)} periods")

@@ -359,48 +359,46 @@ def test_one_round_of_the_exercise(tmp_path) -> None:
         server.stop()
 
 
+def connected_page(ctx, port: int):
+    """A new page of ``ctx`` on the app at ``port``, connected, notices closed."""
+    page = ctx.new_page()
+    page.goto(f"http://127.0.0.1:{port}")
+    page.wait_for_function("!document.body.innerText.includes('Connecting')", timeout=TIMEOUT_MS)
+    for button in page.locator(".mantine-Notification-closeButton").all():
+        button.click()
+    return page
+
+
 @pytest.mark.slow
-def test_the_snapshot_strip_is_drawn_in_the_browser_and_downloads(tmp_path) -> None:
+def test_the_snapshot_strip_is_drawn_in_the_browser_and_downloads(tmp_path, make_app) -> None:
     """Issue 22: the Orbit plots tab shows the paper's snapshot strip of the last completed
     half period as a decoded PNG, and its button downloads that picture."""
     assert CHROMIUM.exists(), "Debian chromium is missing: apt-get install -y chromium"
-    shots = Path(os.environ.get("FIBERSIM_SCREENSHOT_DIR", tmp_path))
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    settings = AppSettings(bending_stiffness=20.0, orbit_constant=math.inf, speed=8.0)
-    app = FiberApp(server, settings, export_dir=tmp_path / "exports")
+    app = make_app(AppSettings(bending_stiffness=20.0, orbit_constant=math.inf, speed=8.0))
     app.start()
-    try:
-        with chromium(tmp_path, viewport={"width": 1280, "height": 720}) as ctx:
-            page = ctx.new_page()
-            page.goto(f"http://127.0.0.1:{server.get_port()}")
-            page.wait_for_function(
-                "!document.body.innerText.includes('Connecting')", timeout=TIMEOUT_MS
-            )
-            for button in page.locator(".mantine-Notification-closeButton").all():
-                button.click()
-            page.get_by_role("tab", name="Orbit plots").click()
-            # the strip appears after the first flip and is a decoded image of three rows
-            page.wait_for_function(
-                "(() => { const i = document.querySelector('div.fibersim-strip img');"
-                " return i && i.complete && i.naturalWidth > 0; })()",
-                timeout=TIMEOUT_MS,
-            )
-            size = page.evaluate(
-                "(() => { const i = document.querySelector('div.fibersim-strip img');"
-                " return [i.naturalWidth, i.naturalHeight, i.src.slice(0, 22)]; })()"
-            )
-            assert size[2] == "data:image/png;base64,"
-            assert size[0] == 900 and 250 <= size[1] <= 320  # 9 x 2.9 inches at 100 dpi
-            assert app.sim.eye.tracker.crossings >= 2  # a half period between two flips
-            app.sim.submit_action("pause")  # a still strip (it is redrawn after every flip)
-            wait(lambda: not app.sim.playing, what="the pause")
-            time.sleep(0.5)
-            page.locator("div.fibersim-strip img").scroll_into_view_if_needed()
-            page.screenshot(path=str(shots / "app_strip.png"))
-            with page.expect_download(timeout=TIMEOUT_MS) as info:
-                page.get_by_role("button", name="Download the strip (PNG)").click()
-            path = info.value.path()
-            assert path is not None and Path(path).read_bytes().startswith(b"\x89PNG")
-    finally:
-        app.stop()
-        server.stop()
+    with chromium(tmp_path, viewport={"width": 1280, "height": 720}) as ctx:
+        page = connected_page(ctx, app.server.get_port())
+        page.get_by_role("tab", name="Orbit plots").click()
+        # the strip appears after the first flip and is a decoded image of three rows
+        page.wait_for_function(
+            "(() => { const i = document.querySelector('div.fibersim-strip img');"
+            " return i && i.complete && i.naturalWidth > 0; })()",
+            timeout=TIMEOUT_MS,
+        )
+        size = page.evaluate(
+            "(() => { const i = document.querySelector('div.fibersim-strip img');"
+            " return [i.naturalWidth, i.naturalHeight, i.src.slice(0, 22)]; })()"
+        )
+        assert size[2] == "data:image/png;base64,"
+        assert size[0] == 900 and 250 <= size[1] <= 320  # 9 x 2.9 inches at 100 dpi
+        assert app.sim.eye.tracker.crossings >= 2  # a half period between two flips
+        app.sim.submit_action("pause")  # a still strip (it is redrawn after every flip)
+        wait(lambda: not app.sim.playing, what="the pause")
+        time.sleep(0.5)
+        page.locator("div.fibersim-strip img").scroll_into_view_if_needed()
+        shots = Path(os.environ.get("FIBERSIM_SCREENSHOT_DIR", tmp_path))
+        page.screenshot(path=str(shots / "app_strip.png"))
+        with page.expect_download(timeout=TIMEOUT_MS) as info:
+            page.get_by_role("button", name="Download the strip (PNG)").click()
+        path = info.value.path()
+        assert path is not None and Path(path).read_bytes().startswith(b"\x89PNG")

@@ -8,30 +8,21 @@ import math
 
 import numpy as np
 import pytest
+from test_classify import BOND, N, planar_chain, rot_z
 
 from app.exercise import watch
-from app.presets import EXAMPLE_CLASSES, EXERCISE_POOL, PRESETS, SPRINGY_PRESET, AppSettings
+from app.presets import (
+    EXAMPLE_CLASSES,
+    EXERCISE_POOL,
+    PRESETS,
+    SPRINGY_PRESET,
+    AppSettings,
+    watched_cases,
+)
 from app.sim import Simulation
 from fibersim.science import periods as P
 from fibersim.science.classify import window_features
 from fibersim.studies.strip import draw_strip
-
-N = 15
-BOND = 2.0
-
-
-def planar_chain(turns: np.ndarray) -> np.ndarray:
-    """Chain in the XY plane along X, centred, from turning angles at the interior beads."""
-    heading = np.concatenate([[0.0], np.cumsum(turns)])
-    heading -= heading.mean()
-    bonds = BOND * np.stack([np.cos(heading), np.sin(heading), np.zeros_like(heading)], axis=1)
-    pos = np.vstack([np.zeros(3), np.cumsum(bonds, axis=0)])
-    return pos - pos.mean(axis=0)
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def turning(shape_of_phase, half_turns: float, frames_per_half: int = 60, jitter: float = 0.0):
@@ -217,22 +208,6 @@ def test_draw_strip_refuses_frames_of_the_wrong_shape():
 
 
 # --- every example and exercise case, 15 periods ---------------------------------------------
-def _cases() -> list[tuple[str, AppSettings, str]]:
-    """Each distinct setting of the examples (in shear) and the exercise pool once."""
-    out, seen = [], set()
-    for name, code in EXAMPLE_CLASSES.items():
-        out.append((name, PRESETS[name], code))
-        seen.add(PRESETS[name])
-    for case in EXERCISE_POOL:
-        if case.settings not in seen:
-            out.append((f"exercise {case.answer}", case.settings, case.answer))
-            seen.add(case.settings)
-        else:  # the pool's class is the example's
-            name = next(n for n, s in PRESETS.items() if s == case.settings)
-            assert EXAMPLE_CLASSES[name] == case.answer, name
-    return out
-
-
 def test_every_shear_example_and_exercise_case_has_a_stated_class():
     shear = [n for n, s in PRESETS.items() if not s.extension]
     assert sorted(shear) == sorted(EXAMPLE_CLASSES)
@@ -240,7 +215,7 @@ def test_every_shear_example_and_exercise_case_has_a_stated_class():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "settings", "code"), _cases(), ids=lambda x: str(x)[:40])
+@pytest.mark.parametrize(("name", "settings", "code"), watched_cases(), ids=lambda x: str(x)[:40])
 def test_every_example_and_exercise_case_holds_its_class_over_15_periods(name, settings, code):
     sim = watch(settings, 17.0)
     periods = list(sim.eye.tracker.periods)
