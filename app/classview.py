@@ -8,9 +8,9 @@ from measures a student can check on screen (docs/CLASSIFY.md, "What the eye see
 headline is the class that holds over the last ``RECENT_PERIODS`` periods, else "changing";
 nothing is claimed before the first full period. The strip (YZ, XZ, XY projections of the
 last completed half period, ``STRIP_SNAPSHOTS`` snapshots, time to the right) is drawn by
-``fibersim.studies.strip.draw_strip``, the function ``fibersim plot RUN.h5 --strip`` uses,
-once per completed half period. ``StripPanel`` shows it in the *Orbit plots* tab with a PNG
-download button (the only viser part here).
+``fibersim.studies.strip`` (the drawing ``fibersim plot RUN.h5 --strip`` uses), after the
+first flip and then once per completed period. ``StripPanel`` shows it in the *Orbit plots*
+tab with a PNG download button (the only viser part here).
 """
 
 from __future__ import annotations
@@ -35,10 +35,15 @@ from fibersim.science.periods import (
     describe_measures,
     strip_frames,
 )
-from fibersim.studies.strip import strip_png
+from fibersim.studies.strip import StripFigure
 
 ROW_PERIODS = 8
 """Classes shown in the row of the last periods ("3B 3B 3B 3C2")."""
+KEPT_PERIODS = 2 * ROW_PERIODS
+"""Completed periods remembered (the row shows ``ROW_PERIODS``, the headline needs 3)."""
+KEPT_RIGID_PERIODS = 4
+"""Frames of the period in progress kept, in rigid periods: a period longer than this (none
+of the examples: the pole-vault's is ~1.1) is classed on its last ``4`` rigid periods."""
 STRIP_WIDTH_IN = 9.0
 """Width of the live strip [inches at 100 dpi]: 900 pixels, legible in the side panel."""
 
@@ -72,15 +77,22 @@ class ClassView:
     rigid_period : float
         The rigid Jeffery period [time units]: a fiber with no flip over one of them is
         spinning about Z.
+    frames_per_period : int
+        Saved frames per rigid period (``app.sim.FRAMES_PER_PERIOD``).
     """
 
-    def __init__(self, rigid_period: float) -> None:
+    def __init__(self, rigid_period: float, frames_per_period: int = 100) -> None:
         self.rigid_period = rigid_period
-        self.tracker = PeriodTracker()
+        # bounded: the frames of the period in progress (up to ``KEPT_RIGID_PERIODS`` rigid
+        # periods of saved frames, ~40 kB at N = 15) and the last ``KEPT_PERIODS`` classes
+        self.tracker = PeriodTracker(
+            max_frames=KEPT_RIGID_PERIODS * frames_per_period, kept_periods=KEPT_PERIODS
+        )
         self._fed_until = -np.inf
         self._lock = threading.Lock()
         self._strip: Strip | None = None
-        self._strip_for: tuple[int, str] = (-1, "")  # the crossing count and title drawn
+        self._figure: StripFigure | None = None
+        self._strip_for: tuple[int, str] = (-1, "")  # the periods completed and title drawn
 
     def feed(self, frames: Iterable[tuple[Any, ...]], positions_of: Any) -> None:
         """Push the saved frames ``(t, strain, steps, y)`` newer than those already seen;
@@ -126,17 +138,21 @@ class ClassView:
 
     # The strip -----------------------------------------------------------------------
     def strip(self, title: str) -> Strip | None:
-        """The strip of the last completed half period, drawn once per half period."""
+        """The strip of the last completed half period, drawn after the first flip and then
+        once per completed period (~0.1 s of drawing)."""
         with self._lock:
             half = self.tracker.last_half
-            count = self.tracker.crossings
+            count = self.tracker.completed
         if half is None:
             return None
         if self._strip is not None and self._strip_for == (count, title):
             return self._strip
         t0, t1 = float(half[0][0]), float(half[0][-1])
         caption = f"{title}\nlast half period t = {t0:.1f} to {t1:.1f}, time to the right"
-        png = strip_png(strip_frames(half), caption, width=STRIP_WIDTH_IN)
+        if self._figure is None:  # one figure per session, redrawn in place: no garbage
+            self._figure = StripFigure(STRIP_WIDTH_IN)
+        self._figure.draw(strip_frames(half), caption)
+        png = self._figure.png()
         data = base64.b64encode(png).decode("ascii")
         html = (
             '<div class="fibersim-strip"><img alt="snapshot strip: YZ, XZ, XY projections of '
@@ -153,7 +169,7 @@ class StripPanel:
         gui.add_markdown(
             "**Snapshot strip** of the last completed half period (one flip): the YZ, XZ "
             "and XY projections, time to the right, bead 1 red, as in the paper's "
-            "Figs. 13-17. Redrawn after every flip."
+            "Figs. 13-17. Redrawn after every period."
         )
         self.image = gui.add_html("<p><i>after the first half period</i></p>")
         self.button = gui.add_button(

@@ -115,7 +115,7 @@ def class_rows(sim: Simulation) -> list[tuple[str, str]]:
 
 
 def strip_of(sim: Simulation) -> Strip | None:
-    """The snapshot strip of the last completed half period (drawn once per half period);
+    """The snapshot strip of the last completed half period (drawn once per period);
     while an exercise case plays its title names no parameters."""
     title = "snapshot strip" if sim.hidden else describe_settings(sim.settings)
     try:

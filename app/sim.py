@@ -329,7 +329,8 @@ class Simulation:
             self._next_save = 0.0
             self._save()
             self.error = None
-            self.eye = ClassView(self.rigid_period)  # periods and classes start again
+            # periods and classes start again
+            self.eye = ClassView(self.rigid_period, FRAMES_PER_PERIOD)
             self.class_code, self.class_reason = None, ""
         self.restarts += 1
         self.version += 1

@@ -415,11 +415,14 @@ def test_random_changes_from_threads(make_app) -> None:
 def test_memory_flat_over_a_long_run(make_app) -> None:
     """Once the bounded stores are full, 700 more frames allocate almost nothing.
 
-    Bound: 100 kB (measured ~20 kB). Any per-frame leak shows well above it: an
-    unbounded store of the state (63 floats + tuple, ~600 B per frame) would add
-    ~420 kB over 700 frames, a new scene node name per frame ~0.7 MB of messages. What does
-    legitimately grow is small: a few crossings (<= 400 kept) and viser's
-    per-property latest-message entries.
+    Bound: 300 kB (measured ~20 kB before the class view; 190-230 kB with it, load ~6). A
+    per-frame leak of the state (63 floats + tuple, ~600 B per frame) would add ~420 kB over
+    700 frames, a new scene node name per frame ~0.7 MB of messages, and a new matplotlib
+    figure per strip (what the first class view did) 2.9 MB. What does legitimately grow
+    or swing: a few crossings (<= 400 kept), viser's per-property latest-message entries,
+    the class view's period in progress (up to a period of frames, ~50 kB, nearly empty at
+    one snapshot and full at the other; its bounds are tested in tests/test_eye.py), its
+    period records (<= 16) and matplotlib's text and font caches of the strip's redraws.
     """
     app = make_app(AppSettings(speed=2.0), history_frames=100)
     run_ticks(app, 200)  # fills the 100-frame history (1 frame per 0.8 time units)
@@ -432,7 +435,7 @@ def test_memory_flat_over_a_long_run(make_app) -> None:
     after = tracemalloc.take_snapshot()
     tracemalloc.stop()
     growth = sum(stat.size_diff for stat in after.compare_to(before, "filename"))
-    assert growth < 100_000, growth
+    assert growth < 300_000, growth
     assert len(app.sim.history) == 100 and app.sim.stepper.observer.crossings == []
 
 

@@ -223,7 +223,7 @@ def test_recordings_carry_title_parameters_and_class(make_app) -> None:
 def test_orbit_plot_axes_are_labelled_by_what_they_show() -> None:
     sim = Simulation(AppSettings(bending_stiffness=2500.0, orbit_constant=math.inf))
     sim.advance_time(4.2 * sim.rigid_period)  # 4 turns, 8 crossings
-    rock, period = orbit_plots(sim)
+    rock, period, _strip = orbit_plots(sim)
     for svg in (rock, period):
         assert ">turns completed<" in svg and ">periods<" not in svg
     # both x axes run to the same number of turns (not 4 and 8)

@@ -75,6 +75,16 @@ def test_a_fiber_spinning_about_z_never_flips():
     assert tracker.spinning(watched=300.0) and not tracker.spinning(watched=500.0)
 
 
+def test_the_tracker_keeps_bounded_memory_over_many_periods():
+    t, pos = turning(bent(S_TURN), 40.5, frames_per_half=50)  # 20 periods
+    tracker = P.PeriodTracker(max_frames=150, kept_periods=5)
+    for k in range(len(t)):
+        tracker.push(t[k], pos[k])
+        assert len(tracker._frames) <= 150 and len(tracker.crossing_times) <= 3
+    assert tracker.completed == 19 and len(tracker.periods) == 5  # the last 5 only
+    assert [p.index for p in tracker.periods] == [15, 16, 17, 18, 19]
+
+
 def test_nothing_before_the_first_full_period_and_the_headline_rule():
     assert P.headline([]) is None and P.headline(["3B", "3B"]) is None
     assert P.headline(["3C2", "3B", "3B", "3B"]) == "3B"
@@ -165,13 +175,16 @@ def test_the_app_says_spinning_for_a_fiber_on_the_vorticity_axis():
 
 
 @pytest.mark.slow  # matplotlib's first import and a drawing: ~4 s here
-def test_the_strip_is_drawn_once_per_half_period_with_the_shared_drawing(monkeypatch):
+def test_the_strip_is_drawn_once_per_period_with_the_shared_drawing(monkeypatch):
     import fibersim.studies.strip as strip_module
 
+    # the app draws with StripFigure.draw, the drawing draw_strip (the CLI's) is made of
     calls = []
-    real = strip_module.draw_strip
+    real = strip_module.StripFigure.draw
     monkeypatch.setattr(
-        strip_module, "draw_strip", lambda *a, **k: calls.append(a[0].shape) or real(*a, **k)
+        strip_module.StripFigure,
+        "draw",
+        lambda self, frames, title="": calls.append(frames.shape) or real(self, frames, title),
     )
     sim = Simulation(PRESETS[SPRINGY_PRESET])
     assert sim.eye.strip("x") is None  # before a half period
@@ -179,8 +192,22 @@ def test_the_strip_is_drawn_once_per_half_period_with_the_shared_drawing(monkeyp
     sim.class_label()
     strip = sim.eye.strip("springy")
     assert strip is not None and strip.png.startswith(b"\x89PNG") and "base64," in strip.html
-    assert sim.eye.strip("springy") is strip and len(calls) == 1  # cached until the next flip
+    assert sim.eye.strip("springy") is strip and len(calls) == 1  # cached
     assert calls[0] == (P.STRIP_SNAPSHOTS, 15, 3)
+
+    def advance_until(done):
+        while not done():
+            assert sim.advance_time(0.05 * sim.rigid_period)
+            sim.class_label()
+
+    advance_until(lambda: sim.eye.completed == 1)  # a period completed: redrawn
+    first = sim.eye.strip("springy")
+    assert first is not strip
+    flips = sim.eye.tracker.crossings
+    advance_until(lambda: sim.eye.tracker.crossings == flips + 1)  # one flip, no period
+    assert sim.eye.completed == 1 and sim.eye.strip("springy") is first
+    advance_until(lambda: sim.eye.completed == 2)
+    assert sim.eye.strip("springy") is not first and len(calls) == 3
 
 
 def test_plot_strip_cli_writes_the_strip_of_a_trajectory(tmp_path):
