@@ -83,6 +83,10 @@ def test_the_tracker_keeps_bounded_memory_over_many_periods():
         assert len(tracker._frames) <= 150 and len(tracker.crossing_times) <= 3
     assert tracker.completed == 19 and len(tracker.periods) == 5  # the last 5 only
     assert [p.index for p in tracker.periods] == [15, 16, 17, 18, 19]
+    tracker.push(t[-1] + 1.0, pos[-1][:10])  # another bead count: another fiber
+    assert tracker.completed == 0 and not tracker.periods and tracker.frames_seen == 1
+    with pytest.raises(ValueError, match="max_frames must be an integer >= 4"):
+        P.PeriodTracker(max_frames=2)
 
 
 def test_nothing_before_the_first_full_period_and_the_headline_rule():

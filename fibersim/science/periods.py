@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from fibersim.science.classify import CLASS_NAMES, window_features
+from fibersim.science.classify import window_features
 
 # --- the cuts (each placed from the motion; docs/CLASSIFY.md states why) ---------------------
 RIGID_BEND_DEG = 2.0
@@ -199,15 +199,6 @@ def headline(labels: list[str], recent: int = RECENT_PERIODS) -> str | None:
     return last[0] if all(x == last[0] for x in last) else CHANGING
 
 
-def headline_in_words(code: str | None) -> str:
-    """``"pure S-turn (3C1)"``, ``"changing"``."""
-    if code is None:
-        return "watching"
-    if code == CHANGING:
-        return "changing (the recent periods differ)"
-    return f"{CLASS_NAMES[code]} ({code})" if code in CLASS_NAMES else code
-
-
 class PeriodTracker:
     """Flips, periods and their classes from frames pushed one at a time (bounded memory).
 
@@ -221,8 +212,16 @@ class PeriodTracker:
     """
 
     def __init__(self, max_frames: int = 4000, kept_periods: int = 200) -> None:
+        for name, value, low in (("max_frames", max_frames, 4), ("kept_periods", kept_periods, 1)):
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
         self.max_frames = max_frames
-        self.periods: deque[PeriodClass] = deque(maxlen=kept_periods)
+        self.kept_periods = kept_periods
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every frame, flip and period (a new fiber)."""
+        self.periods: deque[PeriodClass] = deque(maxlen=self.kept_periods)
         self.crossing_times: list[float] = []
         """The counted XZ crossings: the last three only (a period needs three)."""
         self.crossings = 0
@@ -231,7 +230,7 @@ class PeriodTracker:
         self.last_time: float | None = None
         self.last_half: tuple[np.ndarray, np.ndarray] | None = None
         """(times, positions) of the last completed half period (a flip)."""
-        self._frames: deque[tuple[float, np.ndarray]] = deque(maxlen=max_frames)
+        self._frames: deque[tuple[float, np.ndarray]] = deque(maxlen=self.max_frames)
         self._psi: float | None = None  # unwrapped azimuth of p in XY [rad]
         self._psi_at_crossing: float | None = None
         self._psi_start: float | None = None
@@ -247,7 +246,7 @@ class PeriodTracker:
         """Add one frame (N, 3); return the period it completes, if any."""
         pos = np.asarray(positions, dtype=float)
         if self._frames and pos.shape != self._frames[-1][1].shape:
-            self.__init__(self.max_frames, self.periods.maxlen or 200)  # type: ignore[misc]
+            self.reset()  # the bead count changed: another fiber
         self.frames_seen += 1
         if self.first_time is None:
             self.first_time = float(time)
