@@ -238,22 +238,25 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
             # a control in tab B acts on B only
             b.bring_to_front()
             box = f'[id="{sb.controls.kb_number._impl.uuid}"]'
-            b.fill(box, "70")
+            b.fill(box, "130")
             b.press(box, "Enter")
-            wait(lambda: sb.sim.settings.bending_stiffness == 70.0, what="tab B's stiffness")
+            wait(lambda: sb.sim.settings.bending_stiffness == 130.0, what="tab B's stiffness")
             assert sa.sim.settings.bending_stiffness == 20.0
             # the example already shown, chosen again, starts again (the page's script)
             name = "S-turn (k_b*=20, C0=inf)"
-            # (k_b* = 70 with C0 = inf is the springy-rotation example's values)
+            # (k_b* = 130 with C0 = inf is the springy-rotation example's values)
             wait(
                 lambda: sb.controls.preset.value.startswith("springy rotation"),
                 what="the dropdown names the example that runs",
             )
             for _ in range(2):
+                restarts = sb.sim.restarts
                 b.click(f'input[id="{sb.controls.preset._impl.uuid}"]')
                 b.get_by_role("option", name=name).click()
+                # a restart, counted (under load a poll can miss the moment t < 5)
                 wait(
-                    lambda: sb.sim.settings.bending_stiffness == 20.0 and sb.sim.stepper.t < 5.0,
+                    lambda: sb.sim.settings.bending_stiffness == 20.0
+                    and sb.sim.restarts > restarts,
                     what=f"{name} (re)loaded",
                 )
                 wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
