@@ -255,8 +255,9 @@ def test_two_tabs_are_independent_and_the_keys_work(tmp_path) -> None:
                 b.get_by_role("option", name=name).click()
                 # a restart, counted (under load a poll can miss the moment t < 5)
                 wait(
-                    lambda before=restarts: sb.sim.settings.bending_stiffness == 20.0
-                    and sb.sim.restarts > before,
+                    lambda before=restarts: (
+                        sb.sim.settings.bending_stiffness == 20.0 and sb.sim.restarts > before
+                    ),
                     what=f"{name} (re)loaded",
                 )
                 wait(lambda: sb.sim.stepper.t > 10.0, what="it runs")
