@@ -12,8 +12,12 @@ import math
 import numpy as np
 import viser
 
+from fibersim.model.elastoviscous import elastoviscous_number
+
+from .classview import Strip, StripPanel
 from .panels import fmt_number, readout_html, scatter_svg
-from .sim import Simulation
+from .presets import describe_settings
+from .sim import MIN_CLASSIFY_BEADS, Simulation
 
 APPARENT_INF = 100.0
 """Apparent orbit constants above this are shown as ``inf``: the rock angle is then within
@@ -57,6 +61,8 @@ HIDDEN_ROWS = (
     "hydrodynamic interactions",
     "apparent orbit constant",
     "class of motion",
+    "what the eye sees",
+    "last periods' classes",
 )
 
 
@@ -71,10 +77,17 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     r = sim.readouts()
     s = sim.settings
     wall = f"on, d_cm start {s.wall_distance:g}" if s.wall else "off"
+    model = s.model_params()  # the field's number beside k_b* (fibersim.model.elastoviscous)
+    mu_bar = elastoviscous_number(model.fiber, model.flow)
+    mu_row = (
+        "mu_bar (eps = d/L)",
+        "none (no flow)" if mu_bar is None else f"{mu_bar:.4g} (B = k_b* l, L = N l)",
+    )
     if s.extension:  # no rotation: no period, no orbit (the start is along Y, not on C0)
         none = "none: nothing turns"
         return [
             ("k_b*, k_t*/k_b*", f"{fmt_setting(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+            mu_row,
             ("beads N, C0", f"{s.beads}, C0 unused (starts along Y)"),
             ("flow, wall", f"{s.flow}, {wall}"),
             interactions_row(sim),
@@ -94,15 +107,17 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
         ]
     return [
         ("k_b*, k_t*/k_b*", f"{fmt_setting(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+        mu_row,
         ("beads N, C0", f"{s.beads}, {fmt_setting(s.orbit_constant)}"),
         ("flow, wall", f"{s.flow}, {wall}"),
         interactions_row(sim),
         ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
-        ("periods completed", str(r.periods_completed)),
+        ("periods completed", sim.eye.periods_text()),
         ("last period (strain)", fmt_number(r.last_period)),
         ("rigid Jeffery period", f"{r.rigid_period:.1f} (a_re = {r.equivalent_aspect_ratio:.2f})"),
         ("apparent orbit constant", fmt_apparent_orbit_constant(r.apparent_orbit_constant)),
         ("class of motion", r.class_label),
+        *class_rows(sim),
         ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
         (
             "real-time factor",
@@ -113,8 +128,29 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
     ]
 
 
-def orbit_plots(sim: Simulation) -> tuple[str, str]:
-    """The live rock-angle and period plots (the paper's Figs. 11-12) as SVG."""
+def class_rows(sim: Simulation) -> list[tuple[str, str]]:
+    """Beside the class: the last period's measures and the row of the last periods."""
+    if sim.settings.beads < MIN_CLASSIFY_BEADS:
+        return []
+    return [
+        ("what the eye sees", sim.eye.measures_text()),
+        ("last periods' classes", sim.eye.row_text()),
+    ]
+
+
+def strip_of(sim: Simulation) -> Strip | None:
+    """The snapshot strip of the last completed half period (drawn once per period);
+    while an exercise case plays its title names no parameters."""
+    title = "snapshot strip" if sim.hidden else describe_settings(sim.settings)
+    try:
+        return sim.eye.strip(title)
+    except Exception:  # a drawing failure must not stop the frame loop; no strip then
+        return None
+
+
+def orbit_plots(sim: Simulation) -> tuple[str, str, Strip | None]:
+    """The live rock-angle and period plots (the paper's Figs. 11-12) as SVG, and the
+    snapshot strip (redrawn by the caller at each XZ crossing, like the plots)."""
     r = sim.readouts()
     # both against the turns completed at the crossing (two XZ crossings per turn); a
     # period is measured from the crossing two before, so it starts at the third crossing
@@ -136,7 +172,7 @@ def orbit_plots(sim: Simulation) -> tuple[str, str]:
         x_range=(0.0, x_hi),
         title="length of the last full turn, at each XZ crossing",
     )
-    return rock, period
+    return rock, period, None if sim.settings.extension else strip_of(sim)
 
 
 WALL_PLOT_POINTS = 300
@@ -191,6 +227,7 @@ class ReadoutPanel:
     def add_orbit_plots(self, gui: viser.GuiApi) -> None:
         self.rock_plot = gui.add_html("")
         self.period_plot = gui.add_html("")
+        self.strip = StripPanel(gui)
 
     # Showing -----------------------------------------------------------------------
     def set_projections_visible(self, visible: bool) -> None:
@@ -212,6 +249,7 @@ class ReadoutPanel:
         if svg and self.wall_plot.content != svg:
             self.wall_plot.content = svg
 
-    def show_plots(self, rock: str, period: str) -> None:
+    def show_plots(self, rock: str, period: str, strip: Strip | None = None) -> None:
         self.rock_plot.content = rock
         self.period_plot.content = period
+        self.strip.show(strip)

@@ -119,7 +119,7 @@ class FrameLoop(BackgroundLoop):
         )
         self._shown_status: tuple = ()
         self._readout = ""
-        self._plots = ("", "")
+        self._plots: tuple[Any, ...] = ("", "")  # rock, period SVG and the snapshot strip
         self._wall = ""
         self._plots_at = -1
         self._frame_counter = 0
