@@ -48,6 +48,14 @@ def _loop_stiffness(y, k, n):
 
 
 @njit
+def _loop_fd_stiffness(y, k, n):
+    s = 0.0
+    for _ in range(n):
+        s += stiff_step.finite_difference_stiffness(y, k)[0, 0, 0, 0]
+    return s
+
+
+@njit
 def _loop_column(y, k, stiff, n):
     s = 0.0
     for _ in range(n):
@@ -91,6 +99,9 @@ def main() -> int:
     parts = {
         "rhs": _per_call(lambda n: _loop_rhs(y, k, n), reps),
         "elastic Jacobian": _per_call(lambda n: _loop_stiffness(y, k, n), reps // 4),
+        "elastic Jacobian by differences (before 0.4)": _per_call(
+            lambda n: _loop_fd_stiffness(y, k, n), reps // 4
+        ),
         "seulex3: 6 implicit substeps": _per_call(
             lambda n: _loop_column(y, k, stiff, n), reps // 8
         ),

@@ -9,7 +9,7 @@ from helpers import model_params, random_state
 from oracle import OracleModel
 from oracle.mobility import dense_generalised_solve
 
-from fibersim.model import _laws
+from fibersim.model import _laws, _stiff
 from fibersim.model.fiber import FiberModel
 
 
@@ -75,14 +75,12 @@ def test_implicit_velocities_reduce_to_explicit_at_zero_step(rng):
     assert np.abs(v_cm - v_ref).max() < 1e-11 * (np.abs(v_ref).max() + 1)
 
 
-def test_elastic_stiffness_matches_finite_difference_of_full_torques(rng):
-    """K from the colouring trick equals a column-by-column difference of the torques."""
-    params = model_params(beads=7, kb=40.0, twist_definition="swing-twist")
-    model = FiberModel(params)
-    y = random_state(params.fiber, rng, spread=0.4)
-    k = model.elastic_stiffness(y)
-    n, delta = params.fiber.beads, 1e-6
+def _central_difference_stiffness(model, y, delta=1e-5):
+    """``dT_i/d alpha_j`` column by column by central differences of the full torques
+    (no colouring; truncation error ~delta^2 ~ 1e-10 relative, round-off ~1e-11)."""
+    n = model.params.fiber.beads
     q0 = _laws.normalized_quats(y, n)
+    out = np.zeros((n, 3, 3, 3))
     for j in range(n):
         for ax in range(3):
             cols = []
@@ -96,6 +94,40 @@ def test_elastic_stiffness_matches_finite_difference_of_full_torques(rng):
             dcol = (cols[0] - cols[1]) / (2 * delta)
             for i in range(n):
                 d = j - i + 1
-                expect = dcol[i]
-                got = k[i, d, :, ax] if 0 <= d <= 2 else np.zeros(3)
-                assert np.allclose(got, expect, atol=1e-6 * 40)
+                if 0 <= d <= 2:
+                    out[i, d, :, ax] = dcol[i]
+                else:  # beads more than one apart share no joint
+                    assert np.abs(dcol[i]).max() == 0.0
+    return out
+
+
+@pytest.mark.parametrize("twist", ["projection", "swing-twist"])
+@pytest.mark.parametrize(
+    "shape",
+    [
+        {"spread": 0.4},
+        {"spread": 0.0},  # straight: the bending law's theta -> 0 limit
+        {"spread": 1e-4},  # nearly straight: the series branch of the bending slope
+        {"spread": 0.4, "intrinsic_curvature": 0.3, "curvature_azimuth": 0.7},
+        {"spread": 0.4, "bend_eq": 0.2, "twist_eq": 0.1},
+        {"spread": 0.4, "intrinsic_curvature": 0.3, "bend_eq": 0.2, "twist_eq": -0.1},
+    ],
+    ids=["bent", "straight", "nearly-straight", "curved", "rest-angles", "curved-rest"],
+)
+def test_analytic_elastic_stiffness_matches_finite_differences(twist, shape, rng):
+    """The analytic Jacobian (bending, both twists, intrinsic curvature, rest angles) equals
+    central differences of the full torques to 1e-7 of its largest entry (the differences
+    themselves are good to ~1e-10), and the colour-trick forward differences it replaced
+    to their own ~1e-7 * (stiffness / delta) error."""
+    shape = dict(shape)
+    spread = shape.pop("spread")
+    params = model_params(beads=7, kb=40.0, twist_definition=twist, **shape)
+    model = FiberModel(params)
+    y = random_state(params.fiber, rng, spread=spread)
+    analytic = model.elastic_stiffness(y)
+    reference = _central_difference_stiffness(model, y)
+    scale = np.abs(reference).max()
+    assert scale > 1.0  # k_b* = 40: a real stiffness, not an empty matrix
+    assert np.abs(analytic - reference).max() < 1e-7 * scale
+    forward = _stiff.finite_difference_stiffness(np.ascontiguousarray(y), model._kargs)
+    assert np.abs(forward - reference).max() < 1e-4 * scale

@@ -1,13 +1,15 @@
 """Compiled (numba) stiff step of the free-draining fiber: linearly implicit substeps and
 the Rosenbrock-W stages.
 
-The elastic torque is linearised with its stiffness ``K`` (``elastic_stiffness``, forward
-differences, block tridiagonal); the balance with ``h K`` is one banded system in the
+The elastic torque is linearised with its stiffness ``K`` (``elastic_stiffness``, analytic,
+block tridiagonal); the balance with ``h K`` is one banded system in the
 unknowns ``(w_k, X_k)``, bandwidth 8, factorised without pivoting (docs/INTEGRATORS.md).
 The per-bead terms are the shared laws of ``_laws``, the explicit rates ``_kernels``.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -20,20 +22,200 @@ from fibersim.model._laws import (
     model_torques,
     normalized_quats,
     quat_rate,
+    rest_directions,
     rotate_quat,
+    wrap,
 )
 
 
 @njit(cache=True)
-def elastic_stiffness(y, k, delta=1e-7):
-    """``K[i, j] = d T_i / d alpha_j`` (3x3 blocks, ``|i - j| <= 1``) by forward differences.
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True)
+def _qmul(p, q):
+    """Quaternion product ``p * q`` of (w, x, y, z) tuples."""
+    return (
+        p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3],
+        p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
+        p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
+        p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0],
+    )
+
+
+@njit(cache=True)
+def _bend_ratio_slope(s, cth, th, beq):
+    """``ratio'(theta) / sin(theta)`` of the bending law's ``ratio = (theta - beq) / sin``.
+
+    The torque is ``-k_b ratio (r x b)`` with ``|r x b| = s = sin(theta)``; for a straight
+    rest shape the slope tends to 1/3 (``theta / sin(theta) = 1 + theta^2/6 + ...``), where
+    the closed form cancels, so the series is used below 1e-3 rad (error ~theta^4)."""
+    if s <= 1e-12:
+        return 1.0 / 3.0 if beq == 0.0 else 0.0  # as the torque's own ratio there
+    if beq == 0.0 and th < 1e-3:
+        return 1.0 / 3.0 + 2.0 * th * th / 15.0
+    return (s - (th - beq) * cth) / (s * s * s)
+
+
+@njit(cache=True)
+def elastic_stiffness(y, k):
+    """``K[i, j] = d T_i / d alpha_j`` (3x3 blocks, ``|i - j| <= 1``), analytic.
+
+    ``alpha_j`` is a small world-frame rotation of bead ``j``: every vector carried by the
+    bead turns by ``alpha x v`` and its quaternion by ``(1/2) (0, alpha) q``. Joint ``j``'s
+    torque (``_laws.joint_torques``: bending about the rest direction, which bead ``j``
+    carries, and either twist) acts as ``+t`` on bead ``j + 1`` and ``-t`` on bead ``j``, and
+    depends on beads ``j`` and ``j + 1`` only, so each joint gives four blocks. The chain
+    rule is written out per law (derivation in docs/INTEGRATORS.md, "The elastic
+    Jacobian"); ``finite_difference_stiffness`` is the check (tests/test_mobility.py, to
+    1e-7). ``O(N)``, one pass over the joints. Returns ``(N, 3, 3, 3)``: block
+    ``K[i, i + d - 1]`` stored at ``[i, d]``. Where the twist angle wraps at +-pi the torque
+    jumps and this is the one-sided slope (a difference quotient would straddle the jump).
+    """
+    n = k.n_beads
+    q = normalized_quats(y, n)
+    e, u = axes(q)
+    rest = rest_directions(e, u, k) if k.curved else e
+    out = np.zeros((n, 3, 3, 3))
+    zero = (0.0, 0.0, 0.0)
+    for j in range(n - 1):
+        kb, kt, beq, teq = (
+            k.bending_stiffness[j],
+            k.twisting_stiffness[j],
+            k.bend_eq[j],
+            k.twist_eq[j],
+        )
+        ej = (e[j, 0], e[j, 1], e[j, 2])
+        uj = (u[j, 0], u[j, 1], u[j, 2])
+        ek = (e[j + 1, 0], e[j + 1, 1], e[j + 1, 2])
+        uk = (u[j + 1, 0], u[j + 1, 1], u[j + 1, 2])
+        r = (rest[j, 0], rest[j, 1], rest[j, 2])
+        # bending: t = -kb ratio c, c = r x b (b = e_{j+1}), theta = atan2(|c|, r.b)
+        c = _cross(r, ek)
+        s = math.sqrt(_dot(c, c))
+        cth = _dot(r, ek)
+        th = math.atan2(s, cth)
+        if s > 1e-12:
+            ratio = (th - beq) / s
+        elif beq == 0.0:
+            ratio = 1.0
+        else:
+            ratio = 0.0
+        slope = _bend_ratio_slope(s, cth, th, beq)
+        norm2 = s * s + cth * cth
+        # projection twist: phi = angle from u_j to u_{j+1}, both projected normal to e_j
+        da = _dot(uj, ej)
+        db = _dot(uk, ej)
+        ua = (uj[0] - da * ej[0], uj[1] - da * ej[1], uj[2] - da * ej[2])
+        ub = (uk[0] - db * ej[0], uk[1] - db * ej[1], uk[2] - db * ej[2])
+        xab = _cross(ua, ub)
+        ty, tx = _dot(xab, ej), _dot(ua, ub)
+        # swing-twist: relative quaternion conj(q_j) q_{j+1}
+        pj = (q[j, 0], -q[j, 1], -q[j, 2], -q[j, 3])
+        qk = (q[j + 1, 0], q[j + 1, 1], q[j + 1, 2], q[j + 1, 3])
+        rel = _qmul(pj, qk)
+        rw, rx, ry, rz = rel
+        den = max(rw * rw + rx * rx, 1e-300)
+        g1, g2 = (rw * rz + rx * ry) / den, (rx * rz - rw * ry) / den
+        vj = _cross(ej, uj)
+        world = (
+            ej[0] + uj[0] * g1 + vj[0] * g2,
+            ej[1] + uj[1] * g1 + vj[1] * g2,
+            ej[2] + uj[2] * g1 + vj[2] * g2,
+        )
+        if k.twist_code == 0:
+            m = -kt * wrap(math.atan2(ty, tx) - teq)
+        else:
+            m = -kt * wrap(2.0 * math.atan2(rx, rw) - teq)
+        for side in range(2):  # 0: bead j turns, 1: bead j + 1 turns
+            col = j + side
+            for ax in range(3):
+                al = (1.0 if ax == 0 else 0.0, 1.0 if ax == 1 else 0.0, 1.0 if ax == 2 else 0.0)
+                if side == 0:
+                    d_ej, d_uj, d_r = _cross(al, ej), _cross(al, uj), _cross(al, r)
+                    d_ek, d_uk = zero, zero
+                else:
+                    d_ej, d_uj, d_r = zero, zero, zero
+                    d_ek, d_uk = _cross(al, ek), _cross(al, uk)
+                # bending
+                d_c = _cross(d_r, ek)
+                d_c2 = _cross(r, d_ek)
+                d_c = (d_c[0] + d_c2[0], d_c[1] + d_c2[1], d_c[2] + d_c2[2])
+                d_cth = _dot(d_r, ek) + _dot(r, d_ek)
+                d_ratio = slope * (cth * _dot(c, d_c) - s * s * d_cth) / norm2
+                dt0 = -kb * (d_ratio * c[0] + ratio * d_c[0])
+                dt1 = -kb * (d_ratio * c[1] + ratio * d_c[1])
+                dt2 = -kb * (d_ratio * c[2] + ratio * d_c[2])
+                if kt != 0.0 and k.twist_code == 0:
+                    d_da = _dot(d_uj, ej) + _dot(uj, d_ej)
+                    d_db = _dot(d_uk, ej) + _dot(uk, d_ej)
+                    d_ua = (
+                        d_uj[0] - d_da * ej[0] - da * d_ej[0],
+                        d_uj[1] - d_da * ej[1] - da * d_ej[1],
+                        d_uj[2] - d_da * ej[2] - da * d_ej[2],
+                    )
+                    d_ub = (
+                        d_uk[0] - d_db * ej[0] - db * d_ej[0],
+                        d_uk[1] - d_db * ej[1] - db * d_ej[1],
+                        d_uk[2] - d_db * ej[2] - db * d_ej[2],
+                    )
+                    x1, x2 = _cross(d_ua, ub), _cross(ua, d_ub)
+                    d_x = (x1[0] + x2[0], x1[1] + x2[1], x1[2] + x2[2])
+                    d_ty = _dot(d_x, ej) + _dot(xab, d_ej)
+                    d_tx = _dot(d_ua, ub) + _dot(ua, d_ub)
+                    d_m = -kt * (tx * d_ty - ty * d_tx) / (tx * tx + ty * ty)
+                    dt0 += d_m * ej[0] + m * d_ej[0]
+                    dt1 += d_m * ej[1] + m * d_ej[1]
+                    dt2 += d_m * ej[2] + m * d_ej[2]
+                elif kt != 0.0:
+                    # d rel = -+ (1/2) conj(q_j) (0, alpha) q_{j+1}
+                    half = -0.5 if side == 0 else 0.5
+                    d_rel = _qmul(pj, _qmul((0.0, al[0], al[1], al[2]), qk))
+                    d_rw, d_rx = half * d_rel[0], half * d_rel[1]
+                    d_ry, d_rz = half * d_rel[2], half * d_rel[3]
+                    d_m = -kt * 2.0 * (rw * d_rx - rx * d_rw) / den
+                    d_den = 2.0 * (rw * d_rw + rx * d_rx) if den > 1e-300 else 0.0
+                    d_g1 = (d_rw * rz + rw * d_rz + d_rx * ry + rx * d_ry - g1 * d_den) / den
+                    d_g2 = (d_rx * rz + rx * d_rz - d_rw * ry - rw * d_ry - g2 * d_den) / den
+                    d_vj = _cross(al, vj) if side == 0 else zero
+                    for cc in range(3):
+                        d_world = (
+                            d_ej[cc] + d_uj[cc] * g1 + d_vj[cc] * g2 + uj[cc] * d_g1 + vj[cc] * d_g2
+                        )
+                        dtc = d_m * world[cc] + m * d_world
+                        if cc == 0:
+                            dt0 += dtc
+                        elif cc == 1:
+                            dt1 += dtc
+                        else:
+                            dt2 += dtc
+                # +t on bead j + 1, -t on bead j; block [i, col - i + 1]
+                out[j + 1, col - j, 0, ax] += dt0
+                out[j + 1, col - j, 1, ax] += dt1
+                out[j + 1, col - j, 2, ax] += dt2
+                out[j, col - j + 1, 0, ax] -= dt0
+                out[j, col - j + 1, 1, ax] -= dt1
+                out[j, col - j + 1, 2, ax] -= dt2
+    return out
+
+
+@njit(cache=True)
+def finite_difference_stiffness(y, k, delta=1e-7):
+    """``elastic_stiffness`` by forward differences: the reference it is checked against
+    (tests/test_mobility.py) and the stiff step's Jacobian before 0.4 (benchmarks/profile_step.py).
 
     ``alpha_j`` is a small world-frame rotation of bead ``j``. Beads three apart
     never share a joint, so one perturbation moves every third bead: 9 perturbed
     torque evaluations plus the unperturbed one, ``O(N)``. The matrix only enters
     the linearly implicit step (a W-method), so the ~1e-7 relative error of a
-    forward difference costs nothing in accuracy. Returns ``(N, 3, 3, 3)``: block
-    ``K[i, i + d - 1]`` stored at ``[i, d]``.
+    forward difference costs nothing in accuracy; it costs 10 torque evaluations.
+    Returns ``(N, 3, 3, 3)`` as ``elastic_stiffness``.
     """
     n = k.n_beads
     q0 = normalized_quats(y, n)
