@@ -67,7 +67,7 @@ def _loop_column(y, k, stiff, n):
 def _loop_stages(y, k, stiff, n, gamma, a, c, w, e, rate):
     s = 0.0
     for _ in range(n):
-        s += stiff_step.rosenbrock_stages(y, k, stiff, 0.1, gamma, a, c, w, e, rate)[0][0]
+        s += stiff_step.rosenbrock_stages(y, k, stiff, 0.1, gamma, a, c, w, e, rate, False)[0][0]
     return s
 
 

@@ -144,10 +144,14 @@ def test_interpolation_reproduces_the_step_ends():
         integ.interpolate(2.0 * t1 + 1.0)
 
 
-def test_compiled_step_loop_takes_the_python_loops_steps():
+@pytest.mark.parametrize("hydrodynamics", ["free-draining", "rpy"])
+def test_compiled_step_loop_takes_the_python_loops_steps(hydrodynamics):
     """The compiled adaptive step (trials, norm, turn limit, controller in numba) against
-    ``AdaptiveIntegrator.step`` in Python: the same step sizes, states and counters."""
-    params = model_params(beads=12, kb=300.0)
+    ``AdaptiveIntegrator.step`` in Python: the same step sizes, states and counters, for
+    both mobilities (the RPY stages run in the same compiled loop)."""
+    from dataclasses import replace
+
+    params = replace(model_params(beads=12, kb=300.0), hydrodynamics=hydrodynamics)
     model = FiberModel(params)
     y0 = initial.arc(params.fiber, 0.2, 0.05, direction=(0.7, 0.7, 0.1))
     assert model.compiled_rosenbrock

@@ -383,6 +383,21 @@ def quat_rate(q, w):
 
 
 @njit(cache=True)
+def rotation_increments(q, r):
+    """Rotation vector ``2 vec(dq conj(q))`` (N, 3) of each bead's quaternion increment in
+    the state increment ``r`` (the inverse of ``quat_rate`` for unit quaternions)."""
+    n = q.shape[0]
+    rot = np.empty((n, 3))
+    for i in range(n):
+        qw, qx, qy, qz = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        dw, dx, dy, dz = r[3 + 4 * i], r[4 + 4 * i], r[5 + 4 * i], r[6 + 4 * i]
+        rot[i, 0] = 2.0 * (qw * dx - dw * qx - (dy * qz - dz * qy))
+        rot[i, 1] = 2.0 * (qw * dy - dw * qy - (dz * qx - dx * qz))
+        rot[i, 2] = 2.0 * (qw * dz - dw * qz - (dx * qy - dy * qx))
+    return rot
+
+
+@njit(cache=True)
 def rotate_quat(q, rv):
     """``exp(rv / 2) * q``: rotate a quaternion by the world-frame rotation vector ``rv``."""
     ang = math.sqrt(rv[0] ** 2 + rv[1] ** 2 + rv[2] ** 2)

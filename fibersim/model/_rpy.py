@@ -32,6 +32,7 @@ from fibersim.model._laws import (
     normalized_quats,
     pair_forces,
     quat_rate,
+    rotation_increments,
 )
 
 
@@ -252,25 +253,72 @@ def _configuration_terms(y, k):
 
 
 @njit(cache=True)
+def _velocity_response(p, yy, mob):
+    """``d V_cm / dT`` (3, 3N): the mean over beads of ``M_vr - P_v Y`` (``torque_response``'s
+    first rows), averaged before the product so that it costs ``O(N^2)``."""
+    nr = mob.shape[0] // 2
+    n = nr // 3
+    nm = yy.shape[0]
+    pbar = np.zeros((3, nm))
+    out = np.zeros((3, nr))
+    for i in range(n):
+        for c in range(3):
+            r = 3 * i + c
+            for jx in range(nm):
+                pbar[c, jx] += p[r, jx] / n
+            for col in range(nr):
+                out[c, col] += mob[r, nr + col] / n
+    if nm > 0:
+        out -= pbar @ yy
+    return out
+
+
+@njit(cache=True)
 def torque_response(y, k):
     """``d(V_cm, w)/dT`` (3 + 3N, 3N): the constrained response of the centre-of-mass
     velocity and the angular velocities to bead torques (the Rosenbrock W-matrix's balance
     part). ``w`` rows: ``C = M_rr - P_r Y``; ``V_cm``: the mean of ``M_vr - P_v Y``."""
     q, u0, p, x0, yy, w0, cmat, mob = _configuration_terms(y, k)
     nr = w0.shape[0]
-    n = nr // 3
     out = np.zeros((3 + nr, nr))
     out[3:, :] = cmat
-    if x0.shape[0] > 0:
-        pv_y = np.ascontiguousarray(p[:nr, :]) @ yy
-    else:
-        pv_y = np.zeros((nr, nr))
-    for i in range(n):
-        for c in range(3):
-            r = 3 * i + c
-            for col in range(nr):
-                out[c, col] += (mob[r, nr + col] - pv_y[r, col]) / n
+    out[:3, :] = _velocity_response(p, yy, mob)
     return out
+
+
+@njit(cache=True)
+def dense_w_factor(y, k, stiffness, gh):
+    """The factor of ``I - gh W`` for the RPY mobility, reduced to the rotations.
+
+    With ``z = R x`` (``R``: quaternion increment to rotation vector) and ``R P = I``
+    (``P``: angular velocity to quaternion rate, unit quaternions), ``(I - gh W) x = r``
+    becomes ``(I - gh C K) z = R r`` in the 3N rotations, ``C`` the constrained rotational
+    mobility and ``K`` the elastic stiffness, instead of the (3 + 4N) square system of
+    ``w_matrix``. Returns the quaternions, ``(I - gh C K)^-1`` (LAPACK, once per step; each
+    stage is then a product), ``d V_cm / dT`` (3, 3N) and ``K`` dense (``dense_w_solve``).
+    """
+    q, u0, p, x0, yy, w0, cmat, mob = _configuration_terms(y, k)
+    nr = w0.shape[0]
+    kd = _dense_stiffness(stiffness)
+    b = -gh * (cmat @ kd)
+    for r in range(nr):
+        b[r, r] += 1.0
+    return q, np.ascontiguousarray(np.linalg.inv(b)), _velocity_response(p, yy, mob), kd
+
+
+@njit(cache=True)
+def dense_w_solve(inverse, q, velocity_response, kd, gh, r):
+    """``x`` with ``(I - gh W) x = r`` from ``dense_w_factor``: ``z = (I - gh C K)^-1 R r``,
+    then ``x = r + (gh dV_cm/dT K z, P (z - R r))`` (``gh C K z = z - R r``)."""
+    n = q.shape[0]
+    z0 = rotation_increments(q, r).reshape(3 * n)
+    z = inverse @ z0
+    vcm = gh * (velocity_response @ (kd @ z))
+    x = r.copy()
+    for c in range(3):
+        x[c] += vcm[c]
+    x[3:] += quat_rate(q, (z - z0).reshape(n, 3))
+    return x
 
 
 @njit(cache=True)
@@ -420,5 +468,7 @@ __all__ = [
     "implicit_velocities",
     "implicit_euler_column",
     "torque_response",
+    "dense_w_factor",
+    "dense_w_solve",
     "w_matrix",
 ]

@@ -48,6 +48,7 @@ def rosenbrock_step(
     max_factor,
     h_accepted,
     err_accepted,
+    interacting,
 ):
     """One accepted step from ``(t, y)`` towards ``t_stop``, trials repeated as needed.
 
@@ -55,6 +56,7 @@ def rosenbrock_step(
     err_accepted)``: ``status`` is ``STEP_ACCEPTED`` or, when a trial at ``dt_min`` is
     still rejected, the reason (``y_new`` is then ``y``); ``f0``/``f1`` are the rates at
     both ends (dense output); ``trials`` counts every attempt, the accepted one included.
+    ``interacting``: the RPY mobility's stages (``_stiff.rosenbrock_stages``).
     """
     stiffness = elastic_stiffness(y, k)
     trials = 0
@@ -64,7 +66,7 @@ def rosenbrock_step(
         step = min(h, dt_max, t_stop - t)
         last = step >= t_stop - t
         y_new, err_vec, n, f0, f1 = rosenbrock_stages(
-            y, k, stiffness, step, gamma, stage_a, stage_c, weights, error_weights, rate
+            y, k, stiffness, step, gamma, stage_a, stage_c, weights, error_weights, rate, interacting
         )
         trials += 1
         nfev += n

@@ -24,8 +24,11 @@ from fibersim.model._laws import (
     quat_rate,
     rest_directions,
     rotate_quat,
+    rotation_increments,
     wrap,
 )
+from fibersim.model._rpy import dense_w_factor, dense_w_solve
+from fibersim.model._rpy import rhs as interacting_rhs
 
 
 @njit(cache=True)
@@ -415,14 +418,7 @@ def _w_solve(lu, q, mob_t, stiffness, gh, r):
     torque ``gh K R r``, then ``x = r + (V_cm(u), P u)``.
     """
     n = q.shape[0]
-    rot = np.empty((n, 3))
-    for i in range(n):
-        qw, qx, qy, qz = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
-        dw, dx, dy, dz = r[3 + 4 * i], r[4 + 4 * i], r[5 + 4 * i], r[6 + 4 * i]
-        # 2 vec(dq * conj(q))
-        rot[i, 0] = 2.0 * (qw * dx - dw * qx - (dy * qz - dz * qy))
-        rot[i, 1] = 2.0 * (qw * dy - dw * qy - (dz * qx - dx * qz))
-        rot[i, 2] = 2.0 * (qw * dz - dw * qz - (dx * qy - dy * qx))
+    rot = rotation_increments(q, r)
     b = np.zeros(6 * n - 3)
     for i in range(n):
         for d in range(3):
@@ -445,29 +441,48 @@ def _w_solve(lu, q, mob_t, stiffness, gh, r):
 
 
 @njit(cache=True)
-def rosenbrock_stages(y, k, stiffness, h, gamma, stage_a, stage_c, weights, error_weights, rate0):
+def _stage_solve(interacting, lu, q, mob_t, stiffness, dense, velocity_response, kd, gh, r):
+    """``(I - gh W) x = r`` with the factor of either mobility (``rosenbrock_stages``)."""
+    if interacting:
+        return dense_w_solve(dense, q, velocity_response, kd, gh, r)
+    return _w_solve(lu, q, mob_t, stiffness, gh, r)
+
+
+@njit(cache=True)
+def rosenbrock_stages(
+    y, k, stiffness, h, gamma, stage_a, stage_c, weights, error_weights, rate0, interacting
+):
     """One Rosenbrock-W step in the transformed form (Hairer & Wanner IV.7, (7.25)).
 
     ``(I / (h gamma) - W) U_i = f(y + sum_j stage_a[i, j] U_j) + sum_j stage_c[i, j] U_j / h``
-    with the elastic W-matrix at ``y`` (``_w_solve``), factorised once for every stage.
-    ``rate0`` is ``f(y)`` when known (the last step's end rate), else an empty array.
-    Returns the new state ``y + sum weights_i U_i``, the error estimate
+    with the elastic W-matrix at ``y``, factorised once for every stage: free-draining, the
+    banded balance (``_w_solve``); ``interacting`` (RPY), the dense ``3N`` system of
+    ``_rpy.dense_w_factor``. ``rate0`` is ``f(y)`` when known (the last step's end rate),
+    else an empty array. Returns the new state ``y + sum weights_i U_i``, the error estimate
     ``sum error_weights_i U_i``, the number of right-hand sides evaluated, ``f(y)`` and
     ``f`` at the new state (for dense output and the next step's first stage).
     """
-    q, e, pos, free_v, free_w, mob_t, mob_r = bead_terms(y, k)
     gh = gamma * h
-    lu = _balance_matrix(e, mob_t, mob_r, stiffness, gh, k.ball_arm, k.socket_arm)
-    _band_lu_factor(lu, BALANCE_BANDWIDTH, BALANCE_BANDWIDTH)
-    stages = weights.shape[0]
     size = y.shape[0]
-    u = np.zeros((stages, size))
+    known = rate0.shape[0] == size
     nfev = 0
-    if rate0.shape[0] == size:
-        f0 = rate0.copy()
+    if interacting:
+        q, dense, velocity_response, kd = dense_w_factor(y, k, stiffness, gh)
+        lu = np.zeros((1, 1))
+        mob_t = np.zeros((1, 3))
+        f0 = rate0.copy() if known else interacting_rhs(y, k)
     else:
-        f0 = rates(y, k, q, e, free_v, free_w, mob_t, mob_r)
+        q, e, pos, free_v, free_w, mob_t, mob_r = bead_terms(y, k)
+        lu = _balance_matrix(e, mob_t, mob_r, stiffness, gh, k.ball_arm, k.socket_arm)
+        _band_lu_factor(lu, BALANCE_BANDWIDTH, BALANCE_BANDWIDTH)
+        dense = np.zeros((1, 1))
+        velocity_response = np.zeros((3, 1))
+        kd = np.zeros((1, 1))
+        f0 = rate0.copy() if known else rates(y, k, q, e, free_v, free_w, mob_t, mob_r)
+    if not known:
         nfev += 1
+    stages = weights.shape[0]
+    u = np.zeros((stages, size))
     for i in range(stages):
         if i == 0:
             f = f0.copy()
@@ -477,7 +492,7 @@ def rosenbrock_stages(y, k, stiffness, h, gamma, stage_a, stage_c, weights, erro
                 if stage_a[i, j] != 0.0:
                     for m in range(size):
                         yi[m] += stage_a[i, j] * u[j, m]
-            f = rhs(yi, k)
+            f = interacting_rhs(yi, k) if interacting else rhs(yi, k)
             nfev += 1
         for j in range(i):
             if stage_c[i, j] != 0.0:
@@ -485,7 +500,9 @@ def rosenbrock_stages(y, k, stiffness, h, gamma, stage_a, stage_c, weights, erro
                     f[m] += stage_c[i, j] / h * u[j, m]
         for m in range(size):
             f[m] *= gh
-        u[i] = _w_solve(lu, q, mob_t, stiffness, gh, f)
+        u[i] = _stage_solve(
+            interacting, lu, q, mob_t, stiffness, dense, velocity_response, kd, gh, f
+        )
     y_new = y.copy()
     err = np.zeros(size)
     for i in range(stages):
@@ -495,6 +512,8 @@ def rosenbrock_stages(y, k, stiffness, h, gamma, stage_a, stage_c, weights, erro
     # the error estimate filtered through the step's matrix, (I - h gamma W)^-1 err: equal
     # for the slow components, damped for the stiff elastic ones, whose raw estimate does
     # not shrink with the step (Shampine; Hairer & Wanner IV.8)
-    err = _w_solve(lu, q, mob_t, stiffness, gh, err)
-    f1 = rhs(y_new, k)
+    err = _stage_solve(
+        interacting, lu, q, mob_t, stiffness, dense, velocity_response, kd, gh, err
+    )
+    f1 = interacting_rhs(y_new, k) if interacting else rhs(y_new, k)
     return y_new, err, nfev + 1, f0, f1

@@ -61,8 +61,6 @@ class Mobility:
 
     name: str
     interacting: bool
-    compiled_loop: bool
-    """The whole adaptive Rosenbrock-W step can run compiled (``_stepping``)."""
     rates: Any
     stiff: Any
 
@@ -85,8 +83,21 @@ class Mobility:
     def rosenbrock_stages(
         self, y, stiffness, h, gamma, stage_a, stage_c, weights, error_weights, rate0
     ):
-        """One Rosenbrock-W step (``FiberModel.rosenbrock_stages``): each mobility its own."""
-        raise NotImplementedError
+        """One Rosenbrock-W step (``FiberModel.rosenbrock_stages``), compiled for both
+        mobilities (``_stiff.rosenbrock_stages``, branching on ``interacting``)."""
+        return _stiff.rosenbrock_stages(
+            _c(y),
+            self.k,
+            stiffness,
+            h,
+            gamma,
+            stage_a,
+            stage_c,
+            weights,
+            error_weights,
+            rate0,
+            self.interacting,
+        )
 
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
         """The dense elastic W-matrix (``FiberModel.w_matrix``): each mobility its own."""
@@ -100,16 +111,8 @@ class FreeDraining(Mobility):
 
     name = "free-draining"
     interacting = False
-    compiled_loop = True
     rates = kernels
     stiff = _stiff
-
-    def rosenbrock_stages(
-        self, y, stiffness, h, gamma, stage_a, stage_c, weights, error_weights, rate0
-    ):
-        return _stiff.rosenbrock_stages(
-            _c(y), self.k, stiffness, h, gamma, stage_a, stage_c, weights, error_weights, rate0
-        )
 
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
         raise NotImplementedError(
@@ -118,39 +121,40 @@ class FreeDraining(Mobility):
         )
 
 
+@functools.cache
+def single_threaded_blas() -> None:
+    """Limit BLAS/LAPACK (OpenBLAS of numpy and scipy, which numba's ``np.linalg`` calls) to
+    one thread in this process, once.
+
+    The RPY mobility's dense products and factorisations are small (N = 15: 42 x 42) to
+    mid-sized (N = 200: 600 x 600); on the 2-core development machine, loaded, OpenBLAS's
+    threads made the whole step 12x slower at N = 30 and 1.8x slower at N = 200
+    (``OPENBLAS_NUM_THREADS=1`` against 2, ``benchmarks/rpy_scaling.py``), and sweeps run
+    one process per core anyway. Process-wide (threadpoolctl), and only when an RPY model
+    is built: the free-draining path calls no BLAS.
+    """
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+
+
 class Rpy(Mobility):
     """Rotne-Prager-Yamakawa hydrodynamic interactions between the beads: the dense grand
-    mobility, compiled (``_rpy``); the Rosenbrock-W stages factorise the dense W-matrix
-    once per step (LU) in Python around the compiled right-hand side."""
+    mobility, compiled (``_rpy``); the Rosenbrock-W stages invert the dense ``3N`` system
+    ``I - h gamma C K`` once per step (``_rpy.dense_w_factor``), compiled like the
+    free-draining stages and in the same compiled adaptive loop."""
 
     name = "rpy"
     interacting = True
-    compiled_loop = False
     rates = _rpy
     stiff = _rpy
 
+    def __init__(self, k: _laws.KernelParams) -> None:
+        super().__init__(k)
+        single_threaded_blas()
+
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
         return _rpy.w_matrix(_c(y), self.k, stiffness)
-
-    def rosenbrock_stages(
-        self, y, stiffness, h, gamma, stage_a, stage_c, weights, error_weights, rate0
-    ):
-        """Rosenbrock stages with the dense W-matrix factorised once (LU)."""
-        from scipy.linalg import lu_factor, lu_solve
-
-        y = np.asarray(y, dtype=float)
-        size = y.shape[0]
-        lu = lu_factor(np.eye(size) - gamma * h * self.w_matrix(y, stiffness), check_finite=False)
-        stages = np.zeros((len(weights), size))
-        known = rate0.shape[0] == size
-        rate_start = rate0 if known else self.rhs(y)
-        for i in range(len(weights)):
-            f = rate_start if i == 0 else self.rhs(y + stage_a[i, :i] @ stages[:i])
-            f = f + (stage_c[i, :i] / h) @ stages[:i]
-            stages[i] = lu_solve(lu, gamma * h * f, check_finite=False)
-        y_new = y + weights @ stages
-        err = lu_solve(lu, error_weights @ stages, check_finite=False)
-        return y_new, err, len(weights) + (0 if known else 1), rate_start, self.rhs(y_new)
 
 
 MOBILITIES = {"free-draining": FreeDraining, "rpy": Rpy}
@@ -297,10 +301,10 @@ class FiberModel:
 
     @property
     def compiled_rosenbrock(self) -> bool:
-        """Whether ``rosenbrock_step`` is available: a mobility with a compiled loop (the
-        free-draining one) and no hard wall (the gap control near a wall stays in the
-        integrators' Python loop; the dense RPY stages run through ``rosenbrock_stages``)."""
-        return self.mobility.compiled_loop and not self.hard_wall
+        """Whether ``rosenbrock_step`` is available: no hard wall (the gap control near a
+        wall stays in the integrators' Python loop, around the compiled
+        ``rosenbrock_stages``); either mobility."""
+        return not self.hard_wall
 
     @functools.cached_property
     def hard_wall(self) -> bool:
@@ -336,6 +340,7 @@ class FiberModel:
             tableau.error_weights,
             _NO_RATE if rate0 is None else rate0,
             *control,
+            self.mobility.interacting,
         )
 
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
