@@ -50,7 +50,7 @@ from fibersim.params import FiberParams, FlowParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
 from fibersim.simulate.config import run_config_from_flat  # noqa: E402
 from fibersim.studies.cases import period_labels  # noqa: E402
-from fibersim.studies.reproduce.core import STIFF_BENDING, stiff_fiber, wall_model  # noqa: E402
+from fibersim.studies.reproduce.core import stiff_fiber, wall_model  # noqa: E402
 from fibersim.studies.reproduce.paper_data import STANDARD_FIBER, WALL_FIBER  # noqa: E402
 
 REFERENCE = 1e-8

@@ -66,7 +66,17 @@ def rosenbrock_step(
         step = min(h, dt_max, t_stop - t)
         last = step >= t_stop - t
         y_new, err_vec, n, f0, f1 = rosenbrock_stages(
-            y, k, stiffness, step, gamma, stage_a, stage_c, weights, error_weights, rate, interacting
+            y,
+            k,
+            stiffness,
+            step,
+            gamma,
+            stage_a,
+            stage_c,
+            weights,
+            error_weights,
+            rate,
+            interacting,
         )
         trials += 1
         nfev += n
