@@ -512,8 +512,6 @@ def rosenbrock_stages(
     # the error estimate filtered through the step's matrix, (I - h gamma W)^-1 err: equal
     # for the slow components, damped for the stiff elastic ones, whose raw estimate does
     # not shrink with the step (Shampine; Hairer & Wanner IV.8)
-    err = _stage_solve(
-        interacting, lu, q, mob_t, stiffness, dense, velocity_response, kd, gh, err
-    )
+    err = _stage_solve(interacting, lu, q, mob_t, stiffness, dense, velocity_response, kd, gh, err)
     f1 = interacting_rhs(y_new, k) if interacting else rhs(y_new, k)
     return y_new, err, nfev + 1, f0, f1
