@@ -33,6 +33,7 @@ from fibersim.model import flows, jeffery, rpy
 from fibersim.model.elastic import bend_angles
 from fibersim.model.fiber import FiberModel
 from fibersim.model.initial import rigid_equivalent_aspect_ratio
+from fibersim.parameters import ATOL_PER_RTOL, DEFAULT_RTOL
 from fibersim.science.bend import bead_bend
 from fibersim.science.classify import BENT_JOINT_ANGLE, CLASS_NAMES, NO_ROTATION
 from fibersim.science.orbits import Crossing, OrbitSummary, summarize_orbit
@@ -40,10 +41,11 @@ from fibersim.simulate import SimulationResult, Stepper, frame_arrays
 
 from .presets import BASE_RATE, EXTENSION_BASE_RATE, GUI_RANGES, PRESETS, AppSettings
 
-DISPLAY_RTOL = 1e-4
-"""Relative tolerance of the display integrator: the error per step is far below a
-pixel (1e-4 of a fiber length of ~18 bead diameters is 2e-3 diameters)."""
-DISPLAY_ATOL = 1e-6
+DISPLAY_RTOL = DEFAULT_RTOL
+"""Relative tolerance of the display integrator: the one default (``fibersim.parameters``),
+measured to keep every frame within 0.05 bead diameters of the rtol 1e-8 frames
+(``benchmarks/tolerance_study.py``, docs/INTEGRATORS.md, "Default tolerance")."""
+DISPLAY_ATOL = DEFAULT_RTOL * ATOL_PER_RTOL
 DISPLAY_DT_MAX = 0.2
 """Largest display step (time units). The Stepper's guard counts a bead turning by more
 than 0.25 rad in one step as a blow-up; at rtol 1e-4 the adaptive step of a fiber

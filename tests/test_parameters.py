@@ -15,7 +15,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fibersim.parameters import BY_NAME, MARK_BEGIN, MARK_END, TABLE, markdown_table
+from fibersim.parameters import (
+    ACCURACY_PRESETS,
+    BY_NAME,
+    DEFAULT_ACCURACY,
+    MARK_BEGIN,
+    MARK_END,
+    TABLE,
+    markdown_table,
+)
 from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
 from fibersim.simulate import RunConfig
 from fibersim.simulate.config import run_config_from_flat
@@ -52,10 +60,35 @@ def _cli_config(argv: list[str]) -> RunConfig:
 
 
 def test_command_line_and_runconfig_agree_on_every_default():
-    """``fibersim simulate`` with no option is ``RunConfig(periods=2)``: rtol 1e-5, atol 1e-7."""
+    """``fibersim simulate`` with no option is ``RunConfig(periods=2)``: the measured standard
+    tolerance (``ACCURACY_PRESETS``), atol = rtol / 100."""
     cli, api = _cli_config([]).to_dict(), RunConfig(periods=2.0).to_dict()
     assert _same(cli, api), {k: (cli[k], api[k]) for k in cli if not _same(cli[k], api[k])}
-    assert api["rtol"] == 1e-5 and api["atol"] == pytest.approx(1e-7, rel=1e-15)
+    assert api["rtol"] == ACCURACY_PRESETS[DEFAULT_ACCURACY] == ACCURACY_PRESETS["standard"]
+    assert api["atol"] == pytest.approx(api["rtol"] / 100, rel=1e-15)
+
+
+def test_app_display_runs_the_one_default_tolerance():
+    """The app's display integrates at ``RunConfig``'s default ``rtol`` and ``atol``."""
+    from app.presets import AppSettings
+    from app.sim import display_method
+
+    method, rtol, atol = display_method(AppSettings())
+    api = RunConfig(periods=2.0)
+    assert (rtol, atol) == (api.rtol, api.atol)
+
+
+def test_accuracy_presets_set_the_tolerance_on_the_command_line():
+    """``--accuracy NAME`` is the preset's rtol (atol = rtol / 100); with ``--rtol`` or a
+    fixed-step method it is refused with the options named."""
+    for name, rtol in ACCURACY_PRESETS.items():
+        cfg = _cli_config(["--accuracy", name])
+        assert cfg.rtol == rtol and cfg.atol == pytest.approx(rtol / 100, rel=1e-15)
+    assert ACCURACY_PRESETS["orbit"] < ACCURACY_PRESETS["standard"]
+    with pytest.raises(ValueError, match="--rtol or --accuracy"):
+        _cli_config(["--accuracy", "orbit", "--rtol", "1e-6"])
+    with pytest.raises(ValueError, match="--accuracy only acts with an adaptive method"):
+        _cli_config(["--accuracy", "orbit", "--method", "euler", "--dt", "1e-3"])
 
 
 def test_command_line_and_runconfig_agree_on_atol_when_rtol_is_given():

@@ -11,7 +11,7 @@ from typing import Any
 from fibersim.cli.common import EXIT_INTERRUPTED, EXIT_UNSTABLE, EXIT_WRITE_FAILED
 from fibersim.cli.options import add_kappa_option, add_option, flat_values
 from fibersim.io.jsonsafe import to_json_safe
-from fibersim.parameters import BY_NAME, DEFAULT_PERIODS
+from fibersim.parameters import ACCURACY_PRESETS, BY_NAME, DEFAULT_ACCURACY, DEFAULT_PERIODS
 from fibersim.params import LINEAR_FLOWS
 
 MODEL_OPTIONS = {
@@ -113,6 +113,13 @@ def _refuse_ignored(args: argparse.Namespace) -> None:
                 f"{', '.join(given)} only {verb} with an adaptive method; "
                 f"--method {args.method} takes fixed steps of --dt"
             )
+    if getattr(args, "accuracy", None) is not None and args.rtol is not None:
+        problems.append("give --rtol or --accuracy, not both (--accuracy names an rtol)")
+    if getattr(args, "accuracy", None) is not None and args.method in FIXED_STEP_METHODS:
+        problems.append(
+            f"--accuracy only acts with an adaptive method; --method {args.method} takes "
+            "fixed steps of --dt"
+        )
     if args.out is not None and not args.out.strip():
         problems.append(
             "--out needs a file name, got an empty one (drop --out to write no trajectory)"
@@ -125,6 +132,8 @@ def _run_config(args: argparse.Namespace):
     from fibersim.simulate.config import run_config_from_flat
 
     _refuse_ignored(args)
+    if getattr(args, "accuracy", None) is not None:
+        args.rtol = ACCURACY_PRESETS[args.accuracy]
     for name in NOT_GIVEN:  # after the checks: the table's default (model units)
         if getattr(args, name) is None:
             setattr(args, name, BY_NAME[name].cli_default())
@@ -227,6 +236,15 @@ def add_parser(sub) -> None:
         for name in names:
             kw = {"default": None} if name in NOT_GIVEN else {}
             add_option(duration if name in ("periods", "time") else group, name, **kw)
+            if name == "rtol":
+                group.add_argument(
+                    "--accuracy",
+                    choices=tuple(ACCURACY_PRESETS),
+                    default=None,
+                    help="the rtol measured for a purpose instead of --rtol: "
+                    + ", ".join(f"{k} {v:g}" for k, v in ACCURACY_PRESETS.items())
+                    + f" (default {DEFAULT_ACCURACY}; docs/INTEGRATORS.md)",
+                )
     out = sim.add_argument_group("output")
     out.add_argument("--out", default=None, help="write the trajectory to FILE.h5 (H5MD)")
     out.add_argument("--json", action="store_true", help="print one JSON object on stdout")

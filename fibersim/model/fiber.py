@@ -133,6 +133,10 @@ def single_threaded_blas() -> None:
     one process per core anyway. Process-wide (threadpoolctl), and only when an RPY model
     is built: the free-draining path calls no BLAS.
     """
+    # numba's np.linalg calls scipy's LAPACK and BLAS: load them first, since a limit only
+    # reaches the libraries already loaded
+    import scipy.linalg.cython_blas  # noqa: F401
+    import scipy.linalg.cython_lapack  # noqa: F401
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1, user_api="blas")
