@@ -35,7 +35,7 @@ DEFAULT_WALL_ROUGHNESS = 0.05
 whose ``delta_shift = 0.05`` it takes for ~500 nm of surface roughness on beads of ~10 um
 (docs/MODEL_CHOICES.md). 0 is the smooth wall of the paper's equations."""
 
-ACCURACY_PRESETS = {"standard": 1e-4, "orbit": 1e-6}
+ACCURACY_PRESETS = {"standard": 1e-3, "orbit": 1e-6}
 """Relative tolerances by purpose, chosen by measurement (``benchmarks/tolerance_study.py``,
 docs/INTEGRATORS.md, "Default tolerance"): the loosest ``rtol`` whose answers equal those at
 rtol 1e-8 over the study's cases. ``standard`` (the default everywhere): periods to 1e-4

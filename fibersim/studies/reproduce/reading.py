@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from fibersim.parameters import MAX_INTRINSIC_CURVATURE_DEG
+from fibersim.parameters import ACCURACY_PRESETS, MAX_INTRINSIC_CURVATURE_DEG
 from fibersim.params import HYDRODYNAMICS
 
 READING_OPTIONS = (
@@ -54,7 +54,7 @@ class Reading:
     c0_mapping: str = "nominal"
     twist_definition: str = "projection"
     neighbour_repulsion: bool = False
-    rtol: float = 1e-6
+    rtol: float = ACCURACY_PRESETS["orbit"]
     intrinsic_curvature_deg: float = 0.0
     hydrodynamics: str = "free-draining"
 
@@ -92,8 +92,9 @@ class Reading:
 DEFAULT_READING = Reading()
 """The reading that reproduces Tables II and III best (the sensitivity study,
 docs/VALIDATION.md): nominal C0 mapping, the paper's projection twist, no neighbour
-repulsion, rtol 1e-6 (at 1e-5 the integration error alone drifts a stiff fiber by
-0.02-0.03 deg of lambda_xz per period, half the 0.05 deg/period drift threshold)."""
+repulsion, rtol 1e-6, the ``orbit`` accuracy preset (at 1e-5 the integration error alone
+drifts a stiff fiber by 0.02-0.03 deg of lambda_xz per period, half the 0.05 deg/period
+drift threshold; ``benchmarks/tolerance_study.py`` finds a drift label moved at 3e-5)."""
 SENSITIVITY_READINGS = (
     DEFAULT_READING,
     Reading(c0_mapping="equivalent"),
