@@ -11,8 +11,9 @@ medians of ``--repeats``:
   over 10 (start-up, compilation and the first period's transient cancel), with the period
   error, the largest relative difference of the periods after the first from those of a
   run at rtol 1e-8;
-- the same at N = 100 (3 periods less 1, over 2) and with RPY interactions at N = 15;
-- CPU per step against N (0.2 period at N = 25 ... 400), divided by N: flat if linear.
+- the same at N = 100 (3 periods less 1, over 2) and with RPY interactions at N = 15 (5
+  periods less 1, over 4);
+- CPU per step against N (20 time units at N = 25 ... 400), divided by N: flat if linear.
 
 Prints a Markdown table with the targets and the load average (``os.getloadavg``).
 ``--quick``: 3 repeats and N up to 200.
@@ -73,8 +74,9 @@ def per_period(
 
 
 def per_step(beads: int, repeats: int) -> float:
-    """CPU us per accepted step of 0.2 period (median), the step's own cost."""
-    cfg = _config(beads, 0.2)
+    """CPU us per accepted step over 20 time units (median), the step's own cost."""
+    fiber = FiberParams(beads=beads, bending_stiffness=2500.0)
+    cfg = RunConfig(model=ModelParams(fiber=fiber), orbit_constant=math.inf, time=20.0)
     run(cfg)
     samples = []
     for _ in range(repeats):
@@ -96,7 +98,7 @@ def main() -> int:
     for label, beads, long, hydro, target in (
         ("stiff N = 15", 15, 11.0, "free-draining", "<= 12 ms at error <= 1e-4"),
         ("stiff N = 100", 100, 3.0, "free-draining", "<= 250 ms"),
-        ("stiff N = 15, RPY", 15, 11.0, "rpy", "<= 25 ms"),
+        ("stiff N = 15, RPY", 15, 5.0, "rpy", "<= 25 ms"),
     ):
         m = per_period(beads, long, repeats if beads < 50 else max(3, repeats // 2), hydro)
         print(
