@@ -13,7 +13,8 @@ medians of ``--repeats``:
   run at rtol 1e-8;
 - the same at N = 100 (3 periods less 1, over 2) and with RPY interactions at N = 15 (5
   periods less 1, over 4);
-- CPU per step against N (20 time units at N = 25 ... 400), divided by N: flat if linear.
+- CPU per step against N (40 time units less 20, N = 25 ... 400), divided by N: flat if
+  linear.
 
 Prints a Markdown table with the targets and the load average (``os.getloadavg``).
 ``--quick``: 3 repeats and N up to 200.
@@ -74,14 +75,16 @@ def per_period(
 
 
 def per_step(beads: int, repeats: int) -> float:
-    """CPU us per accepted step over 20 time units (median), the step's own cost."""
+    """CPU us per accepted step (median): ``run()`` over 40 time units less 20, over the
+    difference in steps (the run's fixed costs cancel)."""
     fiber = FiberParams(beads=beads, bending_stiffness=2500.0)
-    cfg = RunConfig(model=ModelParams(fiber=fiber), orbit_constant=math.inf, time=20.0)
-    run(cfg)
+    model = ModelParams(fiber=fiber)
+    cfgs = [RunConfig(model=model, orbit_constant=math.inf, time=t) for t in (20.0, 40.0)]
+    run(cfgs[0])
     samples = []
     for _ in range(repeats):
-        t, res = _cpu(cfg)
-        samples.append(t / res.counters["steps"])
+        (t1, r1), (t2, r2) = _cpu(cfgs[0]), _cpu(cfgs[1])
+        samples.append((t2 - t1) / (r2.counters["steps"] - r1.counters["steps"]))
     return statistics.median(samples) * 1e6
 
 

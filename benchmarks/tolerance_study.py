@@ -8,8 +8,9 @@ at one ``rtol``; only the tolerance changes. For each purpose, the cases and the
 that must not move (docs/INTEGRATORS.md, "Default tolerance"):
 
 - ``period`` (a period to 1e-4; Figs. 4-5): the quick period scan of ``fibersim reproduce
-  fig4`` (N = 4, 12, 20; C0 = 0.05, inf; shear and parabolic; k_b* = 2500, 2.2 periods):
-  the mean period after the first, relative difference <= 1e-4.
+  fig4`` (N = 4, 12, 20; C0 = 0.05, inf; shear and parabolic; k_b* = 2500, 2.2 periods)
+  and N = 100 (C0 = inf, shear): the mean period after the first, relative difference
+  <= 1e-4.
 - ``orbit`` (an orbit to 1e-4; Fig. 6, Table I): the stiff fiber on C0 = 0.05, 0.1, 0.5
   for 2 periods: the last apparent orbit constant as ``C/(1+C)``, difference <= 1e-4.
 - ``wall`` (Figs. 7-9): the Fig. 7 fiber from d_cm = 7.5, treatments (a) repulsion only
@@ -26,7 +27,9 @@ that must not move (docs/INTEGRATORS.md, "Default tolerance"):
 
 Runs are cached in ``DIR/runs.json`` (an interrupted study resumes). Prints one table per
 purpose (answers per tolerance, ``*`` where an answer differs from rtol 1e-8) and the
-loosest tolerance whose answers all equal the reference's.
+loosest tolerance whose answers all equal the reference's, and the loosest with a factor
+``MARGIN`` = 2 to spare on every numeric bound (``!`` marks a cell within the bound but not
+within half of it): the rule the defaults follow (docs/INTEGRATORS.md).
 """
 
 from __future__ import annotations
@@ -58,6 +61,8 @@ TOLERANCES = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 1e-6, 1e-7)
 PERIOD_TOL = 1e-4
 WALL_TOL = 1e-4
 DISPLAY_TOL = 0.05
+MARGIN = 2.0
+"""The factor to spare on every numeric bound for a tolerance to be chosen."""
 PURPOSES = ("period", "orbit", "wall", "drift", "class", "display")
 
 
@@ -70,6 +75,8 @@ def _cases() -> list[tuple[str, str, dict[str, Any]]]:
                 out.append(
                     ("period", f"N={n} C0={c0:g} {flow}", {"beads": n, "c0": c0, "flow": flow})
                 )
+    # beyond the paper's N <= 20: the long fiber of the speed targets (N = 100)
+    out.append(("period", "N=100 C0=inf shear", {"beads": 100, "c0": math.inf, "flow": "shear"}))
     for c0 in (0.05, 0.1, 0.5):
         out.append(("orbit", f"C0={c0:g}", {"c0": c0}))
     for name in ("a", "c"):
@@ -149,14 +156,15 @@ def _measure(job: tuple[str, str, dict[str, Any], float]) -> dict[str, Any]:
     }
 
 
-def _same(purpose: str, got: Any, ref: Any) -> tuple[bool, str]:
-    """Whether an answer equals the reference's (within the purpose's bound), and a cell."""
+def _same(purpose: str, got: Any, ref: Any, margin: float = 1.0) -> tuple[bool, str]:
+    """Whether an answer equals the reference's (within the purpose's bound divided by
+    ``margin``), and a cell."""
     if purpose == "period":
         d = abs(got / ref - 1)
-        return d <= PERIOD_TOL, f"{d:.1e}"
+        return d <= PERIOD_TOL / margin, f"{d:.1e}"
     if purpose == "orbit":
         d = abs(got - ref)
-        return d <= PERIOD_TOL, f"{d:.1e}"
+        return d <= PERIOD_TOL / margin, f"{d:.1e}"
     if purpose == "wall":
         length = 16.4  # the Fig. 7 fiber's a_r (paper_data.WALL_FIBER): the scale of d_cm
         dh = abs(got["d_cm"] - ref["d_cm"]) / length
@@ -167,13 +175,13 @@ def _same(purpose: str, got: Any, ref: Any) -> tuple[bool, str]:
             (abs(a - b) / period for a, b in zip(got["crossings"][:n], ref["crossings"][:n])),
             default=0.0,
         )
-        return same_n and dh <= WALL_TOL and dc <= WALL_TOL, f"{max(dh, dc):.1e}"
+        return same_n and max(dh, dc) <= WALL_TOL / margin, f"{max(dh, dc):.1e}"
     if purpose == "display":
         a, b = np.asarray(got), np.asarray(ref)
         if a.shape != b.shape:
             return False, "frames differ"
         d = float(np.abs(a - b).max())
-        return d <= DISPLAY_TOL, f"{d:.1e}"
+        return d <= DISPLAY_TOL / margin, f"{d:.1e}"
     if purpose == "class":
         return got == ref, "".join(x or "?" for x in got[-3:]) if got else "-"
     return got == ref, str(got)
@@ -209,6 +217,7 @@ def main() -> int:
         print("| case | " + " | ".join(f"{t:g}" for t in tolerances) + " |")
         print("|---|" + "---|" * len(tolerances))
         ok_at = {t: True for t in tolerances}
+        spare_at = {t: True for t in tolerances}
         cost = {t: 0.0 for t in tolerances}
         for name in names:
             ref = done[f"{purpose}|{name}|{REFERENCE:g}"]
@@ -216,19 +225,22 @@ def main() -> int:
             for t in tolerances:
                 rec = done[f"{purpose}|{name}|{t:g}"]
                 same, text = _same(purpose, rec["answer"], ref["answer"])
+                spare, _ = _same(purpose, rec["answer"], ref["answer"], MARGIN)
                 same = same and rec["status"] == ref["status"]
                 ok_at[t] &= same
+                spare_at[t] &= same and spare
                 cost[t] += rec["cpu_s"]
-                cells.append(text + ("" if same else " *"))
+                cells.append(text + ("" if spare and same else " !" if same else " *"))
             print(f"| {name} | " + " | ".join(cells) + " |")
         print("| CPU s (all cases) | " + " | ".join(f"{cost[t]:.1f}" for t in tolerances) + " |")
-        passing = [t for t in tolerances if all(ok_at[u] for u in tolerances if u <= t)]
-        print(
-            f"\nloosest tolerance with every answer equal to rtol {REFERENCE:g}'s "
-            f"(and every tighter one too): {max(passing):g}"
-            if passing
-            else "\nno tolerance of the study matches every answer"
-        )
+        for words, ok in (("every answer equal to", ok_at), (f"x{MARGIN:g} to spare on", spare_at)):
+            passing = [t for t in tolerances if all(ok[u] for u in tolerances if u <= t)]
+            print(
+                f"\nloosest tolerance with {words} rtol {REFERENCE:g}'s answers (and every "
+                f"tighter one too): {max(passing):g}"
+                if passing
+                else f"\nno tolerance of the study with {words} every answer"
+            )
     return 0
 
 

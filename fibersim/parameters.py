@@ -35,18 +35,19 @@ DEFAULT_WALL_ROUGHNESS = 0.05
 whose ``delta_shift = 0.05`` it takes for ~500 nm of surface roughness on beads of ~10 um
 (docs/MODEL_CHOICES.md). 0 is the smooth wall of the paper's equations."""
 
-ACCURACY_PRESETS = {"standard": 1e-3, "orbit": 1e-6}
+ACCURACY_PRESETS = {"standard": 1e-4, "orbit": 1e-6}
 """Relative tolerances by purpose, chosen by measurement (``benchmarks/tolerance_study.py``,
-docs/INTEGRATORS.md, "Default tolerance"): the loosest ``rtol`` whose answers equal those at
-rtol 1e-8 over the study's cases. ``standard`` (the default everywhere): periods to 1e-4
-(Figs. 4-5), the wall runs of Figs. 7-9, the class of motion (Table III, the curved-fiber
-class map) and the app's display. ``orbit``: a measured orbit constant to 1e-4 (Fig. 6,
-Table I) and the drift direction of Table II, which the integration error alone would
-move at the standard tolerance. ``fibersim simulate --accuracy NAME`` takes one."""
+docs/INTEGRATORS.md, "Default tolerance"): the loosest ``rtol`` whose answers equal those
+at rtol 1e-8 over the study's cases with a factor 2 to spare on every numeric bound.
+``standard`` (the default everywhere): periods to 1e-4 (Figs. 4-5 and N = 100), the wall
+runs of Figs. 7-9, the class of motion (Table III, the curved-fiber class map) and the
+app's display. ``orbit``: a measured orbit constant to 1e-4 (Fig. 6, Table I) and the
+drift direction of Table II, which the integration error alone moves at the standard
+tolerance. ``fibersim simulate --accuracy NAME`` takes one."""
 DEFAULT_ACCURACY = "standard"
 DEFAULT_RTOL = ACCURACY_PRESETS[DEFAULT_ACCURACY]
 """The one default relative tolerance: command line, ``RunConfig``, sweeps and the app's
-display alike (before 0.4: 1e-5, the app 1e-4, ``RunConfig`` 1e-6 before 0.3)."""
+display alike (before 0.4: 1e-5 and the app 1e-4; ``RunConfig`` 1e-6 before 0.3)."""
 ATOL_PER_RTOL = 1e-2
 """Without an ``atol``, ``atol = ATOL_PER_RTOL * rtol`` (``rtol/100``) everywhere."""
 DEFAULT_PERIODS = 2.0
