@@ -121,13 +121,15 @@ def _constraint_products(mob, e, ball, socket):
                 gb = (-eb[1], eb[0], 0.0)
             vi, vj = 3 * (j + 1) + col, 3 * j + col
             wa, wb = off + 3 * j, off + 3 * (j + 1)
+            # M is symmetric: read its rows (contiguous) instead of its columns; at N = 200
+            # (M of 1200 x 1200, 11.5 MB) the column walk missed the cache on every entry
             for r in range(size):
                 p[r, c] = (
-                    mob[r, vi]
-                    - mob[r, vj]
-                    + ball * (mob[r, wa] * ga[0] + mob[r, wa + 1] * ga[1] + mob[r, wa + 2] * ga[2])
+                    mob[vi, r]
+                    - mob[vj, r]
+                    + ball * (mob[wa, r] * ga[0] + mob[wa + 1, r] * ga[1] + mob[wa + 2, r] * ga[2])
                     + socket
-                    * (mob[r, wb] * gb[0] + mob[r, wb + 1] * gb[1] + mob[r, wb + 2] * gb[2])
+                    * (mob[wb, r] * gb[0] + mob[wb + 1, r] * gb[1] + mob[wb + 2, r] * gb[2])
                 )
     a = np.empty((nm, nm))
     _apply_g(p, e, ball, socket, a)
