@@ -343,8 +343,7 @@ class FiberModel:
             tableau.weights,
             tableau.error_weights,
             _NO_RATE if rate0 is None else rate0,
-            *control,
-            self.mobility.interacting,
+            *(*control, self.mobility.interacting),  # the mobility's stages (_stiff)
         )
 
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
