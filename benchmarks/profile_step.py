@@ -71,14 +71,16 @@ def _loop_stages(y, k, stiff, n, gamma, a, c, w, e, rate):
     return s
 
 
-def _per_call(func, reps: int) -> float:
+def per_call(func, reps: int, samples: int = 5) -> float:
+    """Median CPU seconds per call of ``func(reps)`` (``reps`` calls) over ``samples`` batches,
+    after one warm-up call (also benchmarks/rpy_scaling.py)."""
     func(1)
-    samples = []
-    for _ in range(5):
+    times = []
+    for _ in range(samples):
         t0 = time.process_time()
         func(reps)
-        samples.append((time.process_time() - t0) / reps)
-    return statistics.median(samples)
+        times.append((time.process_time() - t0) / reps)
+    return statistics.median(times)
 
 
 def main() -> int:
@@ -97,15 +99,13 @@ def main() -> int:
     reps = max(200, 60000 // args.beads)
     tab = ROS34PW2
     parts = {
-        "rhs": _per_call(lambda n: _loop_rhs(y, k, n), reps),
-        "elastic Jacobian": _per_call(lambda n: _loop_stiffness(y, k, n), reps // 4),
-        "elastic Jacobian by differences (before 0.4)": _per_call(
+        "rhs": per_call(lambda n: _loop_rhs(y, k, n), reps),
+        "elastic Jacobian": per_call(lambda n: _loop_stiffness(y, k, n), reps // 4),
+        "elastic Jacobian by differences (before 0.4)": per_call(
             lambda n: _loop_fd_stiffness(y, k, n), reps // 4
         ),
-        "seulex3: 6 implicit substeps": _per_call(
-            lambda n: _loop_column(y, k, stiff, n), reps // 8
-        ),
-        "ros34pw2: 4 stages": _per_call(
+        "seulex3: 6 implicit substeps": per_call(lambda n: _loop_column(y, k, stiff, n), reps // 8),
+        "ros34pw2: 4 stages": per_call(
             lambda n: _loop_stages(
                 y,
                 k,

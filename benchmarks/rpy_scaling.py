@@ -16,9 +16,7 @@ guides.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +31,9 @@ from fibersim.model import _stiff as stiff_step  # noqa: E402
 from fibersim.model.fiber import FiberModel  # noqa: E402
 from fibersim.model.initial import arc  # noqa: E402
 from fibersim.params import FiberParams, ModelParams  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from profile_step import per_call  # noqa: E402  (the same timer)
 
 
 @njit
@@ -88,16 +89,6 @@ def _loop_step(y, k, stiff, n, gamma, a, c, w, e, rate):
     return s
 
 
-def _per_call(func, reps: int) -> float:
-    func(1)
-    samples = []
-    for _ in range(7):
-        t0 = time.process_time()
-        func(reps)
-        samples.append((time.process_time() - t0) / reps)
-    return statistics.median(samples)
-
-
 PARTS = (
     "assembly M, P, A (N^2)",
     "joint solve A (N^3)",
@@ -140,7 +131,7 @@ def measure(beads: int) -> dict[str, float]:
             rate,
         ),
     )
-    return {name: _per_call(f, reps) * 1e6 for name, f in zip(PARTS, funcs)}
+    return {name: per_call(f, reps, samples=7) * 1e6 for name, f in zip(PARTS, funcs)}
 
 
 def main() -> int:

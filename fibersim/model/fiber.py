@@ -287,7 +287,8 @@ class FiberModel:
 
         Free-draining: the banded balance matrix with ``h gamma K`` is factorised once;
         each stage is one right-hand side and one banded back-substitution, ``O(N)``,
-        compiled. RPY: the dense W-matrix, LU-factorised once. ``rate0``: ``f(y)`` if
+        compiled. RPY: the dense ``3N`` system ``I - h gamma C K``, inverted once, compiled
+        (``_rpy.dense_w_factor``). ``rate0``: ``f(y)`` if
         known. Returns the new state, the error estimate, the number of right-hand sides,
         ``f(y)`` and ``f(y_new)`` (``fibersim.integrators.rosenbrock``).
         """
