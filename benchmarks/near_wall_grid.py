@@ -8,7 +8,8 @@
 The paper's wall fiber (N = 15, kappas (0, 0.1), H = 50, C0 = inf, treatment (c) with
 delta_shift = 0.05), started straight along the flow with its centre of mass at
 ``--wall-distance`` d (the lowest bead surface d - 0.5 clear of the wall), for 1.2 rigid
-periods at the command line's defaults (method auto, rtol 1e-5, atol 1e-7). Every start from
+periods at the command line's defaults (method auto, ``fibersim.parameters.DEFAULT_RTOL``,
+``atol = rtol / 100``; rtol 1e-5 before 0.4). Every start from
 a bead surface 0.5 clear of the wall up to H/2, at every stiffness 10..2500, with and without
 wall hydrodynamics. A run passes when it reaches its end time ("ok") and no bead surface was
 ever inside the wall (the smallest surface-to-wall gap over every accepted step is > 0).
@@ -29,6 +30,7 @@ import time
 from fibersim.integrators import StepFailure
 from fibersim.io.atomic import write_text
 from fibersim.model.fiber import FiberModel
+from fibersim.parameters import ATOL_PER_RTOL, DEFAULT_RTOL
 from fibersim.params import FiberParams, FlowParams, ModelParams, WallParams
 from fibersim.simulate import RunConfig, Stepper, UnstableError, choose_method
 from fibersim.studies.reproduce.output import check_out_dir
@@ -56,8 +58,8 @@ def grid_config(
         orbit_constant=math.inf,
         wall_distance=distance,
         periods=periods,
-        rtol=run_kw.pop("rtol", 1e-5),
-        atol=run_kw.pop("atol", 1e-7),
+        rtol=run_kw.pop("rtol", DEFAULT_RTOL),
+        atol=run_kw.pop("atol", DEFAULT_RTOL * ATOL_PER_RTOL),
         **run_kw,
     )
 
