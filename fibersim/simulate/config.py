@@ -55,7 +55,9 @@ class RunConfig:
         Integrator name or ``"auto"``.
     dt, rtol, atol : step (fixed-step methods; first trial for adaptive) and tolerances;
         ``atol`` None (the default) is ``rtol / 100`` (``ATOL_PER_RTOL``), as on the command
-        line and in sweeps. Defaults (``fibersim.parameters.TABLE``): ``rtol = 1e-5``.
+        line and in sweeps. Defaults (``fibersim.parameters.TABLE``): ``rtol = DEFAULT_RTOL``
+        (1e-4, the measured ``standard`` accuracy; ``ACCURACY_PRESETS["orbit"]`` for orbit
+        constants and drift directions, docs/INTEGRATORS.md "Default tolerance").
     save_every : float or None
         Time between saved frames (None: 1/100 of a rigid period).
     check_stability : bool
