@@ -174,8 +174,10 @@ def test_the_app_says_spinning_for_a_fiber_on_the_vorticity_axis():
     assert sim.advance_time(1.5 * sim.rigid_period)
     sim.class_label()
     assert sim.eye.periods_text() == "0 (spinning, no flips)"
-    # the step observer counts hundreds of round-off "crossings" here; the class view none
-    assert sim.crossing_count > 10 and sim.eye.tracker.crossings == 0
+    # the step observer counts round-off "crossings" here (how many depends on the steps:
+    # 5 with the analytic elastic Jacobian, more with the differenced one); the class view
+    # none
+    assert sim.crossing_count > 0 and sim.eye.tracker.crossings == 0
 
 
 @pytest.mark.slow  # matplotlib's first import and a drawing: ~4 s here
