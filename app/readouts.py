@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import viser
 
 from fibersim.model.elastoviscous import elastoviscous_number
@@ -29,6 +30,20 @@ def fmt_apparent_orbit_constant(c: float) -> str:
     return fmt_number(c, 3)
 
 
+def fmt_setting(x: float) -> str:
+    """A setting as typed: ``10000``, ``2500``, ``0.5`` (never ``1e+04``)."""
+    return "inf" if math.isinf(x) else f"{x:.6g}"
+
+
+def interactions_row(sim: Simulation) -> tuple[str, str]:
+    """Whether the beads' hydrodynamic interactions are on."""
+    on = sim.settings.hydrodynamics == "rpy"
+    return (
+        "hydrodynamic interactions",
+        "on (Rotne-Prager-Yamakawa)" if on else "off (free-draining, the paper's)",
+    )
+
+
 def readout_content(sim: Simulation, real_time_factor: float, keeping_up: bool) -> str:
     """The readout table as HTML, with the can't-keep-up flag, the error and the notice."""
     flag = None
@@ -43,6 +58,7 @@ HIDDEN = "hidden (exercise)"
 HIDDEN_ROWS = (
     "k_b*, k_t*/k_b*",
     "beads N, C0",
+    "hydrodynamic interactions",
     "apparent orbit constant",
     "class of motion",
     "what the eye sees",
@@ -68,21 +84,18 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
         "none (no flow)" if mu_bar is None else f"{mu_bar:.4g} (B = k_b* l, L = N l)",
     )
     if s.extension:  # no rotation: no period, no orbit (the start is along Y, not on C0)
-        none = "none: the extensional flow does not turn the fiber"
+        none = "none: nothing turns"
         return [
-            ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+            ("k_b*, k_t*/k_b*", f"{fmt_setting(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
             mu_row,
-            ("beads N, C0", f"{s.beads}, not used (the start is along the compressional axis Y)"),
+            ("beads N, C0", f"{s.beads}, C0 unused (starts along Y)"),
             ("flow, wall", f"{s.flow}, {wall}"),
+            interactions_row(sim),
             ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
             ("periods completed", none),
-            ("last period (strain)", "undefined (no rotation)"),
-            (
-                "rigid Jeffery period",
-                f"undefined in extension (in shear {r.rigid_period:.1f}, "
-                f"a_re = {r.equivalent_aspect_ratio:.2f})",
-            ),
-            ("apparent orbit constant", "undefined (no rotation)"),
+            ("last period (strain)", "none (no rotation)"),
+            ("rigid Jeffery period", f"none here (in shear {r.rigid_period:.1f})"),
+            ("apparent orbit constant", "none (no rotation)"),
             ("class of motion", r.class_label),
             ("integrator, step", f"{r.method}, dt = {fmt_number(r.dt or math.nan, 3)}"),
             (
@@ -93,10 +106,11 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
             ),
         ]
     return [
-        ("k_b*, k_t*/k_b*", f"{fmt_number(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
+        ("k_b*, k_t*/k_b*", f"{fmt_setting(s.bending_stiffness)}, {s.twist_ratio:.3g}"),
         mu_row,
-        ("beads N, C0", f"{s.beads}, {fmt_number(s.orbit_constant)}"),
+        ("beads N, C0", f"{s.beads}, {fmt_setting(s.orbit_constant)}"),
         ("flow, wall", f"{s.flow}, {wall}"),
+        interactions_row(sim),
         ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
         ("periods completed", sim.eye.periods_text()),
         ("last period (strain)", fmt_number(r.last_period)),
@@ -161,6 +175,42 @@ def orbit_plots(sim: Simulation) -> tuple[str, str, Strip | None]:
     return rock, period, None if sim.settings.extension else strip_of(sim)
 
 
+WALL_PLOT_POINTS = 300
+"""Saved frames drawn in the wall-distance plot (evenly thinned)."""
+
+
+def wall_distance_series(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+    """Times and centre-of-mass distances from the wall ``y_cm + H/2`` of the saved
+    frames (thinned to ``WALL_PLOT_POINTS``); empty without the wall."""
+    if not sim.settings.wall:
+        return np.zeros(0), np.zeros(0)
+    with sim.lock:
+        frames = list(sim.history)
+    step = max(1, len(frames) // WALL_PLOT_POINTS)
+    kept = frames[::step]
+    half = 0.5 * sim.settings.channel_height()
+    return np.array([f[0] for f in kept]), np.array([f[3][1] + half for f in kept])
+
+
+def wall_plot(sim: Simulation) -> str:
+    """The pole vault seen as a number: the centre of mass's distance from the wall over
+    time, which jumps when the fiber vaults off the wall; how high it gets is what the wall
+    push range changes (measured: highest 8.9 at 0.05, 9.1 at 0.5 for the pole-vault
+    example, ``tests/test_app_hands.py``)."""
+    t, d = wall_distance_series(sim)
+    if t.size == 0:
+        return ""
+    return scatter_svg(
+        t,
+        d,
+        "time t",
+        "d_cm",
+        x_range=(float(t[0]), max(float(t[-1]), float(t[0]) + 1.0)),
+        height=100,
+        title=f"centre of mass from the wall: now {d[-1]:.2f}, highest {d.max():.2f}",
+    )
+
+
 class ReadoutPanel:
     """The readout, projection and orbit-plot handles of one view (contents made once
     per frame by the frame loop and shown on every view)."""
@@ -172,6 +222,7 @@ class ReadoutPanel:
     def add_summary(self, gui: viser.GuiApi) -> None:
         self.readout = gui.add_html("")
         self.projections = gui.add_html("")
+        self.wall_plot = gui.add_html("", visible=False)
 
     def add_orbit_plots(self, gui: viser.GuiApi) -> None:
         self.rock_plot = gui.add_html("")
@@ -190,6 +241,13 @@ class ReadoutPanel:
 
     def show(self, readout: str) -> None:
         self.readout.content = readout
+
+    def show_wall(self, svg: str) -> None:
+        """The wall-distance plot, shown only with the wall."""
+        if self.wall_plot.visible != bool(svg):
+            self.wall_plot.visible = bool(svg)
+        if svg and self.wall_plot.content != svg:
+            self.wall_plot.content = svg
 
     def show_plots(self, rock: str, period: str, strip: Strip | None = None) -> None:
         self.rock_plot.content = rock
