@@ -400,7 +400,8 @@ def test_wrongly_typed_messages_log_one_line_not_a_traceback(
     managers.append(manager)
     a = clients()
     wait(lambda: ready(manager, 1) and LABELS["kb_number"] in a.gui_by_label, what="a panel")
-    uuid = a.uuid(LABELS["kb_number"])
+    # a slider takes only numbers (the exact boxes are text boxes: any string is a draft)
+    uuid = a.uuid(LABELS["speed"])
     caplog.set_level(logging.WARNING)
     flow = a.uuid(LABELS["flow"])
     for i in range(500):

@@ -285,7 +285,8 @@ def test_presenter_mode_watchers_follow_and_cannot_act(server, clients, tmp_path
         assert shared.session.sim.settings.bending_stiffness == 2500.0
         # the presenter's change shows on the watcher's controls
         presenter.set_value(stiffness, 70.0)
-        wait(lambda: watcher.gui_value(box, "value") == 70.0, what="the watcher to follow")
+        # the exact box is a text box: it shows the value as text
+        wait(lambda: str(watcher.gui_value(box, "value")) == "70", what="the watcher to follow")
         # one fiber for everyone: both see the same frames
         presenter.click("Pause")
         wait(lambda: not shared.session.sim.playing, what="pause")

@@ -174,6 +174,10 @@ def test_southwell_plot_of_an_imperfect_fiber_finds_the_onset(capsys):
                 "0.6",
                 "--save-every",
                 "0.1",
+                # a 0.05-degree bow is below the default's error (rtol 1e-4 reads A = 2.8 at
+                # k_b* = 20000): the orbit preset (rtol 1e-6) resolves it
+                "--accuracy",
+                "orbit",
                 "--json",
             ],
         )

@@ -9,7 +9,7 @@ from helpers import model_params, random_state
 from oracle import OracleModel
 from oracle.mobility import dense_generalised_solve
 
-from fibersim.model import _laws, _stiff
+from fibersim.model import _stiff
 from fibersim.model.fiber import FiberModel
 
 
@@ -75,11 +75,21 @@ def test_implicit_velocities_reduce_to_explicit_at_zero_step(rng):
     assert np.abs(v_cm - v_ref).max() < 1e-11 * (np.abs(v_ref).max() + 1)
 
 
+def _rotate_quaternion(q: np.ndarray, rv: np.ndarray) -> np.ndarray:
+    """``exp(rv / 2) * q`` in numpy: ``q`` turned by the world-frame rotation vector ``rv``."""
+    ang = np.linalg.norm(rv)
+    p = np.concatenate([[np.cos(0.5 * ang)], rv * (np.sin(0.5 * ang) / ang)])
+    pw, pv = p[0], p[1:]
+    qw, qv = q[0], q[1:]
+    return np.concatenate([[pw * qw - pv @ qv], pw * qv + qw * pv + np.cross(pv, qv)])
+
+
 def _central_difference_stiffness(model, y, delta=1e-5):
-    """``dT_i/d alpha_j`` column by column by central differences of the full torques
-    (no colouring; truncation error ~delta^2 ~ 1e-10 relative, round-off ~1e-11)."""
+    """``dT_i/d alpha_j`` column by column by central differences of the numpy oracle's
+    torques (independent of the compiled laws; no colouring; truncation error ~delta^2 ~
+    1e-10 relative, round-off ~1e-11)."""
     n = model.params.fiber.beads
-    q0 = _laws.normalized_quats(y, n)
+    oracle = OracleModel(model.params)
     out = np.zeros((n, 3, 3, 3))
     for j in range(n):
         for ax in range(3):
@@ -87,10 +97,10 @@ def _central_difference_stiffness(model, y, delta=1e-5):
             for sign in (1, -1):
                 rv = np.zeros(3)
                 rv[ax] = sign * delta
-                q = q0.copy()
-                q[j] = _laws.rotate_quat(q0[j], rv)
-                e, u = _laws.axes(q)
-                cols.append(_laws.model_torques(q, e, u, model._kargs))
+                yq = y.copy()
+                q = yq[3 + 4 * j : 7 + 4 * j]
+                yq[3 + 4 * j : 7 + 4 * j] = _rotate_quaternion(q / np.linalg.norm(q), rv)
+                cols.append(oracle.elastic_torques(oracle.configuration(yq)))
             dcol = (cols[0] - cols[1]) / (2 * delta)
             for i in range(n):
                 d = j - i + 1
