@@ -262,3 +262,37 @@ def test_every_example_and_exercise_case_holds_its_class_over_15_periods(name, s
     if name == SPRINGY_PRESET:  # far below the S-turn cut: the ends never hook over
         ends = max(p.measures["ends_turned_deg"] for p in periods[1:15])
         assert ends < P.END_TURN_DEG - 40.0
+
+
+@pytest.mark.parametrize(
+    ("kb", "expected"),
+    [(2500.0, "rigid"), (130.0, "3A"), (20.0, "3C1")],
+    ids=["stiff", "springy-example", "s-turn-example"],
+)
+def test_simulate_json_gives_the_apps_per_period_classes(kb, expected, capsys):
+    """``simulate --json`` carries the app's per-period rule: every completed period of the
+    examples' settings (C0 = inf) has the example's class (the app's 15-period test checks
+    the same cases with the app's own integrator), and the headline is that class."""
+    import json
+
+    from fibersim.cli.main import main
+
+    code = main(
+        ["simulate", "--bending-stiffness", str(kb), "--orbit-constant", "inf"]
+        + ["--periods", "4.5", "--json"]
+    )
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert len(data["period_classes"]) >= 3  # 4.5 rigid periods: at least three complete
+    assert set(data["period_classes"]) == {expected}
+    assert data["headline_class"] == expected
+
+
+def test_simulate_json_in_a_still_fluid_has_no_periods(capsys):
+    import json
+
+    from fibersim.cli.main import main
+
+    code = main(["simulate", "--flow", "none", "--time", "2", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["period_classes"] == [] and data["headline_class"] is None

@@ -99,23 +99,34 @@ class SimulationResult:
         }
 
     def _motion_summary(self) -> dict[str, Any]:
-        """The motion keys: drift of the orbit and the class of the last period (computed once).
+        """The motion keys: drift of the orbit, the class of the last period by the window
+        classifier, and the app's per-period classes (computed once).
 
-        In a still fluid (``flow="none"``) there is no orbit: ``drift`` and its rate are None
-        and ``classification`` is ``NO_FLOW`` ("no flow: no period, drift or class").
+        ``period_classes`` are the classes of the completed periods by the rule the app
+        shows (``fibersim.science.periods``: measures a person can check on screen; periods
+        bounded by flips), ``headline_class`` the class that holds over the last three of
+        them ("changing" when they differ, None before three). In a still fluid
+        (``flow="none"``) there is no orbit: ``drift`` and its rate are None,
+        ``classification`` is ``NO_FLOW`` ("no flow: no period, drift or class") and there
+        are no periods.
         """
         if self._motion is not None:
             return self._motion
         from fibersim.science.classify import NO_FLOW, NO_ROTATION, classify_run
         from fibersim.science.drift import drift_of_run
+        from fibersim.science.periods import headline, periods_of_trajectory
 
         if self.config.model.flow.kind == "none":
             self._motion = {
                 "drift": None,
                 "drift_rate_deg_per_period": None,
                 "classification": NO_FLOW,
+                "period_classes": [],
+                "headline_class": None,
             }
             return self._motion
+        tracker = periods_of_trajectory(self.times, self.positions)
+        period_classes = [period.label for period in tracker.periods]
         drift = drift_of_run(self)
         label: str | None
         if self.config.model.flow.linear and len(self.orbit.crossing_times) < 3:
@@ -129,5 +140,7 @@ class SimulationResult:
             "drift": drift.direction,
             "drift_rate_deg_per_period": float(drift.rate_deg_per_period),
             "classification": label,
+            "period_classes": period_classes,
+            "headline_class": headline(period_classes),
         }
         return self._motion
