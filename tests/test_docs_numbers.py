@@ -164,3 +164,13 @@ def test_markers_in_table_rows_hold_no_pipe():
         if line.startswith("|") and any("|" in c for c in re.findall(r"<!--.*?-->", line))
     ]
     assert not bad, bad
+
+
+def test_the_stale_check_ignores_the_sign_of_a_rounded_zero_only():
+    """``-0.00`` and ``+0.00`` are one number (round-off chose the sign); ``-0.03`` and
+    ``+0.03`` are not, nor is ``1e-05`` against ``1e+05``."""
+    table = "| a | b |\n|---|---|\n| x | {} |\n"
+    assert docgen.compare_outputs(table.format("× -0.00 / ok"), table.format("× +0.00 / ok")) == []
+    assert docgen.compare_outputs("rate -0.00 here", "rate +0.00 here") == []
+    assert docgen.compare_outputs(table.format("-0.03"), table.format("+0.03"))
+    assert docgen.compare_outputs("rate 1e-05", "rate 1e+05")

@@ -510,14 +510,24 @@ WALL_TIME = re.compile(r"wall|time \(s\)|\bs per\b|per period \(s\)|load average
 """Headers of table columns holding wall times (not compared: they measure the machine)."""
 
 
+SIGNED_ZERO = re.compile(r"(?<![\d.])[+-](?=0(?:\.0+)?(?![\d.]))")
+"""The sign of a number rounded to zero (``-0.00``, ``+0.00``): round-off's, not a result's."""
+
+
+def _unsigned_zeros(text: str) -> str:
+    return SIGNED_ZERO.sub("", text)
+
+
 def compare_outputs(committed: str, fresh: str) -> list[str]:
     """The differences of two versions of an output, beyond their rounding, wall times excluded.
 
     Tables are compared cell by cell (columns whose header names a wall time skipped), the
     other lines number by number (a line naming a wall time skipped); every number must be
     written the same (both are rounded by the same writer, so any change of a rounded digit
-    is a change of the result). Text that is not a number must match too.
+    is a change of the result), except the sign of a number rounded to zero. Text that is
+    not a number must match too.
     """
+    committed, fresh = _unsigned_zeros(committed), _unsigned_zeros(fresh)
     out = []
     a_lines, b_lines = committed.splitlines(), fresh.splitlines()
     a_tab, b_tab = tables(committed), tables(fresh)
