@@ -113,7 +113,12 @@ def _rows(sim: Simulation, real_time_factor: float) -> list[tuple[str, str]]:
         interactions_row(sim),
         ("time t, strain", f"{r.time:.1f}, {r.strain:.1f}"),
         ("periods completed", sim.eye.periods_text()),
-        ("last period (strain)", fmt_number(r.last_period)),
+        # the period row follows the flips the count above is made of: no number before
+        # the first completed period (the start in the XZ plane is not a flip)
+        (
+            "last period (strain)",
+            fmt_number(r.last_period) if sim.eye.completed else "none yet (no period completed)",
+        ),
         ("rigid Jeffery period", f"{r.rigid_period:.1f} (a_re = {r.equivalent_aspect_ratio:.2f})"),
         ("apparent orbit constant", fmt_apparent_orbit_constant(r.apparent_orbit_constant)),
         ("class of motion", r.class_label),

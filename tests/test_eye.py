@@ -19,6 +19,7 @@ from app.presets import (
     AppSettings,
     watched_cases,
 )
+from app.readouts import readout_rows
 from app.sim import Simulation
 from fibersim.science import periods as P
 from fibersim.science.classify import window_features
@@ -156,9 +157,18 @@ def test_the_app_counts_periods_from_flips_and_claims_nothing_before_the_first()
     assert sim.class_label().startswith("watching the first full turn")
     assert sim.eye.completed == 0 and sim.readouts().periods_completed == 0
     assert sim.class_code is None
+    # the old crossing observer counts the start and has a "period" of T already; the
+    # readout says none, as the count beside it does
+    assert not math.isnan(sim.readouts().last_period)
+    rows = dict(readout_rows(sim, 1.0))
+    assert rows["periods completed"] == "0"
+    assert rows["last period (strain)"].startswith("none yet")
     assert sim.advance_time(0.45 * T)  # the third crossing at 3T/2
     sim.class_label()
     assert sim.eye.completed == 1 and sim.eye.row_text() == "rigid"
+    rows = dict(readout_rows(sim, 1.0))
+    assert rows["periods completed"] == "1"
+    assert float(rows["last period (strain)"]) == pytest.approx(T, rel=0.02)
     first = sim.eye.tracker.periods[0]
     # the rigid fiber's period is Jeffery's: crossings at T/2 and 3T/2 (to a frame)
     assert first.t_start == pytest.approx(0.5 * T, abs=0.02 * T)
