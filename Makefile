@@ -35,7 +35,7 @@ demo: $(VENV)/.installed-app
 SOURCES := fibersim app tests benchmarks tools
 
 # The whole suite (slow tests too) after the static checks, which fail in seconds rather than
-# after the ~5 minutes of tests. `python -m pytest` from here: this checkout's code comes first.
+# after the ~10 minutes of tests. `python -m pytest` from here: this checkout's code comes first.
 test: lint
 	$(PY) -m pytest -q
 
