@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import threading
+import weakref
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -198,6 +199,28 @@ class TypedBox:
         self.commit(self.handle.value)
 
 
+_PREPARED: weakref.WeakSet[viser.GuiApi] = weakref.WeakSet()
+
+
+def prepare_panel(gui: viser.GuiApi) -> None:
+    """The panel's theme, docked at the right edge with its width (the panel never covers
+    the 3-D view on small screens), the stylesheet and the first line; once per panel.
+
+    A new tab gets this before the fiber (``app.visitors``): the 3-D view then has its
+    final shape when the fiber is first framed, and the panel shows the app's first line
+    rather than viser's own developer panel until the controls follow."""
+    if gui in _PREPARED:
+        return
+    _PREPARED.add(gui)
+    gui.configure_theme(
+        control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
+    )
+    gui.main_panel.dock_right()
+    gui.main_panel.set_width(PANEL_WIDTH)
+    gui.add_html(stylesheet_html())
+    gui.add_markdown("**fibersim**: a flexible fiber in a flow (see *Help*).")
+
+
 class Controls:
     """Every widget of one session and its callback.
 
@@ -235,14 +258,7 @@ class Controls:
         self.view = view
         self.export = export
         self.read_only = read_only
-        gui.configure_theme(
-            control_width="medium", dark_mode=False, show_logo=False, show_share_button=False
-        )
-        # docked at the right edge: the panel never covers the 3-D view (small screens)
-        gui.main_panel.dock_right()
-        gui.main_panel.set_width(PANEL_WIDTH)
-        gui.add_html(stylesheet_html())
-        gui.add_markdown("**fibersim**: a flexible fiber in a flow (see *Help*).")
+        prepare_panel(gui)
         self.banner = gui.add_markdown("")
         """Who controls this page (presenter mode, a full server); empty otherwise."""
         self._build_run()  # first: run controls and examples, before the readouts

@@ -49,8 +49,9 @@ the GIL too. Over it, every session's frame rate drops alike."""
 
 
 FIRST_FRAMES_COUNT = 30
-"""Frames (about a second of a moving fiber) after which a session's deferred parts are
-sent (the Help text) and the process's warm-ups may start (``FIRST_FRAMES``)."""
+"""Frames (about a second) after which a panel's deferred parts are sent (the Help text;
+counted from the panel's first frame) and, once a session has sent as many, the process's
+warm-ups may start (``FIRST_FRAMES``)."""
 FIRST_FRAMES = threading.Event()
 """Set once any session of this process has sent ``FIRST_FRAMES_COUNT`` frames: the
 background warm-ups (exercise states, the interactions' kernels) wait for it so that they
@@ -244,10 +245,11 @@ class FrameLoop(BackgroundLoop):
             self.frames_sent += 1
         if self.frames_sent >= FIRST_FRAMES_COUNT:
             FIRST_FRAMES.set()
-            for view in views:  # the parts nobody needs in the first second
-                if not view.shown.get("deferred"):
-                    view.shown["deferred"] = True
-                    view.controls.fill_deferred()
+        for view in views:  # the parts nobody needs in a panel's first second (or paused)
+            born = view.shown.setdefault("born", self._frame_counter)
+            if not view.shown.get("deferred") and self._frame_counter - born >= FIRST_FRAMES_COUNT:
+                view.shown["deferred"] = True
+                view.controls.fill_deferred()
         # paused (a Step, a key): every new frame updates everything, the numbers and
         # the projections with the 3-D view; playing, they go at 15 and 5 Hz
         each = force or (frame is not None and not sim.playing)

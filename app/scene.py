@@ -93,10 +93,16 @@ class FiberScene:
     Parameters
     ----------
     scene : viser.SceneApi
+    decorated : bool
+        Build the axes, the orientation sphere and the flow arrows with the fiber (True),
+        or only when ``decorate`` is called: a new visitor's browser compiles a shader for
+        each kind of node on its first frame, so the fiber alone moves sooner (docs/APP.md,
+        "Start-up").
     """
 
-    def __init__(self, scene) -> None:
+    def __init__(self, scene, decorated: bool = True) -> None:
         self.scene = scene
+        self.decorated = decorated
         self.beads: viser.BatchedMeshHandle | None = None  # both set by ``build``
         self.backbone: viser.LineSegmentsHandle | None = None
         self.n_beads = 0
@@ -148,11 +154,22 @@ class FiberScene:
             position=(0.0, -0.5 * settings.channel_height() - float(r_cm[1]), 0.0),
             visible=settings.wall,
         )
+        if self.decorated:
+            self._build_decorations(settings, r_cm)
+
+    def decorate(self, settings: AppSettings, r_cm: np.ndarray) -> None:
+        """Add the axes, the orientation sphere and the flow arrows (once)."""
+        if not self.decorated:
+            self._build_decorations(settings, r_cm)
+            self.decorated = True  # last: the frame loop updates them from here on
+
+    def _build_decorations(self, settings: AppSettings, r_cm: np.ndarray) -> None:
+        L = self.half_length
         self._build_axes(L, settings.flow)
         self._build_sphere(L, settings.extension)
         self._flow_key = None
         self._orbit_key = None
-        self.update_flow(settings, r_cm)
+        self._update_flow(settings, r_cm)
 
     def _build_axes(self, L: float, flow: str) -> None:
         origin = np.array([-L - 4.0, -L - 2.0, 0.0])
@@ -245,6 +262,10 @@ class FiberScene:
 
     def update_flow(self, settings: AppSettings, r_cm: np.ndarray) -> None:
         """Flow arrows relative to the centre of mass (redrawn only when they change)."""
+        if self.decorated:
+            self._update_flow(settings, r_cm)
+
+    def _update_flow(self, settings: AppSettings, r_cm: np.ndarray) -> None:
         key = (settings.flow, settings.channel_height(), round(float(r_cm[1]), 1))
         if key == self._flow_key:
             return
@@ -302,7 +323,7 @@ class FiberScene:
 
     def update_orientation(self, p: np.ndarray, aspect_ratio: float, orbit_constant: float) -> None:
         """Trail of ``p`` on the sphere and Jeffery's rigid orbit for ``orbit_constant``."""
-        if not self.show_sphere:
+        if not self.show_sphere or not self.decorated:
             return
         c = self.sphere_centre
         if self._trail_len < TRAIL_POINTS:
@@ -333,6 +354,8 @@ class FiberScene:
         if beside == self.sphere_beside:
             return
         self.sphere_beside = beside
+        if not self.decorated:  # built there when decorated
+            return
         self.sphere_centre = sphere_centre(self.half_length, beside)
         c = self.sphere_centre
         self.sphere.position = tuple(c)
@@ -342,6 +365,8 @@ class FiberScene:
 
     def set_sphere_visible(self, visible: bool) -> None:
         self.show_sphere = visible
+        if not self.decorated:  # built with this visibility when decorated
+            return
         for node in (self.sphere, self.trail, self.sphere_label):
             node.visible = visible
         self.orbit.visible = visible and not self._extension

@@ -44,10 +44,10 @@ def initial_camera(half_length: float) -> tuple[np.ndarray, np.ndarray]:
     return position, look_at
 
 
-def prepare_scene(scene: viser.SceneApi) -> FiberScene:
+def prepare_scene(scene: viser.SceneApi, decorated: bool = True) -> FiberScene:
     scene.configure_environment_map(None)  # the default map stalls software GL
     scene.set_up_direction("+y")
-    return FiberScene(scene)
+    return FiberScene(scene, decorated)
 
 
 class View:
@@ -160,19 +160,29 @@ class Session:
         self._views: list[View] = []
         self._view_axis: dict[int, str] = {}
         self._fit_aspect: dict[int, float] = {}
+        self._posed: dict[int, np.ndarray] = {}
+        """Client id -> the camera position ``look_along`` set last."""
         self.loop = FrameLoop(self.sim, self)
 
     # Scenes and views --------------------------------------------------------------
     def add_scene(
-        self, scene: viser.SceneApi, atomic: Callable[[], ContextManager[None]]
+        self,
+        scene: viser.SceneApi,
+        atomic: Callable[[], ContextManager[None]],
+        decorated: bool = True,
     ) -> FiberScene:
-        """Draw the fiber into ``scene`` too (built on the next frame)."""
-        fiber_scene = prepare_scene(scene)
+        """Draw the fiber into ``scene`` too; its axes, orientation sphere and flow arrows
+        with it, or (``decorated=False``) when ``decorate`` is called."""
+        fiber_scene = prepare_scene(scene, decorated)
         frame = self.sim.frame()
         fiber_scene.build(self.sim.settings, frame.positions, frame.r_cm)
         with self._lock:
             self._scenes.append((fiber_scene, atomic))
         return fiber_scene
+
+    def decorate(self, fiber_scene: FiberScene) -> None:
+        """Add the axes, orientation sphere and flow arrows to a scene added without."""
+        fiber_scene.decorate(self.sim.settings, self.sim.frame().r_cm)
 
     def remove_scene(self, fiber_scene: FiberScene) -> None:
         with self._lock:
@@ -257,8 +267,25 @@ class Session:
         for c in [client] if client is not None else self.clients():
             fov, aspect = client_lens(c)
             self._fit_aspect[c.client_id] = aspect
-            apply_pose(c, *view_pose(axis, self.scene.half_length, fov, aspect))
+            pose = view_pose(axis, self.scene.half_length, fov, aspect)
+            self._posed[c.client_id] = pose[0]
+            apply_pose(c, *pose)
             self._view_axis[c.client_id] = axis  # after the pose: "axis shown" means shown
+
+    def when_posed(self, client: viser.ClientHandle) -> threading.Event:
+        """An event set once ``client``'s browser reports the camera position ``look_along``
+        set last: it has applied the messages sent before it (a browser reports its
+        camera after drawing a window of messages that moved it)."""
+        posed = threading.Event()
+
+        def check(camera: viser.CameraHandle) -> None:
+            target = self._posed.get(client.client_id)
+            if not posed.is_set() and target is not None:
+                if np.allclose(camera.position, target, rtol=1e-4, atol=1e-4):
+                    posed.set()
+
+        client.camera.on_update(check)
+        return posed
 
     def follow_viewport(self, client: viser.ClientHandle) -> None:
         """Frame the view again when the browser's 3-D view changed shape (the panel

@@ -21,10 +21,12 @@ import os
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 
 import viser
 
+from .controls import prepare_panel
 from .exercise import prepare_in_background
 from .export import EXPORT_DIR
 from .guard import UpdateGate
@@ -73,6 +75,15 @@ def refused_watcher_message(max_watchers: int) -> str:
         "watchers at once and all places are taken. Reload the page later, or ask the "
         "teacher."
     )
+
+
+PANEL_WAIT = 5.0
+"""Longest wait [s] for a new tab's browser to report that it drew the fiber (its camera at
+the pose the app set) before the panel is sent anyway."""
+PANEL_AFTER_FIBER = 0.3
+"""Seconds between that report and the panel: the browser's next frames (its first one,
+with every shader compiled, takes about 0.25 s here in software WebGL) move the fiber
+before the panel's layout holds the page."""
 
 
 def remote_address(server: viser.ViserServer, client_id: int) -> str:
@@ -246,12 +257,21 @@ class VisitorSessions:
             return None
         session = Session(lambda: [client], self.settings, self.export_dir, self.history_frames)
         session.loop.idle_seconds = self.idle_seconds
-        session.add_scene(client.scene, client.atomic)
-        session.add_view(client.gui, client)
+        # The fiber first, moving, then the rest: on this machine a browser lays out the
+        # panel for about a second with nothing else drawn, so the panel is sent once the
+        # browser has drawn the fiber (docs/APP.md, "Start-up").
+        prepare_panel(client.gui)
+        fiber_scene = session.add_scene(client.scene, client.atomic, decorated=False)
+        posed = session.when_posed(client)
         session.look_along("reset", client)
         session.follow_viewport(client)
         session.loop.draw(force=True)
         session.start(self.scheduler)
+        if self._wait_while_here(client, posed.wait, PANEL_WAIT):
+            self._wait_while_here(client, lambda t: time.sleep(t) or False, PANEL_AFTER_FIBER)
+        if self._here(client):
+            session.decorate(fiber_scene)
+            session.add_view(client.gui, client)
         with self._lock:
             gone = self._closed or client.client_id not in self.sessions
             if gone:  # the tab closed (or the server stopped) meanwhile
@@ -262,6 +282,24 @@ class VisitorSessions:
             session.stop()
             return None
         self._share_frames()
+
+    def _here(self, client: viser.ClientHandle) -> bool:
+        """The tab is still open and the server not stopped."""
+        with self._lock:
+            return not self._closed and client.client_id in self.sessions
+
+    def _wait_while_here(
+        self, client: viser.ClientHandle, done: Callable[[float], bool], seconds: float
+    ) -> bool:
+        """Wait up to ``seconds`` for ``done(timeout)`` while the tab is open; whether done."""
+        deadline = time.monotonic() + seconds
+        while self._here(client):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            if done(min(left, 0.05)):
+                return True
+        return False
 
     def _share_frames(self) -> None:
         """Give every running session the same share of the frame budget."""

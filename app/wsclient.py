@@ -5,7 +5,8 @@ which the server counts it as connected and runs ``on_client_connect``), decodes
 window of messages the server sends (zstd-compressed msgpack followed by raw binary
 buffers) and keeps what a test needs: the GUI elements by label, the latest values of
 GUI and scene properties, and the arrival times of fiber frames. It can change a
-control or click a button as a browser does (``GuiUpdateMessage``).
+control or click a button as a browser does (``GuiUpdateMessage``), and, as a browser
+does once it has applied them, reports the camera poses the server sets.
 
 Only for 127.0.0.1: a bounded number of these, each with a bounded lifetime.
 """
@@ -25,6 +26,13 @@ from websockets.typing import Subprotocol
 
 FIBER_NODE = "/fiber/beads"
 
+CAMERA_MESSAGES = {
+    "SetCameraPositionMessage": ("position", "position"),
+    "SetCameraLookAtMessage": ("look_at", "look_at"),
+    "SetCameraUpDirectionMessage": ("up_direction", "position"),
+}
+"""Server messages that set the camera: the camera field each sets, and its key."""
+
 
 class HeadlessClient:
     """One websocket connection to a viser server on this machine.
@@ -34,10 +42,18 @@ class HeadlessClient:
     port : int
     width, height : int
         The viewport the camera message reports.
+    echo_camera : bool
+        Report a camera pose the server sets, as a browser does after applying the window
+        of messages that carried it (False: a browser that has not drawn yet).
     """
 
-    def __init__(self, port: int, width: int = 1280, height: int = 720) -> None:
+    def __init__(
+        self, port: int, width: int = 1280, height: int = 720, echo_camera: bool = True
+    ) -> None:
         self.port = port
+        self.echo_camera = echo_camera
+        self.gui_times: list[float] = []
+        """Arrival times of the messages that add a GUI element."""
         self.gui_by_label: dict[str, dict[str, Any]] = {}
         self.gui_by_uuid: dict[str, dict[str, Any]] = {}
         self.scene_props: dict[str, dict[str, Any]] = {}
@@ -54,20 +70,19 @@ class HeadlessClient:
             compression=None,
         )
         self._dctx = zstandard.ZstdDecompressor()
-        self._send(
-            {
-                "type": "ViewerCameraMessage",
-                "wxyz": (1.0, 0.0, 0.0, 0.0),
-                "position": (0.0, 0.0, 30.0),
-                "fov": 0.9,
-                "near": 0.01,
-                "far": 1000.0,
-                "image_height": height,
-                "image_width": width,
-                "look_at": (0.0, 0.0, 0.0),
-                "up_direction": (0.0, 1.0, 0.0),
-            }
-        )
+        self.camera: dict[str, Any] = {
+            "type": "ViewerCameraMessage",
+            "wxyz": (1.0, 0.0, 0.0, 0.0),
+            "position": (0.0, 0.0, 30.0),
+            "fov": 0.9,
+            "near": 0.01,
+            "far": 1000.0,
+            "image_height": height,
+            "image_width": width,
+            "look_at": (0.0, 0.0, 0.0),
+            "up_direction": (0.0, 1.0, 0.0),
+        }
+        self._send(self.camera)
         self._thread = threading.Thread(
             target=self._receive, daemon=True, name=f"headless-client-{port}"
         )
@@ -90,6 +105,10 @@ class HeadlessClient:
 
     def click(self, label: str) -> None:
         self.set_value(label, True)
+
+    def report_camera(self) -> None:
+        """Send the camera as it is now (a browser that has drawn the server's pose)."""
+        self._send(dict(self.camera))
 
     def close(self) -> None:
         try:
@@ -154,12 +173,22 @@ class HeadlessClient:
         with self._lock:
             self.bytes_received += len(raw)
             self.windows += 1
+            posed = False
             for msg in payload["messages"]:
-                self._apply(msg, buffers, now)
+                posed |= self._apply(msg, buffers, now)
+        if posed and self.echo_camera:
+            self.report_camera()
 
-    def _apply(self, msg: dict[str, Any], buffers: list[bytes], now: float) -> None:
+    def _apply(self, msg: dict[str, Any], buffers: list[bytes], now: float) -> bool:
+        """Apply one message; whether it set the camera."""
         kind = msg.get("type", "")
+        camera_field = CAMERA_MESSAGES.get(kind)
+        if camera_field is not None:
+            field, key = camera_field
+            self.camera[field] = tuple(msg[key])
+            return True
         if kind.startswith("Gui") and "uuid" in msg and "props" in msg:
+            self.gui_times.append(now)
             element = {
                 "uuid": msg["uuid"],
                 "type": kind,
@@ -190,6 +219,7 @@ class HeadlessClient:
             }
             if msg["name"] == FIBER_NODE:
                 self.frame_times.append(now)
+        return False
 
     def fiber_positions(self) -> np.ndarray | None:
         with self._lock:

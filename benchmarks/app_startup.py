@@ -98,14 +98,36 @@ def one_start(timeout: float = 600.0) -> dict[str, float | str]:
     return {"served_s": served, "first_frame_s": first_frame, "output": " | ".join(lines)}
 
 
-MOVED_JS = """(first) => {
-  const node = window.__viserSceneTree?.getState()['/fiber/beads'];
-  const p = node?.message?.props?.batched_positions;
-  if (!p) return false;
-  const now = Array.from(new Float32Array(p.buffer ?? p, p.byteOffset ?? 0, 6)).join(',');
-  if (first.v === undefined) { first.v = now; return false; }
-  return now !== first.v;
-}"""
+# Installed before the page's own scripts: every 20 ms, the first time (seconds after the
+# navigation started, ``performance.now``) each step of the start holds. The steps are timed
+# independently, so a fiber that moves before the panel is laid out shows as such; a poll
+# cannot run while the page's thread is busy, so each time is when the page could show it.
+TIMES_JS = """(() => {
+  const t = (window.__fsTimes = {});
+  let first;
+  const moved = () => {
+    const node = window.__viserSceneTree?.getState()['/fiber/beads'];
+    const p = node?.message?.props?.batched_positions;
+    if (!p) return false;
+    const now = Array.from(new Float32Array(p.buffer ?? p, p.byteOffset ?? 0, 6)).join(',');
+    if (first === undefined) { first = now; return false; }
+    return now !== first;
+  };
+  const steps = {
+    websocket_s: () => document.body && document.body.innerText.length > 0 &&
+      !document.body.innerText.includes('Connecting'),
+    panel_s: () => document.querySelector('table.fs-readout') !== null,
+    fiber_node_s: () => window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined,
+    first_moving_frame_s: moved,
+  };
+  const poll = setInterval(() => {
+    for (const [name, holds] of Object.entries(steps)) {
+      if (t[name] === undefined && holds()) t[name] = performance.now() / 1000;
+    }
+    if (Object.keys(t).length === Object.keys(steps).length) clearInterval(poll);
+  }, 20);
+})();"""
+STEPS = ("websocket_s", "panel_s", "fiber_node_s", "first_moving_frame_s")
 
 
 def browser_start(profile: Path, timeout: float = 120.0, root: Path = ROOT) -> dict[str, float]:
@@ -138,28 +160,17 @@ def browser_start(profile: Path, timeout: float = 120.0, root: Path = ROOT) -> d
             )
             try:
                 page = ctx.new_page()
-                ms = int(1000 * timeout)
+                page.add_init_script(TIMES_JS)
                 start = time.perf_counter()
                 page.goto(f"http://127.0.0.1:{port}", wait_until="domcontentloaded")
                 times["page_loaded_s"] = time.perf_counter() - start
                 page.wait_for_function(
-                    "document.body.innerText.length > 0 && "
-                    "!document.body.innerText.includes('Connecting')",
-                    timeout=ms,
-                    polling=20,
+                    f"Object.keys(window.__fsTimes ?? {{}}).length >= {len(STEPS)}",
+                    timeout=int(1000 * timeout),
+                    polling=50,
                 )
-                times["websocket_s"] = time.perf_counter() - start
-                page.wait_for_selector("table.fs-readout", timeout=ms)
-                times["panel_s"] = time.perf_counter() - start
-                page.wait_for_function(
-                    "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
-                    timeout=ms,
-                    polling=20,
-                )
-                times["fiber_node_s"] = time.perf_counter() - start
-                page.evaluate("window.__fsFirst = {}")
-                page.wait_for_function(f"({MOVED_JS})(window.__fsFirst)", timeout=ms, polling=20)
-                times["first_moving_frame_s"] = time.perf_counter() - start
+                page_times = page.evaluate("window.__fsTimes")
+                times.update({name: float(page_times[name]) for name in STEPS})
             finally:
                 ctx.close()
     finally:
