@@ -5,9 +5,10 @@
     .venv/bin/python benchmarks/app_startup.py --browser    # a real page: where it goes
 
 ``--browser`` opens the page in Chromium (``/usr/bin/chromium``, Playwright) once the app
-serves and times, from ``page.goto``: the page's own script loaded (``DOMContentLoaded``),
-the websocket connected ("Connecting" gone), the panel (the readout table), the fiber's
-node in the scene, and the first *moving* frame (the beads' positions changed), median of
+serves and times the page's own script loaded (``DOMContentLoaded``, from ``page.goto``)
+and then, from the navigation's start, each independently (``TIMES_JS``, in the page): the
+websocket connected ("Connecting" gone), the panel (the readout table), the fiber's node in
+the scene, and the first *moving* frame (the beads' positions changed); median of
 ``--repeats`` warm starts (``browser_start``).
 
 Each start is a fresh ``python -m app`` process on a free port. Measured: seconds until

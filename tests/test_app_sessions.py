@@ -20,6 +20,7 @@ from helpers import wait
 
 from app.controls import LABELS
 from app.presets import AppSettings
+from app.render import FrameLoop
 from app.visitors import PresenterSession, VisitorSessions
 from app.wsclient import HeadlessClient
 
@@ -46,6 +47,49 @@ def ready(manager: VisitorSessions, n: int) -> bool:
 
 def session_of(manager: VisitorSessions, index: int):
     return list(manager.sessions.values())[index]
+
+
+def test_a_new_tab_gets_the_fiber_moving_before_its_panel(visitors, server) -> None:
+    """The panel (and the scene's axes, sphere and flow arrows) is sent only once the
+    browser reports the camera pose the app set, i.e. has drawn the fiber's first frame:
+    a page laying out the panel draws nothing for about a second (issue 23, item 11)."""
+    manager = visitors()
+    tab = HeadlessClient(server.get_port(), echo_camera=False)  # has not drawn yet
+    try:
+        wait(lambda: len(tab.frame_times) >= 6, what="fiber frames")
+        first = tab.fiber_positions().copy()
+        wait(lambda: not np.array_equal(tab.fiber_positions(), first), what="a moving fiber")
+        time.sleep(0.5)
+        assert "Pause" not in tab.gui_by_label  # no controls yet, the fiber moves
+        assert "/orient/sphere" not in tab.scene_props and "/axes/arrows" not in tab.scene_props
+        assert session_of(manager, 0) is None  # reserved while its panel waits
+        assert "a flexible fiber in a flow" in tab.texts()  # the app's line, not viser's own
+        tab.report_camera()  # the browser has drawn the pose
+        wait(lambda: "Pause" in tab.gui_by_label, what="the panel")
+        wait(lambda: "/orient/sphere" in tab.scene_props, what="the orientation sphere")
+        wait(lambda: ready(manager, 1), what="the session")
+        assert "/axes/arrows" in tab.scene_props and "/flow/arrows" in tab.scene_props
+    finally:
+        tab.close()
+
+
+def test_a_tab_closed_before_its_panel_stops_its_session(visitors, server) -> None:
+    """A tab that never reports its camera and closes: its session stops and nothing waits
+    for the panel's time-out."""
+    manager = visitors()
+
+    def loops() -> int:
+        return sum(t.name == FrameLoop.thread_name and t.is_alive() for t in threading.enumerate())
+
+    before = loops()
+    tab = HeadlessClient(server.get_port(), echo_camera=False)
+    wait(lambda: len(tab.frame_times) >= 3, what="fiber frames")
+    assert loops() == before + 1
+    tab.close()
+    start = time.perf_counter()
+    wait(lambda: loops() == before, timeout=4.0, what="its frame loop stopped")
+    assert time.perf_counter() - start < 2.0  # not after the 5-s wait for the panel
+    assert not manager.sessions
 
 
 def test_each_tab_gets_its_own_session(visitors, clients) -> None:
