@@ -86,6 +86,12 @@ with every shader compiled, takes about 0.25 s here in software WebGL) move the 
 before the panel's layout holds the page."""
 
 
+def _pause(seconds: float) -> bool:
+    """Sleep; never done (``VisitorSessions._wait_while_here`` then only waits)."""
+    time.sleep(seconds)
+    return False
+
+
 def remote_address(server: viser.ViserServer, client_id: int) -> str:
     """The visitor's IP address (the client id when unknown): limits that a reconnect
     must not reset are counted per address."""
@@ -268,7 +274,7 @@ class VisitorSessions:
         session.loop.draw(force=True)
         session.start(self.scheduler)
         if self._wait_while_here(client, posed.wait, PANEL_WAIT):
-            self._wait_while_here(client, lambda t: time.sleep(t) or False, PANEL_AFTER_FIBER)
+            self._wait_while_here(client, _pause, PANEL_AFTER_FIBER)
         if self._here(client):
             session.decorate(fiber_scene)
             session.add_view(client.gui, client)
