@@ -272,20 +272,21 @@ class Session:
             apply_pose(c, *pose)
             self._view_axis[c.client_id] = axis  # after the pose: "axis shown" means shown
 
-    def when_posed(self, client: viser.ClientHandle) -> threading.Event:
-        """An event set once ``client``'s browser reports the camera position ``look_along``
-        set last: it has applied the messages sent before it (a browser reports its
-        camera after drawing a window of messages that moved it)."""
-        posed = threading.Event()
+    def when_posed(self, client: viser.ClientHandle, callback: Callable[[], None]) -> None:
+        """Call ``callback`` once, when ``client``'s browser reports the camera position
+        ``look_along`` set last: it has applied the messages sent before it (a browser
+        reports its camera after drawing a window of messages that moved it)."""
+        called = threading.Event()
 
         def check(camera: viser.CameraHandle) -> None:
             target = self._posed.get(client.client_id)
-            if not posed.is_set() and target is not None:
-                if np.allclose(camera.position, target, rtol=1e-4, atol=1e-4):
-                    posed.set()
+            if called.is_set() or target is None:
+                return
+            if np.allclose(camera.position, target, rtol=1e-4, atol=1e-4):
+                called.set()
+                callback()
 
         client.camera.on_update(check)
-        return posed
 
     def follow_viewport(self, client: viser.ClientHandle) -> None:
         """Frame the view again when the browser's 3-D view changed shape (the panel

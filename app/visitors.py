@@ -21,7 +21,6 @@ import os
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
 from pathlib import Path
 
 import viser
@@ -78,18 +77,12 @@ def refused_watcher_message(max_watchers: int) -> str:
 
 
 PANEL_WAIT = 5.0
-"""Longest wait [s] for a new tab's browser to report that it drew the fiber (its camera at
-the pose the app set) before the panel is sent anyway."""
+"""Seconds after which a new tab gets its panel even if its browser has not reported that it
+drew the fiber (its camera at the pose the app set)."""
 PANEL_AFTER_FIBER = 0.3
 """Seconds between that report and the panel: the browser's next frames (its first one,
 with every shader compiled, takes about 0.25 s here in software WebGL) move the fiber
 before the panel's layout holds the page."""
-
-
-def _pause(seconds: float) -> bool:
-    """Sleep; never done (``VisitorSessions._wait_while_here`` then only waits)."""
-    time.sleep(seconds)
-    return False
 
 
 def remote_address(server: viser.ViserServer, client_id: int) -> str:
@@ -203,6 +196,9 @@ class VisitorSessions:
         One thread per session (the default) or, if False, one scheduler thread for all
         (``app.render.Scheduler``). Measured in docs/APP.md: on this shared 2-core machine
         threads delivered more frames per second at 10 and 30 visitors.
+    panel_after : float
+        Seconds between a new tab's browser reporting that it drew the fiber and its panel
+        (``PANEL_AFTER_FIBER``; tests of other things may not wait).
     """
 
     def __init__(
@@ -216,8 +212,10 @@ class VisitorSessions:
         threads: bool = True,
         frame_budget: float = FRAME_BUDGET,
         max_watchers: int = MAX_WATCHERS,
+        panel_after: float = PANEL_AFTER_FIBER,
     ) -> None:
         self.server = server
+        self.panel_after = panel_after
         if max_watchers < 0:
             raise ValueError(f"max_watchers must be >= 0, got {max_watchers}")
         self.max_watchers = max_watchers
@@ -238,6 +236,9 @@ class VisitorSessions:
         self.watchers: dict[int, tuple[Session, View, FiberScene] | None] = {}
         """Client id of a visitor beyond the cap -> (the session watched, view, scene); None
         while it is built."""
+        self._pending: dict[int, tuple[Session, FiberScene, threading.Timer]] = {}
+        """Client id -> a new tab's running session, its scene and the panel's fallback
+        timer, until its panel is sent (``_finish``)."""
         self.refused = 0
         self.refused_watchers = 0
         self._lock = threading.Lock()
@@ -265,47 +266,57 @@ class VisitorSessions:
         session.loop.idle_seconds = self.idle_seconds
         # The fiber first, moving, then the rest: on this machine a browser lays out the
         # panel for about a second with nothing else drawn, so the panel is sent once the
-        # browser has drawn the fiber (docs/APP.md, "Start-up").
+        # browser has drawn the fiber (docs/APP.md, "Start-up"). Nothing here waits: a
+        # class connecting at once must not hold viser's callback threads.
         prepare_panel(client.gui)
         fiber_scene = session.add_scene(client.scene, client.atomic, decorated=False)
-        posed = session.when_posed(client)
+        fallback = threading.Timer(PANEL_WAIT, self._finish, (client,))
+        fallback.daemon = True
+        with self._lock:
+            gone = self._closed or client.client_id not in self.sessions
+            if not gone:
+                self._pending[client.client_id] = (session, fiber_scene, fallback)
+        if gone:  # the tab closed (or the server stopped) meanwhile
+            return None
+        # before the pose is sent: a browser may report it before this returns
+        session.when_posed(client, lambda: self._finish_after(client, self.panel_after))
         session.look_along("reset", client)
         session.follow_viewport(client)
         session.loop.draw(force=True)
         session.start(self.scheduler)
-        if self._wait_while_here(client, posed.wait, PANEL_WAIT):
-            self._wait_while_here(client, _pause, PANEL_AFTER_FIBER)
-        if self._here(client):
-            session.decorate(fiber_scene)
-            session.add_view(client.gui, client)
+        fallback.start()
+        with self._lock:
+            gone = client.client_id not in self._pending and client.client_id not in self.sessions
+        if gone:  # closed meanwhile: its disconnect stopped the session before it started
+            fallback.cancel()
+            session.stop()
+        return None
+
+    def _finish_after(self, client: viser.ClientHandle, seconds: float) -> None:
+        timer = threading.Timer(seconds, self._finish, (client,))
+        timer.daemon = True
+        timer.start()
+
+    def _finish(self, client: viser.ClientHandle) -> None:
+        """A new tab's axes, sphere and flow arrows and its panel, once (then it counts)."""
+        with self._lock:
+            pending = self._pending.pop(client.client_id, None)
+        if pending is None:  # finished already, or the tab closed
+            return
+        session, fiber_scene, fallback = pending
+        fallback.cancel()
+        session.decorate(fiber_scene)
+        session.add_view(client.gui, client)
         with self._lock:
             gone = self._closed or client.client_id not in self.sessions
-            if gone:  # the tab closed (or the server stopped) meanwhile
+            if gone:
                 self.sessions.pop(client.client_id, None)
             else:
                 self.sessions[client.client_id] = session
         if gone:
             session.stop()
-            return None
+            return
         self._share_frames()
-
-    def _here(self, client: viser.ClientHandle) -> bool:
-        """The tab is still open and the server not stopped."""
-        with self._lock:
-            return not self._closed and client.client_id in self.sessions
-
-    def _wait_while_here(
-        self, client: viser.ClientHandle, done: Callable[[float], bool], seconds: float
-    ) -> bool:
-        """Wait up to ``seconds`` for ``done(timeout)`` while the tab is open; whether done."""
-        deadline = time.monotonic() + seconds
-        while self._here(client):
-            left = deadline - time.monotonic()
-            if left <= 0:
-                return False
-            if done(min(left, 0.05)):
-                return True
-        return False
 
     def _share_frames(self) -> None:
         """Give every running session the same share of the frame budget."""
@@ -345,11 +356,15 @@ class VisitorSessions:
         self.gate.remove_client(client.client_id)
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+            pending = self._pending.pop(client.client_id, None)
             watching = self.watchers.pop(client.client_id, None)
             # the watchers of this session lose what they watch: they see a notice
             orphans = [
                 (cid, w) for cid, w in self.watchers.items() if w is not None and w[0] is session
             ]
+        if pending is not None:  # closed before its panel was sent
+            pending[2].cancel()
+            pending[0].stop()
         if watching is not None:
             watched, view, scene = watching
             watched.remove_view(view)
@@ -367,6 +382,10 @@ class VisitorSessions:
         with self._lock:
             self._closed = True
             sessions = [s for s in self.sessions.values() if s is not None]
+            sessions += [session for session, _, fallback in self._pending.values()]
+            for _, _, fallback in self._pending.values():
+                fallback.cancel()
+            self._pending.clear()
             self.sessions.clear()
             self.watchers.clear()
         for session in sessions:
