@@ -8,8 +8,9 @@ quotes them only through markers that ``python -m tools.docgen fill`` writes:
 
 Here every marked passage must equal its regeneration from the committed output byte for byte
 (so a number copied from another cell, or an output regenerated without refilling the docs,
-fails), and the decimal numbers typed by hand outside the markers must be the ones the ledger
-(docs/hand-typed-numbers.txt) records, section by section, so that none changes unnoticed.
+fails), and the numbers typed by hand (decimals, integers of 3+ digits) outside the markers
+must be the ones the ledger (docs/hand-typed-numbers.txt) records, section by section, so
+that none changes unnoticed.
 Whether the committed outputs are what today's code writes is ``make check-docs`` (slower).
 """
 
@@ -140,6 +141,19 @@ def test_hand_typed_numbers_are_the_ledgers():
         "a hand-typed number of docs/*.md changed: rerun the command its section names, then "
         f"`python -m tools.docgen ledger --write` (or quote the output through a marker):\n{diff}"
     )
+
+
+def test_the_ledger_counts_decimals_and_long_integers_outside_markers_only():
+    """The integers a mutation could change unseen (a threshold 815 typed as 851) count;
+    dates, paths, versions, addresses, short counts and marked values do not."""
+    text = (
+        "## S\n"
+        "zero at k_b* = 815, 7.6 % below 882 (N = 15, 2 cores), 1008 frames, 1e-4, 0.05-0.1\n"
+        "on 2026-12-22, port 127.0.0.1:8080/x, viser 1.1.1, `a_1997`, fig. 13, #123, 1,000\n"
+        "<!-- value: reproduce/x.md :: a :: b -->4242<!-- /value --> (4243)\n"
+    )
+    found = [n for _, n in docgen.hand_typed(text)]
+    assert found == ["815", "7.6", "882", "1008", "1e-4", "0.05", "0.1", "4243"], found
 
 
 def test_the_stale_check_compares_rounded_numbers_but_not_wall_times():

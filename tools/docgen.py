@@ -69,8 +69,13 @@ SHAPE = re.compile(
     r"(?P<sign>[-+]?)(?P<int>\d*)(?:\.(?P<frac>\d*))?(?:[eE](?P<esign>[-+]?)(?P<exp>\d+))?"
 )
 DECIMAL = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d+|\d+(?:\.\d+)?[eE][-+]?\d+)(?![\w.])")
-"""A hand-typed number the ledger counts: one with a decimal point or an exponent (counts and
-integers in prose are not measurements in these docs, or are named by their command)."""
+"""A number with a decimal point or an exponent."""
+INTEGER = re.compile(r"(?<![\w.\-/:#])(?<!\d,)\d{3,}(?![\w.\-/:]|,\d)")
+"""An integer of three or more digits standing alone (not part of a date, a path, a version or
+an address): a measured threshold such as ``k_b* = 815``, a step count, a size."""
+HAND_TYPED = re.compile(f"{DECIMAL.pattern}|{INTEGER.pattern}")
+"""What the ledger counts: decimals, and integers of three or more digits (shorter ones are
+bead counts, items and cores far more often than measurements)."""
 
 
 class DocError(ValueError):
@@ -297,7 +302,8 @@ def doc_files(docs: Path = DOCS) -> list[Path]:
 
 # Hand-typed numbers ------------------------------------------------------------------
 def hand_typed(text: str) -> list[tuple[str, str]]:
-    """(section heading, number) of each decimal number outside the marked passages."""
+    """(section heading, number) of each hand-typed number (``HAND_TYPED``) outside the
+    marked passages."""
     bare = VALUE.sub(r"\1\4", BLOCK.sub(r"\1\4", text))
     bare = re.sub(r"<!--.*?-->", "", bare, flags=re.S)
     out, heading = [], "(top)"
@@ -305,14 +311,15 @@ def hand_typed(text: str) -> list[tuple[str, str]]:
         if line.startswith("#"):
             heading = line.lstrip("#").strip()
             continue
-        out += [(heading, n) for n in DECIMAL.findall(line)]
+        out += [(heading, n) for n in HAND_TYPED.findall(line)]
     return out
 
 
 def ledger_text(docs: Path = DOCS) -> str:
-    """The ledger: every hand-typed decimal number of docs/*.md by doc and section."""
+    """The ledger: every hand-typed number of docs/*.md by doc and section."""
     lines = [
-        "# Hand-typed decimal numbers of docs/*.md, outside the generated passages, by section.",
+        "# Hand-typed numbers of docs/*.md (decimals, integers of 3+ digits), outside the",
+        "# generated passages, by section.",
         "# Written by `python -m tools.docgen ledger --write` after rerunning the command the",
         "# section names for a number you changed; tests/test_docs_numbers.py compares it.",
     ]
