@@ -76,7 +76,7 @@ class Hands:
             page.goto(f"http://127.0.0.1:{self.server.get_port()}")
             page.wait_for_selector("table.fs-readout", timeout=TIMEOUT_MS)
             page.wait_for_function(
-                "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
+                f"window.__viserSceneTree?.getState()['{FIBER_NODE}'] !== undefined",
                 timeout=TIMEOUT_MS,
             )
             for button in page.locator(".mantine-Notification-closeButton").all():
@@ -291,7 +291,7 @@ def test_each_step_moves_the_scene_the_projections_and_the_numbers(hands) -> Non
     for _ in range(3):
         t0, panel0 = sim.stepper.t, page.inner_html(xy)
         beads0 = page.evaluate(
-            "Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
+            f"Array.from(window.__viserSceneTree.getState()['{FIBER_NODE}']"
             ".message.props.batched_positions.slice(0, 6)).join(',')"
         )
         page.keyboard.press("ArrowRight")
@@ -309,7 +309,7 @@ def test_each_step_moves_the_scene_the_projections_and_the_numbers(hands) -> Non
             timeout=10_000,
         )
         page.wait_for_function(
-            "(old) => Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
+            f"(old) => Array.from(window.__viserSceneTree.getState()['{FIBER_NODE}']"
             ".message.props.batched_positions.slice(0, 6)).join(',') !== old",
             arg=beads0,
             timeout=10_000,
@@ -591,16 +591,16 @@ def test_the_app_process_warms_up_exports_quietly_and_moves_soon(hands, tmp_path
             start = time.perf_counter()
             page.goto(f"http://127.0.0.1:{port}", wait_until="domcontentloaded")
             page.wait_for_function(
-                "window.__viserSceneTree?.getState()['/fiber/beads'] !== undefined",
+                f"window.__viserSceneTree?.getState()['{FIBER_NODE}'] !== undefined",
                 timeout=TIMEOUT_MS,
                 polling=20,
             )
             first = page.evaluate(
-                "Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
+                f"Array.from(window.__viserSceneTree.getState()['{FIBER_NODE}']"
                 ".message.props.batched_positions.slice(0, 6)).join(',')"
             )
             page.wait_for_function(
-                "(old) => Array.from(window.__viserSceneTree.getState()['/fiber/beads']"
+                f"(old) => Array.from(window.__viserSceneTree.getState()['{FIBER_NODE}']"
                 ".message.props.batched_positions.slice(0, 6)).join(',') !== old",
                 arg=first,
                 timeout=TIMEOUT_MS,
@@ -646,7 +646,6 @@ def test_the_app_process_warms_up_exports_quietly_and_moves_soon(hands, tmp_path
         assert "Server stopped" not in after and "Websocket" not in after, after
         assert "HTTP" not in after, after
         assert "".join(lines).count("Websocket") == 1  # one banner: the app's own
-        assert FIBER_NODE
     finally:
         proc.terminate()
         try:

@@ -207,9 +207,9 @@ def cell_token(spec: str, docs: Path) -> str:
         else:  # a line of prose or a bullet: the numbers after ROW
             line = _one_line(text.splitlines(), row, f"value {spec!r}")
             cell = line[line.index(row) + len(row) :]
-            k = int(col) if col.isdigit() else 0
             if not col.isdigit():
                 raise DocError(f"value {spec!r}: no table cell ({row!r}, {col!r}) in {source}")
+            k = int(col)
     tokens = _numbers(cell)
     if not 1 <= k <= len(tokens):
         raise DocError(f"value {spec!r}: the cell {cell!r} holds {len(tokens)} numbers, not {k}")

@@ -34,10 +34,8 @@ from __future__ import annotations
 
 import math
 
+from fibersim.model.rpy import EIGHT_PI_ETA
 from fibersim.params import FiberParams, FlowParams
-
-EIGHT_PI_ETA = 8.0
-"""``8 pi eta`` in model units (``eta = 1/pi``, docs/MODEL.md)."""
 
 
 def slenderness_log(eps: float) -> float:
@@ -58,11 +56,6 @@ def contour_length(fiber: FiberParams) -> float:
 def slenderness(fiber: FiberParams) -> float:
     """``eps = d/L = 1/(N l)`` (module docstring: why the diameter)."""
     return 1.0 / contour_length(fiber)
-
-
-def bending_modulus(bending_stiffness: float, fiber: FiberParams) -> float:
-    """``B = k_b* l`` [torque x length, model units]."""
-    return float(bending_stiffness) * fiber.spacing
 
 
 def _rate(flow: FlowParams | float) -> float:
@@ -124,7 +117,6 @@ def bending_stiffness_for(
 
 __all__ = [
     "EIGHT_PI_ETA",
-    "bending_modulus",
     "bending_stiffness_for",
     "contour_length",
     "elastoviscous_number",

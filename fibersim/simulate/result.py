@@ -126,7 +126,7 @@ class SimulationResult:
             }
             return self._motion
         tracker = periods_of_trajectory(self.times, self.positions)
-        period_classes = [period.label for period in tracker.periods]
+        period_classes = tracker.labels()
         drift = drift_of_run(self)
         label: str | None
         if self.config.model.flow.linear and len(self.orbit.crossing_times) < 3:
