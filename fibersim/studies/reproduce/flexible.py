@@ -311,9 +311,8 @@ def table3_cells(
         times, pos, _ = _trajectory(rec["trajectory_path"])
         # classes come from the stored trajectory with the current per-period rule (the
         # summary's `classification` was computed by the window classifier of the run's day)
-        all_labels = periods_of_trajectory(times, pos).labels()
-        labels = all_labels[-LATE_PERIODS:]
-        last, held = (labels[-1] if labels else None), headline(all_labels)
+        labels = period_labels(times, pos)  # the late periods; the headline needs fewer
+        last, held = (labels[-1] if labels else None), headline(labels)
         paper, source = PAPER_TABLE3.get((c0, kb), (None, "not in the quick grid"))
         s = rec["summary"]
         cells.append(
