@@ -484,6 +484,8 @@ class Controls:
         def changed(_: Any) -> None:
             if HYDRODYNAMICS_LABELS.get(handle.value) != "rpy" or RPY_READY.is_set():
                 return
+            if self.rpy_note.visible:  # shown, and a thread waits to hide it
+                return
             self.rpy_note.visible = True
 
             def hide() -> None:

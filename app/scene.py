@@ -165,13 +165,13 @@ class FiberScene:
 
     def _build_decorations(self, settings: AppSettings, r_cm: np.ndarray) -> None:
         L = self.half_length
-        self._build_axes(L, settings.flow)
-        self._build_sphere(L, settings.extension)
-        self._flow_key = None
+        self._build_axes(L)
+        self._build_sphere(L)
+        self._flow_key = None  # so _update_flow labels the axes and the sphere
         self._orbit_key = None
         self._update_flow(settings, r_cm)
 
-    def _build_axes(self, L: float, flow: str) -> None:
+    def _build_axes(self, L: float) -> None:
         origin = np.array([-L - 4.0, -L - 2.0, 0.0])
         length = 3.5
         tips = origin + length * np.eye(3)
@@ -184,8 +184,7 @@ class FiberScene:
             head_radius=0.22,
             head_length=0.5,
         )
-        self._axis_tips = tips
-        self._label_axes(flow)
+        self._axis_tips = tips  # labelled by _update_flow, which runs next
 
     def _label_axes(self, flow: str) -> None:
         for tip, text, name in zip(
@@ -195,7 +194,7 @@ class FiberScene:
                 f"/axes/label_{name}", text, position=tuple(tip + 0.4), font_screen_scale=0.9
             )
 
-    def _build_sphere(self, L: float, extension: bool = False) -> None:
+    def _build_sphere(self, L: float) -> None:
         self.sphere_centre = sphere_centre(L, self.sphere_beside)
         c = self.sphere_centre
         vertices, faces = icosphere(SPHERE_RADIUS)
@@ -223,7 +222,6 @@ class FiberScene:
             thickness=0.05,
             visible=self.show_sphere,
         )
-        self._label_sphere(extension)
 
     def _label_sphere(self, extension: bool) -> None:
         c = self.sphere_centre

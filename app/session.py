@@ -261,7 +261,11 @@ class Session:
     def look_along(self, axis: str, client: viser.ClientHandle | None) -> None:
         """Point ``client``'s camera (None: every client's) along ``axis`` (``X``, ``Y``,
         ``Z``, or ``reset``), framing the whole scene; remembered for ``refit``."""
-        for scene, _ in self.draw_targets()[0]:
+        scenes = [s for s, _ in self.draw_targets()[0]]
+        # only the posed client's scenes (a watcher's reset must not move the owner's
+        # sphere); presenter mode draws one shared scene for all, which is then the one
+        mine = [s for s in scenes if client is None or s.scene is client.scene] or scenes
+        for scene in mine:
             # along X the sphere past the fiber's end would sit in front of it: beside it
             scene.place_sphere(axis == "X")
         for c in [client] if client is not None else self.clients():
@@ -276,14 +280,13 @@ class Session:
         """Call ``callback`` once, when ``client``'s browser reports the camera position
         ``look_along`` set last: it has applied the messages sent before it (a browser
         reports its camera after drawing a window of messages that moved it)."""
-        called = threading.Event()
+        once = threading.Lock()  # viser runs camera callbacks on a thread pool
 
         def check(camera: viser.CameraHandle) -> None:
             target = self._posed.get(client.client_id)
-            if called.is_set() or target is None:
+            if target is None or not np.allclose(camera.position, target, rtol=1e-4, atol=1e-4):
                 return
-            if np.allclose(camera.position, target, rtol=1e-4, atol=1e-4):
-                called.set()
+            if once.acquire(blocking=False):  # never released: the first report only
                 callback()
 
         client.camera.on_update(check)

@@ -216,7 +216,6 @@ class Simulation:
         self.restarts = 0
         self.class_code: str | None = None
         """The headline class (``fibersim.science.periods``): None before it holds."""
-        self.class_reason = ""
         self._restart(self.settings)
 
     # Commands (any thread) -------------------------------------------------
@@ -385,7 +384,7 @@ class Simulation:
             self.error = None
             # periods and classes start again
             self.eye = ClassView(self.rigid_period, FRAMES_PER_PERIOD)
-            self.class_code, self.class_reason = None, ""
+            self.class_code = None
         self.restarts += 1
         self.version += 1
         self.settings_version += 1
@@ -553,7 +552,6 @@ class Simulation:
             eye.feed(frames, lambda y: model.configuration(y).positions)
             code = eye.headline_code()
             self.class_code = code if code in CLASS_NAMES else None
-            self.class_reason = eye.measures_text()
             return eye.label()
         except Exception as exc:
             return f"classifier error: {exc}"
@@ -565,7 +563,6 @@ class Simulation:
         bends = bend_angles(self.stepper.model.configuration(self.stepper.y).axes)[0]
         largest = float(np.degrees(bends.max())) if bends.size else 0.0
         shape = "buckled" if largest > math.degrees(BENT_JOINT_ANGLE) else "straight"
-        self.class_reason = f"largest joint bend {largest:.1f} deg"
         return (
             f"no rotation (extensional flow): {shape}, largest joint bend "
             f"{largest:.1f} deg, end-to-end {self.end_to_end_fraction():.2f} of the length"
@@ -658,6 +655,8 @@ def warm_rpy(settings: AppSettings | None = None) -> float:
     once it serves, so a visitor's first switch to the interactions does not freeze the
     fiber (issue 23), and the first frame is not delayed by it."""
     start = time.perf_counter()
+    if RPY_READY.is_set():  # this process has run them already
+        return 0.0
     base = settings if settings is not None and not settings.wall else AppSettings()
     sim = Simulation(base.with_changes(hydrodynamics="rpy"))
     sim.advance_time(0.01 * sim.rigid_period)

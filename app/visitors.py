@@ -285,10 +285,9 @@ class VisitorSessions:
         session.loop.draw(force=True)
         session.start(self.scheduler)
         fallback.start()
-        with self._lock:
-            gone = client.client_id not in self._pending and client.client_id not in self.sessions
+        with self._lock:  # disconnect and stop drop the reservation with the pending entry
+            gone = client.client_id not in self.sessions
         if gone:  # closed meanwhile: its disconnect stopped the session before it started
-            fallback.cancel()
             session.stop()
         return None
 
@@ -382,9 +381,9 @@ class VisitorSessions:
         with self._lock:
             self._closed = True
             sessions = [s for s in self.sessions.values() if s is not None]
-            sessions += [session for session, _, fallback in self._pending.values()]
-            for _, _, fallback in self._pending.values():
+            for session, _, fallback in self._pending.values():
                 fallback.cancel()
+                sessions.append(session)
             self._pending.clear()
             self.sessions.clear()
             self.watchers.clear()

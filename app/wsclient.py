@@ -52,8 +52,6 @@ class HeadlessClient:
     ) -> None:
         self.port = port
         self.echo_camera = echo_camera
-        self.gui_times: list[float] = []
-        """Arrival times of the messages that add a GUI element."""
         self.gui_by_label: dict[str, dict[str, Any]] = {}
         self.gui_by_uuid: dict[str, dict[str, Any]] = {}
         self.scene_props: dict[str, dict[str, Any]] = {}
@@ -188,7 +186,6 @@ class HeadlessClient:
             self.camera[field] = tuple(msg[key])
             return True
         if kind.startswith("Gui") and "uuid" in msg and "props" in msg:
-            self.gui_times.append(now)
             element = {
                 "uuid": msg["uuid"],
                 "type": kind,
