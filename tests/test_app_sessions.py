@@ -92,6 +92,27 @@ def test_a_tab_closed_before_its_panel_stops_its_session(visitors, server) -> No
     assert not manager.sessions
 
 
+def test_a_watcher_s_reset_leaves_the_owner_s_sphere_where_it_is(visitors, clients, server):
+    """Looking along X puts the orientation sphere beside the fiber in that client's scene;
+    a watcher joining (its view reset) moves the sphere in its own scene only."""
+    manager = visitors(max_sessions=1)
+    clients()
+    wait(lambda: ready(manager, 1), what="the owner's session")
+    session = session_of(manager, 0)
+    owner = next(iter(server.get_clients().values()))
+    session.look_along("X", owner)
+    owner_scene = session.scene
+    assert owner_scene.sphere_beside
+    clients()
+    wait(
+        lambda: len(manager.watchers) == 1 and None not in manager.watchers.values(),
+        what="the watcher",
+    )
+    (_, _, watcher_scene) = next(iter(manager.watchers.values()))
+    assert watcher_scene is not owner_scene and not watcher_scene.sphere_beside
+    assert owner_scene.sphere_beside  # before the fix the watcher's reset moved it back
+
+
 def test_each_tab_gets_its_own_session(visitors, clients) -> None:
     manager = visitors()
     a = clients()
