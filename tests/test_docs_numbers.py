@@ -17,6 +17,7 @@ Whether the committed outputs are what today's code writes is ``make check-docs`
 from __future__ import annotations
 
 import difflib
+import math
 import re
 
 import pytest
@@ -25,6 +26,7 @@ from tools import docgen
 
 DOCS = docgen.DOCS
 DOC_FILES = docgen.doc_files()
+ROOT = docgen.ROOT
 
 
 def test_render_writes_an_output_number_in_the_shape_the_doc_uses():
@@ -188,3 +190,119 @@ def test_the_stale_check_ignores_the_sign_of_a_rounded_zero_only():
     assert docgen.compare_outputs("rate -0.00 here", "rate +0.00 here") == []
     assert docgen.compare_outputs(table.format("-0.03"), table.format("+0.03"))
     assert docgen.compare_outputs("rate 1e-05", "rate 1e+05")
+
+
+def test_a_code_constant_is_quoted_from_the_code(outputs):
+    """``value: code:...`` reads the constant itself: a doc that names a threshold changes
+    when the code does (a mutated doc number is caught, a mutated constant too)."""
+    from fibersim.integrators import base
+    from fibersim.science import classify
+
+    marked = "limit <!-- value: code:fibersim.integrators.base.MAX_TURN_PER_STEP -->{}<!-- /value -->"
+    assert docgen.fill_text(marked.format("9.99"), outputs) == marked.format(
+        f"{base.MAX_TURN_PER_STEP:.2f}"
+    )
+    deg = "<!-- value: code:fibersim.science.classify.S_END_TURN :: deg -->1<!-- /value -->"
+    assert docgen.fill_text(deg, outputs) == deg.replace(
+        ">1<", f">{round(math.degrees(classify.S_END_TURN))}<"
+    )
+    for spec in ("code:fibersim.nowhere.X", "code:fibersim.integrators.base.NOPE"):
+        with pytest.raises(docgen.DocError):
+            docgen.fill_text(f"<!-- value: {spec} -->1.0<!-- /value -->", outputs)
+
+
+def test_numbers_in_code_are_inputs_not_hand_typed_claims():
+    text = (
+        "## S\n"
+        "run `fibersim simulate --rtol 1e-4` to get 1.3e-5\n"
+        "\n"
+        "    fibersim simulate --bending-stiffness 2500\n"
+        "\n"
+        "```\nfibersim sweep --jobs 200\n```\n"
+        "then 0.25\n"
+    )
+    assert [n for _, n in docgen.hand_typed(text)] == ["1.3e-5", "0.25"]
+
+
+DOC_COMMAND = re.compile(r"(?:^|`|\$ )((?:fibersim|python -m fibersim) [^`\n]*)")
+
+
+def _doc_commands() -> list[tuple[str, str]]:
+    found = []
+    for doc in DOC_FILES + [ROOT / "README.md"]:
+        fenced = False
+        for line in doc.read_text().splitlines():
+            if line.lstrip().startswith("```"):
+                fenced = not fenced
+                continue
+            code = [line.strip()] if fenced or line.startswith("    ") else []
+            code += re.findall(r"`([^`]+)`", line)
+            for c in code:
+                c = re.sub(r"^(?:nice -n \d+ )?(?:env \S+=\S+ )*(?:\S*python -m |\.venv/bin/)", "", c)
+                first = c.split(" ")[1] if " " in c else ""
+                if c.startswith("fibersim ") and first.isalpha():  # not a message "simulate:"
+                    found.append((doc.name, c))
+    return found
+
+
+def _flag_errors(parser, argv: list[str]) -> list[str]:
+    """Unknown flags of a subcommand, and values its flags' types refuse (a command quoted
+    in prose may leave out required arguments: only what it writes is checked)."""
+    import argparse
+
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    if not argv or argv[0] not in sub.choices:
+        return [f"no subcommand {argv[:1]}"]
+    cmd = sub.choices[argv[0]]
+    flags = {o: a for a in cmd._actions for o in a.option_strings}
+    errors, i = [], 1
+    while i < len(argv):
+        token = argv[i]
+        i += 1
+        if not token.startswith("--"):
+            continue
+        name, eq, inline = token.partition("=")
+        action = flags.get(name)
+        if action is None:
+            errors.append(f"unknown flag {name}")
+            continue
+        if action.nargs == 0:
+            continue
+        values = [inline] if eq else []
+        while not eq and i < len(argv) and not argv[i].startswith("--"):
+            values.append(argv[i])
+            i += 1
+            if action.nargs in (None, "?") or (isinstance(action.nargs, int) and len(values) == action.nargs):
+                break
+        for v in values:
+            if v.isupper() or not v or "|" in v:  # a placeholder (N, DIR, KB, a|b)
+                continue
+            try:
+                if action.type is not None:
+                    action.type(v)
+                if action.choices is not None and (action.type or str)(v) not in action.choices:
+                    errors.append(f"{name} {v}: not one of {list(action.choices)}")
+            except (ValueError, TypeError, argparse.ArgumentTypeError) as exc:
+                errors.append(f"{name} {v}: {exc}")
+    return errors
+
+
+def test_every_documented_fibersim_command_parses():
+    """The numbers in a documented command are its inputs: each command of docs/*.md and the
+    README must use today's flags with values their types take, so a renamed flag or a value
+    of the wrong type in a doc is caught."""
+    import shlex
+
+    from fibersim.cli.main import build_parser
+
+    commands = _doc_commands()
+    assert len(commands) > 20, commands  # the pattern finds the docs' commands
+    parser = build_parser()
+    bad = []
+    for doc, command in commands:
+        try:
+            argv = shlex.split(command.split(" #")[0])[1:]
+        except ValueError:  # an unclosed quote: a command cut by the line
+            continue
+        bad += [f"{doc}: {command}: {e}" for e in _flag_errors(parser, argv)]
+    assert not bad, "\n".join(bad)

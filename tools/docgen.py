@@ -17,6 +17,11 @@ A doc marks what it quotes, and ``fill`` rewrites the marked text from the commi
     decimals or significant digits, an explicit ``+``, the exponent's form), so a doc
     rounds an output to fewer digits by writing fewer digits once. (``::``, not ``|``: a pipe
     would split a Markdown table's cell even inside a comment.)
+``<!-- value: code:MODULE.NAME [:: deg] [:: K] -->TEXT<!-- /value -->``
+    a constant of the code (``code:fibersim.integrators.base.MAX_TURN_PER_STEP``): the
+    attribute's value, in degrees with ``deg`` (the code keeps angles in radians), the K-th
+    item of a sequence with ``K``. A doc that names a threshold or a default marks it so,
+    and changes when the code does.
 
 Usage (``make reproduce-docs`` runs ``reproduce``, ``make check-docs`` runs ``check`` and
 ``stale``; ``tests/test_docs_numbers.py`` runs ``check``'s comparison and the ledger's)::
@@ -41,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib
 import math
 import os
 import re
@@ -166,8 +172,39 @@ def _numbers(text: str) -> list[str]:
     return [t.replace("\u2212", "-") for t in TOKEN.findall(text)]
 
 
+def code_token(spec: str) -> str:
+    """The number a ``value: code:MODULE.NAME [:: deg] [:: K]`` marker names."""
+    parts = [p.strip() for p in spec.split("::")]
+    path = parts[0][len("code:") :]
+    names = path.split(".")
+    for cut in range(len(names) - 1, 0, -1):
+        try:
+            obj = importlib.import_module(".".join(names[:cut]))
+        except ImportError:
+            continue
+        for attr in names[cut:]:
+            if not hasattr(obj, attr):
+                raise DocError(f"value {spec!r}: {'.'.join(names[:cut])} has no {attr!r}")
+            obj = getattr(obj, attr)
+        break
+    else:
+        raise DocError(f"value {spec!r}: no module in {path!r}")
+    for opt in parts[1:]:
+        if opt == "deg":
+            obj = math.degrees(obj)
+        elif opt.isdigit():
+            obj = obj[int(opt) - 1]
+        else:
+            raise DocError(f"value {spec!r}: unknown option {opt!r} (deg, or an item number)")
+    if isinstance(obj, bool) or not isinstance(obj, (int, float)):
+        raise DocError(f"value {spec!r}: {path} is {obj!r}, not a number")
+    return repr(float(obj)) if isinstance(obj, float) else str(obj)
+
+
 def cell_token(spec: str, docs: Path) -> str:
     """The number (as the output writes it) a ``value:`` marker names."""
+    if spec.startswith("code:"):
+        return code_token(spec)
     parts = [p.strip() for p in spec.split("::")]
     if len(parts) not in (3, 4):
         raise DocError(f"value {spec!r}: want 'SOURCE :: ROW :: COL [:: K]'")
@@ -301,25 +338,43 @@ def doc_files(docs: Path = DOCS) -> list[Path]:
 
 
 # Hand-typed numbers ------------------------------------------------------------------
-def hand_typed(text: str) -> list[tuple[str, str]]:
-    """(section heading, number) of each hand-typed number (``HAND_TYPED``) outside the
-    marked passages."""
+CODE_SPAN = re.compile(r"(`+)(?!`).*?(?<!`)\1(?!`)")
+"""An inline code span: a command, a flag's value, a name of the code (its numbers are inputs)."""
+
+
+def prose_lines(text: str) -> Iterator[tuple[str, str]]:
+    """(section heading, line) of each line of ``text`` outside the marked passages, fenced
+    and indented code blocks and inline code spans: the text a reader takes as the doc's
+    own claims. Numbers in code are a command's inputs, checked by running or parsing the
+    command (``tests/test_docs_numbers.py``), not quotes of its outputs."""
     bare = VALUE.sub(r"\1\4", BLOCK.sub(r"\1\4", text))
     bare = re.sub(r"<!--.*?-->", "", bare, flags=re.S)
-    out, heading = [], "(top)"
+    heading, fenced, indented, blank = "(top)", False, False, True
     for line in bare.splitlines():
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+            continue
+        indented = line.startswith("    ") and (indented or blank)
+        blank = not line.strip()
+        if fenced or indented:
+            continue
         if line.startswith("#"):
             heading = line.lstrip("#").strip()
             continue
-        out += [(heading, n) for n in HAND_TYPED.findall(line)]
-    return out
+        yield heading, CODE_SPAN.sub("", line)
+
+
+def hand_typed(text: str) -> list[tuple[str, str]]:
+    """(section heading, number) of each hand-typed number (``HAND_TYPED``) of the prose
+    (``prose_lines``)."""
+    return [(h, n) for h, line in prose_lines(text) for n in HAND_TYPED.findall(line)]
 
 
 def ledger_text(docs: Path = DOCS) -> str:
     """The ledger: every hand-typed number of docs/*.md by doc and section."""
     lines = [
-        "# Hand-typed numbers of docs/*.md (decimals, integers of 3+ digits), outside the",
-        "# generated passages, by section.",
+        "# Hand-typed numbers of docs/*.md (decimals, integers of 3+ digits) in the prose:",
+        "# outside the generated passages and the code (commands and their inputs), by section.",
         "# Written by `python -m tools.docgen ledger --write` after rerunning the command the",
         "# section names for a number you changed; tests/test_docs_numbers.py compares it.",
     ]
