@@ -198,7 +198,8 @@ def test_a_code_constant_is_quoted_from_the_code(outputs):
     from fibersim.integrators import base
     from fibersim.science import classify
 
-    marked = "limit <!-- value: code:fibersim.integrators.base.MAX_TURN_PER_STEP -->{}<!-- /value -->"
+    spec = "code:fibersim.integrators.base.MAX_TURN_PER_STEP"
+    marked = f"limit <!-- value: {spec} -->{{}}<!-- /value -->"
     assert docgen.fill_text(marked.format("9.99"), outputs) == marked.format(
         f"{base.MAX_TURN_PER_STEP:.2f}"
     )
@@ -224,7 +225,8 @@ def test_numbers_in_code_are_inputs_not_hand_typed_claims():
     assert [n for _, n in docgen.hand_typed(text)] == ["1.3e-5", "0.25"]
 
 
-DOC_COMMAND = re.compile(r"(?:^|`|\$ )((?:fibersim|python -m fibersim) [^`\n]*)")
+LAUNCHER = r"^(?:nice -n \d+ )?(?:env \S+=\S+ )*(?:\S*python -m |\.venv/bin/)"
+"""What may precede ``fibersim`` in a documented command."""
 
 
 def _doc_commands() -> list[tuple[str, str]]:
@@ -238,7 +240,7 @@ def _doc_commands() -> list[tuple[str, str]]:
             code = [line.strip()] if fenced or line.startswith("    ") else []
             code += re.findall(r"`([^`]+)`", line)
             for c in code:
-                c = re.sub(r"^(?:nice -n \d+ )?(?:env \S+=\S+ )*(?:\S*python -m |\.venv/bin/)", "", c)
+                c = re.sub(LAUNCHER, "", c)
                 first = c.split(" ")[1] if " " in c else ""
                 if c.startswith("fibersim ") and first.isalpha():  # not a message "simulate:"
                     found.append((doc.name, c))
@@ -272,7 +274,8 @@ def _flag_errors(parser, argv: list[str]) -> list[str]:
         while not eq and i < len(argv) and not argv[i].startswith("--"):
             values.append(argv[i])
             i += 1
-            if action.nargs in (None, "?") or (isinstance(action.nargs, int) and len(values) == action.nargs):
+            one = action.nargs in (None, "?")
+            if one or (isinstance(action.nargs, int) and len(values) == action.nargs):
                 break
         for v in values:
             if v.isupper() or not v or "|" in v:  # a placeholder (N, DIR, KB, a|b)
