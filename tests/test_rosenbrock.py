@@ -201,3 +201,69 @@ def test_interpolation_takes_a_frame_time_a_rounding_before_the_step():
     assert np.allclose(y_early, model.project(y0), atol=1e-15)
     with pytest.raises(ValueError, match="outside the last step"):
         integ.interpolate(t0 - 1.0)
+
+
+def _run_both(cfg, monkeypatch):
+    """``run(cfg)`` with the batched compiled steps and with one step per call."""
+    from fibersim.integrators.rosenbrock import RosenbrockW
+
+    batched = run(cfg)
+    with monkeypatch.context() as m:
+        m.setattr(RosenbrockW, "can_advance", property(lambda self: False))
+        single = run(cfg)
+    return batched, single
+
+
+@pytest.mark.parametrize(
+    "kb, c0, hydrodynamics, flow, save_every",
+    [
+        (2500.0, math.inf, "free-draining", "shear", None),  # frames more often than steps
+        (20.0, 0.5, "free-draining", "parabolic", None),  # the strain from the local rate
+        (50.0, 0.1, "rpy", "shear", None),
+        (2500.0, math.inf, "free-draining", "shear", 7.3),  # several steps per frame
+    ],
+)
+def test_batched_steps_give_the_one_by_one_run_exactly(
+    kb, c0, hydrodynamics, flow, save_every, monkeypatch
+):
+    """``Stepper.advance`` (many compiled steps and their frames per call) against one step
+    and one interpolation per call: the same frames, step counts, crossings and counters,
+    bit for bit (the batch is a speed-up, not a different method)."""
+    from dataclasses import replace
+
+    from fibersim.params import FlowParams
+
+    params = replace(
+        model_params(beads=12, kb=kb), hydrodynamics=hydrodynamics, flow=FlowParams(kind=flow)
+    )
+    cfg = RunConfig(model=params, orbit_constant=c0, periods=2.5, save_every=save_every)
+    batched, single = _run_both(cfg, monkeypatch)
+    assert batched.status == single.status == "ok"
+    assert batched.counters == single.counters and batched.counters["steps"] > 100
+    for name in ("times", "positions", "quaternions", "steps"):
+        assert np.array_equal(getattr(batched, name), getattr(single, name)), name
+    assert len(batched.orbit.periods) >= 2
+    assert np.array_equal(batched.orbit.periods, single.orbit.periods)
+    assert batched.strain_end == single.strain_end
+
+
+def test_a_batch_that_fails_keeps_its_frames_and_says_why(monkeypatch):
+    """A step that fails inside a batch (here at the first flip: every trial down to a coarse
+    dt_min turns a bead beyond a small turn limit) ends the run as ``failed`` with the frames
+    of the steps before it, as one step per call does, and the same message."""
+    import fibersim.integrators.rosenbrock as ros
+    import fibersim.simulate.stepper as stepper_module
+
+    cfg = RunConfig(model=model_params(beads=12, kb=2500.0), orbit_constant=math.inf, periods=1)
+    ok = run(cfg)
+
+    def coarse(*args, **kwargs):  # no step below 0.005: the flip turns a bead too far
+        return make_integrator(*args, dt_min=0.005, **kwargs)
+
+    monkeypatch.setattr(ros, "MAX_TURN_PER_STEP", 0.002)
+    monkeypatch.setattr(stepper_module, "make_integrator", coarse)
+    batched, single = _run_both(cfg, monkeypatch)
+    assert batched.status == single.status == "failed", (batched.message, ok.status)
+    assert batched.message == single.message and "turn" in batched.message
+    assert 1 < len(batched.times) == len(single.times) < len(ok.times)
+    assert np.array_equal(batched.positions, single.positions)

@@ -177,6 +177,7 @@ def code_token(spec: str) -> str:
     parts = [p.strip() for p in spec.split("::")]
     path = parts[0][len("code:") :]
     names = path.split(".")
+    obj: object = None
     for cut in range(len(names) - 1, 0, -1):
         try:
             obj = importlib.import_module(".".join(names[:cut]))
@@ -193,7 +194,7 @@ def code_token(spec: str) -> str:
         if opt == "deg":
             obj = math.degrees(obj)
         elif opt.isdigit():
-            obj = obj[int(opt) - 1]
+            obj = obj[int(opt) - 1]  # type: ignore[index]
         else:
             raise DocError(f"value {spec!r}: unknown option {opt!r} (deg, or an item number)")
     if isinstance(obj, bool) or not isinstance(obj, (int, float)):

@@ -14,6 +14,11 @@ substep; ``FiberModel`` is both) by one accepted step at a time:
     The state at any ``t`` within the last accepted step, to the method's order, so
     that saved frames need not shorten steps.
 
+``advance(t, y, t_stop, frames, max_steps) -> Batch`` (optional: ``can_advance``)
+    Up to ``max_steps`` accepted steps in one call, the frames due at ``frames =
+    (next_save, save_every, done)`` interpolated: the same steps and numbers as calling
+    ``step`` and ``interpolate`` in turn, without a return to Python per step.
+
 Class attributes declare what an integrator is: ``name``, ``order``,
 ``adaptive`` (error-controlled steps), ``implicit`` (uses a Jacobian), and for
 explicit methods ``stability_bound``: the largest ``dt |lambda|`` that is stable
@@ -146,6 +151,21 @@ class CompiledRosenbrockSystem(RosenbrockSystem, Protocol):
         """``(status, t_new, y_new, h_next, f0, f1, trials, nfev, err, h_accepted,
         err_accepted)``; ``status`` 0 accepted, 1/2 failed at ``dt_min`` for the error/turn."""
 
+    def rosenbrock_advance(
+        self,
+        y: np.ndarray,
+        t: float,
+        t_stop: float,
+        h: float,
+        tableau: Any,
+        rate0: np.ndarray | None,
+        control: tuple,
+        max_steps: int,
+        frames: tuple[float, float, float],
+    ) -> tuple:
+        """Up to ``max_steps`` of ``rosenbrock_step`` in one call, the frames they pass
+        interpolated (``RosenbrockW.advance``)."""
+
 
 @runtime_checkable
 class GapSystem(OdeSystem, Protocol):
@@ -159,6 +179,30 @@ class GapSystem(OdeSystem, Protocol):
 
     def wall_gaps(self, y: np.ndarray) -> np.ndarray:
         """The gaps of a state (any length, empty when there are none)."""
+
+
+@dataclass(frozen=True)
+class Batch:
+    """What ``advance`` did: several accepted steps and the frames they passed.
+
+    ``step_t``, ``step_height`` and ``step_p`` hold, per accepted step, its end time, the
+    centre's height ``y[1]`` and the end-to-end unit vector (what the run loop's strain and
+    orbit observer take); ``frame_t``, ``frame_y`` the frames at the due times
+    (interpolated), ``frame_step`` the step counter (``stats.steps``) when each was due, and
+    ``next_save`` the next frame time. ``failure``: the ``StepFailure`` that ended the
+    batch (``t``, ``y`` are then the last accepted state), else None.
+    """
+
+    t: float
+    y: np.ndarray
+    step_t: np.ndarray
+    step_height: np.ndarray
+    step_p: np.ndarray
+    frame_t: np.ndarray
+    frame_y: np.ndarray
+    frame_step: np.ndarray
+    next_save: float
+    failure: StepFailure | None = None
 
 
 @dataclass
@@ -194,6 +238,12 @@ class Integrator(ABC):
     order: ClassVar[int] = 0
     adaptive: ClassVar[bool] = False
     implicit: ClassVar[bool] = False
+
+    @property
+    def can_advance(self) -> bool:
+        """Whether ``advance`` (several steps per call) runs for this integrator and system."""
+        return False
+
     stability_bound: ClassVar[float | None] = None
     dense_output: ClassVar[bool] = False
     description: ClassVar[str] = ""
@@ -237,6 +287,17 @@ class Integrator(ABC):
         """Counted right-hand-side evaluation."""
         self.stats.nfev += 1
         return self.model.rhs(t, y)
+
+    def advance(
+        self,
+        t: float,
+        y: np.ndarray,
+        t_stop: float,
+        frames: tuple[float, float, float],
+        max_steps: int,
+    ) -> Batch:
+        """Several accepted steps in one call, where ``can_advance`` (the contract above)."""
+        raise NotImplementedError(f"{self.name} takes one step per call (can_advance False)")
 
     @abstractmethod
     def step(self, t: float, y: np.ndarray, t_stop: float) -> tuple[float, np.ndarray]:

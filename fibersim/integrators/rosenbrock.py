@@ -25,6 +25,7 @@ from fibersim.integrators.base import (
     MAX_TURN_PER_STEP,
     TURN_AHEAD_SAFETY,
     AdaptiveIntegrator,
+    Batch,
     CompiledRosenbrockSystem,
     RosenbrockSystem,
     register,
@@ -216,6 +217,92 @@ class RosenbrockW(AdaptiveIntegrator):
         self._rate = f1
         return t_new, y_new
 
+    @property
+    def can_advance(self) -> bool:
+        """Whether ``advance`` runs here: the compiled step applies to the system."""
+        return self._compiled and self.use_compiled_step
+
+    def advance(
+        self,
+        t: float,
+        y: np.ndarray,
+        t_stop: float,
+        frames: tuple[float, float, float],
+        max_steps: int,
+    ) -> Batch:
+        """Up to ``max_steps`` accepted steps towards ``t_stop`` in one compiled call, the
+        frames due at ``frames = (next_save, save_every, done)`` interpolated (the
+        integrator contract, ``fibersim.integrators.base``). The counters, the controller
+        and the dense output end as after the same steps one by one."""
+        if self._h is None:
+            self._h = self._first_step(t, y)
+        rate = self._rate if self._continues(t, y) else None
+        compiled = cast(CompiledRosenbrockSystem, self.model)
+        ctrl = self.controller
+        control = (
+            self.rtol,
+            self.atol,
+            self.dt_min,
+            self.dt_max,
+            MAX_TURN_PER_STEP,
+            TURN_AHEAD_SAFETY,
+            *ctrl.settings(),
+            ctrl.h_accepted,
+            ctrl.err_accepted,
+        )
+        (
+            status,
+            steps,
+            t0,
+            y0,
+            f0,
+            t_new,
+            y_new,
+            f1,
+            self._h,
+            ctrl.h_accepted,
+            ctrl.err_accepted,
+            trials,
+            nfev,
+            err,
+            step_t,
+            step_height,
+            step_p,
+            frame_t,
+            frame_y,
+            frame_step,
+            next_save,
+        ) = compiled.rosenbrock_advance(
+            y, t, t_stop, self._h, self.tableau, rate, control, max_steps, frames
+        )
+        stats = self.stats
+        failed = status != 0
+        frame_step = frame_step + stats.steps  # counted like stats.steps after each step
+        stats.steps += steps
+        stats.njev += steps + failed
+        stats.nfev += nfev
+        stats.nlu += trials
+        stats.nrejected += trials - steps
+        if steps:
+            self._last = (t0, y0, f0, t_new, y_new, f1)
+            self._rate = f1
+        failure = None
+        if failed:
+            self._rejected_for = "turn" if status == 2 else "error"
+            failure = self._failure(t_new, err)
+        return Batch(
+            t_new,
+            y_new,
+            step_t,
+            step_height,
+            step_p,
+            frame_t,
+            frame_y,
+            frame_step,
+            next_save,
+            failure,
+        )
+
     def interpolate(self, t: float) -> np.ndarray:
         """Cubic Hermite interpolant of the last accepted step at ``t`` (projected)."""
         if self._last is None:
@@ -228,8 +315,9 @@ class RosenbrockW(AdaptiveIntegrator):
             raise ValueError(f"t = {t!r} is outside the last step [{t0!r}, {t1!r}]")
         h = t1 - t0
         s = min(max((t - t0) / h, 0.0), 1.0)
-        h00 = (1 + 2 * s) * (1 - s) ** 2
-        h10 = s * (1 - s) ** 2
+        u2 = (1 - s) * (1 - s)  # not ** 2: C's pow may differ from the product by an ulp
+        h00 = (1 + 2 * s) * u2
+        h10 = s * u2
         h01 = s * s * (3 - 2 * s)
         h11 = s * s * (s - 1)
         return self.model.project(h00 * y0 + h01 * y1 + h * (h10 * f0 + h11 * f1))

@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
-from fibersim.model._kernels import largest_turn, normalized_state
+from fibersim.model._kernels import end_to_end, largest_turn, normalized_state
 from fibersim.model._stiff import elastic_stiffness, rosenbrock_stages
 from fibersim.numerics import predictive_factor, weighted_rms_norm
 
@@ -117,4 +118,167 @@ def rosenbrock_step(
         h = max(proposal, dt_min)
 
 
-__all__ = ["rosenbrock_step", "STEP_ACCEPTED", "STEP_FAILED_ERROR", "STEP_FAILED_TURN"]
+@njit(cache=True)
+def hermite_frame(t, t0, y0, f0, t1, y1, f1):
+    """The cubic Hermite interpolant of a step at ``t``, projected: the arithmetic of
+    ``RosenbrockW.interpolate`` element by element (the same numbers)."""
+    h = t1 - t0
+    s = min(max((t - t0) / h, 0.0), 1.0)
+    u2 = (1 - s) * (1 - s)  # as RosenbrockW.interpolate (not ** 2: pow's rounding)
+    h00 = (1 + 2 * s) * u2
+    h10 = s * u2
+    h01 = s * s * (3 - 2 * s)
+    h11 = s * s * (s - 1)
+    out = np.empty(y0.shape[0])
+    for m in range(y0.shape[0]):
+        out[m] = h00 * y0[m] + h01 * y1[m] + h * (h10 * f0[m] + h11 * f1[m])
+    return normalized_state(out)
+
+
+@njit(cache=True)
+def rosenbrock_advance(
+    y,
+    t,
+    t_stop,
+    h,
+    k,
+    gamma,
+    stage_a,
+    stage_c,
+    weights,
+    error_weights,
+    rate0,
+    rtol,
+    atol,
+    dt_min,
+    dt_max,
+    max_turn,
+    turn_ahead_safety,
+    order,
+    safety,
+    min_factor,
+    max_factor,
+    h_accepted,
+    err_accepted,
+    interacting,
+    max_steps,
+    next_save,
+    save_every,
+    done,
+):
+    r"""Up to ``max_steps`` accepted ``rosenbrock_step``\ s from ``(t, y)`` towards ``t_stop``,
+    with the frames they pass interpolated (dense output), in one call.
+
+    The run loop's per-step work in Python (the call into compiled code, the frames) is the
+    larger part of a small fiber's step; batching it leaves the same steps and the same
+    numbers. Frames are due at ``next_save``, ``next_save + save_every``, ... below
+    ``done`` and below each step's end by a relative 1e-12, exactly as ``run`` saves them.
+
+    Returns ``(status, steps, t0, y0, f0, t, y, f1, h, h_accepted, err_accepted, trials,
+    nfev, err, step_t, step_height, step_p, frame_t, frame_y, frame_step, next_save)``:
+    ``status`` that of the last ``rosenbrock_step`` (non-zero: it failed, the state is
+    the last accepted one); ``(t0, y0, f0)`` the start of the last accepted step (dense
+    output); per accepted step its end time, the centre's height ``y[1]`` and the
+    end-to-end unit vector; the frames with their times and the count of accepted steps
+    of this call when each was saved.
+    """
+    size = y.shape[0]
+    n, ball, socket = k.n_beads, k.ball_arm, k.socket_arm
+    step_t = np.empty(max_steps)
+    step_height = np.empty(max_steps)
+    step_p = np.empty((max_steps, 3))
+    frame_t = np.empty(max_steps + 4)
+    frame_y = np.empty((max_steps + 4, size))
+    frame_step = np.empty(max_steps + 4, dtype=np.int64)
+    frames = 0
+    trials = 0
+    nfev = 0
+    err = 0.0
+    status = STEP_ACCEPTED
+    steps = 0
+    rate = rate0
+    t0, y0, f0 = t, y, rate0
+    f1 = rate0
+    while steps < max_steps and t < t_stop:
+        result = rosenbrock_step(
+            y,
+            t,
+            t_stop,
+            h,
+            k,
+            gamma,
+            stage_a,
+            stage_c,
+            weights,
+            error_weights,
+            rate,
+            rtol,
+            atol,
+            dt_min,
+            dt_max,
+            max_turn,
+            turn_ahead_safety,
+            order,
+            safety,
+            min_factor,
+            max_factor,
+            h_accepted,
+            err_accepted,
+            interacting,
+        )
+        status, t_new, y_new, h, g0, g1, n_trials, n_fev, err, h_accepted, err_accepted = result
+        trials += n_trials
+        nfev += n_fev
+        if status != STEP_ACCEPTED:
+            break
+        t0, y0, f0 = t, y, g0
+        t, y, f1 = t_new, y_new, g1
+        rate = g1
+        step_t[steps] = t
+        step_height[steps] = y[1]
+        p = end_to_end(y, n, ball, socket)
+        step_p[steps, 0], step_p[steps, 1], step_p[steps, 2] = p[0], p[1], p[2]
+        steps += 1
+        while next_save < t * (1 - 1e-12) and next_save < done:
+            if frames == frame_t.shape[0]:  # a step longer than several frame intervals
+                frame_t = np.concatenate((frame_t, np.empty(frames)))
+                frame_y = np.concatenate((frame_y, np.empty((frames, size))))
+                frame_step = np.concatenate((frame_step, np.empty(frames, dtype=np.int64)))
+            frame_t[frames] = next_save
+            frame_y[frames] = hermite_frame(next_save, t0, y0, f0, t, y, f1)
+            frame_step[frames] = steps
+            frames += 1
+            next_save += save_every
+    return (
+        status,
+        steps,
+        t0,
+        y0,
+        f0,
+        t,
+        y,
+        f1,
+        h,
+        h_accepted,
+        err_accepted,
+        trials,
+        nfev,
+        err,
+        step_t[:steps],
+        step_height[:steps],
+        step_p[:steps],
+        frame_t[:frames].copy(),
+        frame_y[:frames].copy(),  # not views of the larger buffer: a run keeps every frame
+        frame_step[:frames].copy(),
+        next_save,
+    )
+
+
+__all__ = [
+    "rosenbrock_step",
+    "rosenbrock_advance",
+    "hermite_frame",
+    "STEP_ACCEPTED",
+    "STEP_FAILED_ERROR",
+    "STEP_FAILED_TURN",
+]

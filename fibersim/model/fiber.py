@@ -347,6 +347,41 @@ class FiberModel:
             *(*control, self.mobility.interacting),  # the mobility's stages (_stiff)
         )
 
+    def rosenbrock_advance(
+        self,
+        y: np.ndarray,
+        t: float,
+        t_stop: float,
+        h: float,
+        tableau,
+        rate0: np.ndarray | None,
+        control: tuple,
+        max_steps: int,
+        frames: tuple[float, float, float],
+    ) -> tuple:
+        """Up to ``max_steps`` accepted steps of ``rosenbrock_step`` in one compiled call, with
+        the frames they pass (``frames = (next_save, save_every, done)``) interpolated
+        (``fibersim.model._stepping.rosenbrock_advance``, which lists what it returns)."""
+        next_save, save_every, done = frames
+        return _stepping.rosenbrock_advance(  # type: ignore[call-arg]
+            _c(y),
+            float(t),
+            float(t_stop),
+            float(h),
+            self._kargs,
+            tableau.gamma,
+            tableau.stage_a,
+            tableau.stage_c,
+            tableau.weights,
+            tableau.error_weights,
+            _NO_RATE if rate0 is None else rate0,
+            *(*control, self.mobility.interacting),
+            int(max_steps),
+            float(next_save),
+            float(save_every),
+            float(done),
+        )
+
     def w_matrix(self, y: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
         """The dense elastic W-matrix ``dy/dt ~ W dy`` (size x size) of the RPY mobility
         (``_rpy.w_matrix``: quaternion increment to rotation vector, elastic stiffness,

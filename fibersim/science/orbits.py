@@ -12,6 +12,7 @@ time in simple shear and Chwang's local-rate scaling in parabolic flow.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -73,7 +74,7 @@ class OrbitObserver:
     _hist: list[tuple[float, float, float, float]] = field(default_factory=list)
     _pending: bool = False
 
-    def update(self, t: float, strain: float, p: np.ndarray) -> None:
+    def update(self, t: float, strain: float, p: np.ndarray | Sequence[float]) -> None:
         """Record one accepted step: time, strain and the end-to-end unit vector ``p``."""
         px, py, pz = float(p[0]), float(p[1]), float(p[2])
         self._hist.append((py, t, strain, math.atan2(math.hypot(px, py), abs(pz))))
@@ -85,6 +86,12 @@ class OrbitObserver:
             self._pending = False
         if len(h) >= 2 and self._sign_change(h[-2][0], h[-1][0]):
             self._pending = True
+
+    def update_many(self, ts: np.ndarray, strains: np.ndarray, ps: np.ndarray) -> None:
+        """``update`` for each of several accepted steps (times, strains, (m, 3) end-to-end
+        unit vectors)."""
+        for t, strain, p in zip(ts.tolist(), strains.tolist(), ps.tolist(), strict=True):
+            self.update(t, strain, p)
 
     @staticmethod
     def _sign_change(a: float, b: float) -> bool:

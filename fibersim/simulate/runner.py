@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from fibersim.integrators import OdeSystem, StepFailure
+from fibersim.integrators.base import Batch
 from fibersim.integrators.stability import stable_step_estimate
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
@@ -49,6 +50,10 @@ stalled, and goes on."""
 
 STALL_WINDOW = 2000
 """Steps between two checks of the pace (and the first check's step count)."""
+
+BATCH_BEAD_STEPS = 4000
+"""Bead-steps of one compiled batch of steps (``Stepper.advance``): a few ms at any N, so a
+signal and the progress bar are seen between batches as between steps."""
 
 
 class StalledError(UnstableError):
@@ -153,8 +158,29 @@ def run(
                         f"(k_b = {fib.uniform_bending_stiffness:g}); "
                         f"use dt <= {0.8 * limit:.2g} or an adaptive/stiff method (method auto)"
                     )
+
+            def take(batch: Batch) -> None:
+                """The frames of a batch of steps (``Stepper.advance``), in order."""
+                nonlocal next_save
+                frames_t.extend(batch.frame_t.tolist())
+                frames_y.extend(batch.frame_y)
+                frames_step.extend(batch.frame_step.tolist())
+                next_save = batch.next_save
+
+            batched = dense and stepper.can_advance
+            max_steps = max(8, BATCH_BEAD_STEPS // fib.beads)
             while stepper.t < done:
                 t_before = stepper.t
+                if batched:
+                    stepper.advance(t_end, (next_save, save_every, done), max_steps, take)
+                    if bar is not None:
+                        bar.update(stepper.t - t_before)
+                    if stepper.t >= done:
+                        save()
+                    if stepper.stats.steps - pace_steps >= STALL_WINDOW:
+                        _check_pace(stepper, pace_t, pace_steps, t_end)
+                        pace_t, pace_steps = stepper.t, stepper.stats.steps
+                    continue
                 stepper.step(t_end if fixed or dense else min(next_save, t_end))
                 if bar is not None:
                     bar.update(stepper.t - t_before)

@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable
 
 import numpy as np
 
 from fibersim.integrators import OdeSystem, SimulationError, StepFailure, make_integrator
+from fibersim.integrators.base import Batch
 from fibersim.model import flows
 from fibersim.model.fiber import FiberModel
 from fibersim.science.orbits import OrbitObserver
@@ -118,13 +120,7 @@ class Stepper:
         try:
             t_new, y_new = integ.step(self.t, self.y, t_stop)
         except StepFailure as exc:  # the integrator says what happened; the advice is ours
-            raise StepFailure(
-                f"{exc}; {_failure_advice(exc, integ)}",
-                method=exc.method,
-                reason=exc.reason,
-                t=exc.t,
-                dt_min=exc.dt_min,
-            ) from exc
+            raise _advised(exc, integ) from exc
         if not integ.adaptive:
             # adaptive methods already reject non-finite trials and turns above
             # MAX_TURN_PER_STEP (AdaptiveIntegrator.step); fixed steps have no such check
@@ -155,6 +151,45 @@ class Stepper:
         self.t, self.y = t_new, y_new
         self.observer.update(self.t, self.strain, model.end_to_end(y_new))
 
+    @property
+    def can_advance(self) -> bool:
+        """Whether ``advance`` may take several steps per call: the integrator can, and no
+        wall needs its clearance checked after every step."""
+        return self.integrator.can_advance and not self.model.params.wall.enabled
+
+    def advance(
+        self,
+        t_stop: float,
+        frames: tuple[float, float, float],
+        max_steps: int,
+        on_batch: Callable[[Batch], None],
+    ) -> None:
+        """Up to ``max_steps`` accepted steps towards ``t_stop`` in one compiled call (where
+        ``can_advance``), with the frames due at ``frames = (next_save, save_every, done)``
+        interpolated: the same steps, strain and orbit crossings as ``step`` in turn.
+        ``on_batch`` takes the batch (its frames) before a failure is raised as ``step``
+        raises it, the state left at the last accepted step.
+        """
+        if self.interrupt is not None:
+            self.interrupt.check()
+        integ = self.integrator
+        batch = integ.advance(self.t, self.y, t_stop, frames, max_steps)
+        if batch.step_t.size:
+            times = np.concatenate(([self.t], batch.step_t))
+            rates = np.asarray(
+                flows.local_shear_rate(
+                    self.model.params.flow, np.concatenate(([float(self.y[1])], batch.step_height))
+                )
+            )
+            increments = 0.5 * (rates[:-1] + rates[1:]) * (times[1:] - times[:-1])
+            strains = np.cumsum(np.concatenate(([self.strain], increments)))[1:]
+            self.observer.update_many(batch.step_t, strains, batch.step_p)
+            self.strain = float(strains[-1])
+            self.t, self.y = batch.t, batch.y
+        on_batch(batch)
+        if batch.failure is not None:
+            raise _advised(batch.failure, integ) from batch.failure
+
     def advance_to(self, t_target: float, max_wall: float | None = None) -> bool:
         """Step until ``t_target`` (or until ``max_wall`` seconds pass); True if reached."""
         deadline = None if max_wall is None else _time.perf_counter() + max_wall
@@ -163,6 +198,17 @@ class Stepper:
             if deadline is not None and _time.perf_counter() > deadline:
                 return self.t >= t_target * (1 - 1e-12)
         return True
+
+
+def _advised(failure: StepFailure, integ) -> StepFailure:
+    """The integrator's ``StepFailure`` with the advice of ``_failure_advice`` added."""
+    return StepFailure(
+        f"{failure}; {_failure_advice(failure, integ)}",
+        method=failure.method,
+        reason=failure.reason,
+        t=failure.t,
+        dt_min=failure.dt_min,
+    )
 
 
 def _failure_advice(failure: StepFailure, integ) -> str:
