@@ -563,6 +563,12 @@ OUTPUTS: tuple[Output, ...] = (
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
         cheap=True,
     ),
+    # docs/VALIDATION.md
+    Output(
+        "linear-flow-checks",  # ~1 min of CPU (2 min on the shared machine)
+        "{py} benchmarks/linear_flow_checks.py --out {out}",
+        {"linear-flow-checks.md": "reproduce/linear-flow-checks.md"},
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
