@@ -569,6 +569,11 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} benchmarks/linear_flow_checks.py --out {out}",
         {"linear-flow-checks.md": "reproduce/linear-flow-checks.md"},
     ),
+    Output(
+        "rpy-drift",  # ~2.5 min
+        "{py} benchmarks/rpy_drift.py --out {out}",
+        {"rpy-drift.md": "reproduce/rpy-drift.md"},
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
