@@ -1,7 +1,7 @@
 """The checks behind docs/VALIDATION.md "General linear flows" (a few seconds).
 
-    .venv/bin/python benchmarks/linear_flow_checks.py                       # print
-    .venv/bin/python benchmarks/linear_flow_checks.py --out docs/reproduce  # also linear-flow-checks.md
+    .venv/bin/python benchmarks/linear_flow_checks.py                       # print only
+    .venv/bin/python benchmarks/linear_flow_checks.py --out docs/reproduce  # also the .md
 
 1. Alignment: a stiff chain (k_b* = 1e4) started in a plane through X turns towards the
    stretching axis X; the rate fitted to ``log tan(phi)`` against time, divided by Jeffery's
@@ -106,9 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         "rate fitted to log tan phi(t) against Jeffery's, the largest angle error [rad]\n\n"
         + "\n".join(alignment())
         + "\n\nSimple shear as a velocity gradient (N = 10, k_b* = 50, C0 = 0.8, strain 120, "
-        "rtol 1e-8)\n\n"
-        + shear_as_linear()
-        + "\n"
+        "rtol 1e-8)\n\n" + shear_as_linear() + "\n"
     )
     print(text, end="")
     if args.out:
