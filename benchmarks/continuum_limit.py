@@ -6,6 +6,8 @@
         --markdown docs/reproduce/continuum_limit.md
     .venv/bin/python benchmarks/continuum_limit.py --class-map \
         --markdown docs/reproduce/continuum_class_map.md     # the class map on mu_bar, ~5 s
+    .venv/bin/python benchmarks/continuum_limit.py --shear-onset \
+        --markdown docs/reproduce/continuum_shear_onset.md   # the onset in shear, ~1 min
 
 **Buckling.** The straight chain along the compressional axis of planar and uniaxial
 extension and of shear (frozen at 45 degrees: the rotation dropped), standard kappas 0.1
@@ -32,6 +34,16 @@ same ``L = N l`` and ``d = 1`` as ``eps`` (and, in brackets, the nominal
 ``r = a_r = 1 + (N - 1) l``). Slender-body theory itself (local or Keller-Rubinow) gives
 the Jeffery parameter ``B_J = 1`` at every ``eps``, so no finite period without Cox's
 end correction.
+
+**The onset in shear** (``--shear-onset``). The frozen criterion of the N = 15 fiber in shear
+(``buckling.onset``) with both mobilities; the one-flip amplification of in-plane C bends
+from the start of compression (``buckling.flip_amplification(FiberParams(bending_stiffness=KB))``)
+at ``FLIP_STIFFNESSES`` and at the onset; and Southwell's plot of the nonlinear model: each
+``SOUTHWELL_STIFFNESSES`` run is ``fibersim simulate --bending-stiffness KB
+--intrinsic-curvature 0.05 --periods 0.6 --save-every 0.1 --accuracy orbit --json`` (with
+``--hydrodynamics rpy`` for the RPY row), its bow's growth ``A = max_even_bend_deg / 0.05``;
+the least-squares line of ``1/A`` against ``1/k_b*`` reaches 0 at Southwell's estimate of the
+critical stiffness (a column under a steady load has ``A = 1/(1 - k_c/k_b*)``).
 """
 
 from __future__ import annotations
@@ -39,7 +51,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import json
 import math
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -288,6 +302,67 @@ def class_map_on_mu_bar(path: Path) -> None:
                 )
 
 
+FLIP_STIFFNESSES = (200.0, 400.0, 600.0, 800.0)
+"""Stiffnesses below the shear onset at which the one-flip amplification is measured."""
+SOUTHWELL_CURVATURE_DEG = 0.05
+SOUTHWELL_STIFFNESSES = {
+    "free-draining": (1100.0, 1600.0, 3000.0, 20000.0),
+    "rpy": (650.0, 900.0, 1700.0, 10000.0),
+}
+
+
+def southwell_growth(kb: float, hydrodynamics: str) -> float:
+    """``A = max_even_bend_deg / curvature`` of the documented ``fibersim simulate`` run."""
+    cmd = [
+        *(sys.executable, "-m", "fibersim", "simulate", "--bending-stiffness", f"{kb:g}"),
+        *("--intrinsic-curvature", f"{SOUTHWELL_CURVATURE_DEG:g}", "--periods", "0.6"),
+        *("--save-every", "0.1", "--accuracy", "orbit", "--json"),
+    ]
+    if hydrodynamics != "free-draining":
+        cmd += ["--hydrodynamics", hydrodynamics]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out)["max_even_bend_deg"] / SOUTHWELL_CURVATURE_DEG
+
+
+def shear_onset() -> None:
+    """The onset in shear: frozen criterion, one-flip amplification, Southwell's plot."""
+    fib = FiberParams(beads=15)
+    onsets = {h: buckling.onset(fib, "shear", h) for h in SOUTHWELL_STIFFNESSES}
+    print("\nFrozen criterion, N = 15 in shear\n")
+    print("| hydrodynamics | critical_bending_stiffness | mu_bar |")
+    print("|---|---|---|")
+    for h, o in onsets.items():
+        print(f"| {h} | {o.critical_bending_stiffness:.2f} | {o.mu_bar:.2f} |")
+    kc = onsets["free-draining"].critical_bending_stiffness
+    print("\nOne-flip amplification from the start of compression, free-draining\n")
+    print("| k_b* | amplification |")
+    print("|---|---|")
+    for kb in (*FLIP_STIFFNESSES, kc):
+        amp = buckling.flip_amplification(FiberParams(bending_stiffness=kb)).amplification
+        print(f"| {kb:.0f} | {amp:.3g} |")
+    print(
+        f"\nSouthwell: bow growth A over one flip, curvature {SOUTHWELL_CURVATURE_DEG:g} deg "
+        "per joint\n"
+    )
+    print("| hydrodynamics | k_b* | A |")
+    print("|---|---|---|")
+    fits = []
+    for h, kbs in SOUTHWELL_STIFFNESSES.items():
+        growth = [southwell_growth(kb, h) for kb in kbs]
+        for kb, a in zip(kbs, growth, strict=True):
+            print(f"| {h} | {kb:g} | {a:.2f} |")
+        x, y = 1.0 / np.asarray(kbs), 1.0 / np.asarray(growth)
+        slope, icept = np.polyfit(x, y, 1)
+        fits.append((h, -slope / icept, np.corrcoef(x, y)[0, 1]))
+    print()
+    for h, k0, r in fits:
+        kf = onsets[h].critical_bending_stiffness
+        print(
+            f"- Southwell zero, {h}: k_b* {k0:.0f} (correlation {r:.3f}), "
+            f"{100 * (1 - k0 / kf):.1f} % below the frozen onset {kf:.1f}"
+        )
+
+
 class _Tee(io.StringIO):
     """stdout that also keeps what it printed (for ``--markdown``)."""
 
@@ -319,12 +394,20 @@ def main(argv=None) -> int:
         help="only the class map on mu_bar, from these curvature_map.csv files "
         f"(none given: {CLASS_MAP.relative_to(CLASS_MAP.parents[3])})",
     )
+    ap.add_argument(
+        "--shear-onset",
+        action="store_true",
+        help="only the onset in shear: frozen criterion, one-flip amplification, Southwell",
+    )
     args = ap.parse_args(argv)
     if args.class_map is None and any(n < 4 or n > 200 for n in args.beads):
         ap.error("--beads must be in [4, 200]")
     tee = _Tee(sys.stdout)
     with contextlib.redirect_stdout(tee):
-        if args.class_map is not None:
+        if args.shear_onset:
+            print("# The onset in shear (benchmarks/continuum_limit.py --shear-onset)")
+            shear_onset()
+        elif args.class_map is not None:
             print("# The class map on mu_bar (benchmarks/continuum_limit.py --class-map)")
             for path in args.class_map or [CLASS_MAP]:
                 class_map_on_mu_bar(Path(path))
@@ -339,7 +422,7 @@ def main(argv=None) -> int:
         from fibersim.io.atomic import write_text
 
         write_text(args.markdown, tee.getvalue())
-    if args.class_map is None:
+    if args.class_map is None and not args.shear_onset:
         if args.chart:
             chart(brows, prows, args.chart)
             print(f"\nchart: {args.chart}")

@@ -574,6 +574,13 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} benchmarks/rpy_drift.py --out {out}",
         {"rpy-drift.md": "reproduce/rpy-drift.md"},
     ),
+    Output(
+        "continuum-shear-onset",  # ~35 s of CPU
+        "{py} benchmarks/continuum_limit.py --shear-onset "
+        "--markdown {out}/continuum_shear_onset.md",
+        {"continuum_shear_onset.md": "reproduce/continuum_shear_onset.md"},
+        cheap=True,
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
