@@ -564,6 +564,24 @@ OUTPUTS: tuple[Output, ...] = (
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
         cheap=True,
     ),
+    # docs/VALIDATION.md
+    Output(
+        "linear-flow-checks",  # ~1 min of CPU (2 min on the shared machine)
+        "{py} benchmarks/linear_flow_checks.py --out {out}",
+        {"linear-flow-checks.md": "reproduce/linear-flow-checks.md"},
+    ),
+    Output(
+        "rpy-drift",  # ~2.5 min
+        "{py} benchmarks/rpy_drift.py --out {out}",
+        {"rpy-drift.md": "reproduce/rpy-drift.md"},
+    ),
+    Output(
+        "continuum-shear-onset",  # ~35 s of CPU
+        "{py} benchmarks/continuum_limit.py --shear-onset "
+        "--markdown {out}/continuum_shear_onset.md",
+        {"continuum_shear_onset.md": "reproduce/continuum_shear_onset.md"},
+        cheap=True,
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
