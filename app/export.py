@@ -96,8 +96,8 @@ def write_glb(path: str | os.PathLike, sim: Simulation, tube: bool = True) -> No
     """The current frame as a binary glTF (``fibersim export --format gltf``'s writer):
     bead spheres and a backbone tube, coloured by bend as on screen (bead diameters)."""
     with sim.lock:  # a consistent state while the simulation thread steps
-        conf = sim.stepper.model.configuration(sim.stepper.y)
-        t = float(sim.stepper.t)
+        t, _, y = sim.shown_state()
+        conf = sim.stepper.model.configuration(y)
     data = {
         "position": conf.positions[None],
         "director": conf.axes[None],

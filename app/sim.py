@@ -54,13 +54,6 @@ DISPLAY_RTOL = DEFAULT_RTOL
 measured to keep every frame within 0.05 bead diameters of the rtol 1e-8 frames
 (``benchmarks/tolerance_study.py``, docs/INTEGRATORS.md, "Default tolerance")."""
 DISPLAY_ATOL = DEFAULT_RTOL * ATOL_PER_RTOL
-DISPLAY_DT_MAX = 0.2
-"""Largest display step (time units). The Stepper's guard counts a bead turning by more
-than 0.25 rad in one step as a blow-up; at rtol 1e-4 the adaptive step of a fiber
-spinning about its axis (k_b* = 70, C0 = 0.1) grows to ~0.66 and trips it (0.26 rad)
-although nothing is unstable. Bead angular speeds stay near the fluid's 0.5 (up to
-~1 during flips), so 0.2 keeps every turn below ~0.2 rad; it costs little because
-stiff fibers average ~0.2 anyway."""
 HISTORY_FRAMES = 5000
 """Saved frames kept for export: 50 rigid periods at 100 frames per period."""
 FRAMES_PER_PERIOD = 100
@@ -216,6 +209,10 @@ class Simulation:
         self.restarts = 0
         self.class_code: str | None = None
         """The headline class (``fibersim.science.periods``): None before it holds."""
+        self._shown: tuple[float, float, np.ndarray, np.ndarray] | None = None
+        """(time, strain, state) on screen and the stepper state it was interpolated in."""
+        self._last_step: tuple[float, float] = (0.0, 0.0)
+        """(time, strain) at the start of the stepper's last step."""
         self._restart(self.settings)
 
     # Commands (any thread) -------------------------------------------------
@@ -360,6 +357,7 @@ class Simulation:
             st.y = y
         method, _, _ = display_method(new)
         st.replace_model(model, method=method, dt=st.integrator.current_dt)
+        self._shown = None  # the new integrator has no step to interpolate in
         self.version += 1
 
     def _restart(self, settings: AppSettings, state: np.ndarray | None = None) -> None:
@@ -367,7 +365,10 @@ class Simulation:
         method, rtol, atol = display_method(settings)
         model = FiberModel(config.model)
         y0 = config.initial_state() if state is None else np.array(state, dtype=float)
-        stepper = Stepper(model, method, y0, rtol=rtol, atol=atol, dt_max=DISPLAY_DT_MAX)
+        # no cap on the step: the integrator's own turn limit (MAX_TURN_PER_STEP) resolves
+        # the motion, and frames are interpolated (dense output), so the display costs the
+        # steps the accuracy needs (docs/APP.md, "Integrator")
+        stepper = Stepper(model, method, y0, rtol=rtol, atol=atol)
         with self.lock:
             self.settings = settings
             self.config = config
@@ -380,6 +381,8 @@ class Simulation:
             self.rigid_period = jeffery.period(self.rigid_ratio)
             self._set_pace(settings)
             self._next_save = 0.0
+            self._shown = None
+            self._last_step = (stepper.t, stepper.strain)
             self._save()
             self.error = None
             # periods and classes start again
@@ -418,16 +421,52 @@ class Simulation:
         self.history.append((st.t, st.strain, st.stats.steps, st.y.copy()))
         self._next_save = st.t + self.save_every
 
+    def _state_at(self, t: float) -> tuple[float, np.ndarray]:
+        """Strain and state at ``t`` within the last step (dense output; the strain linear
+        in time over the step, exact in simple shear)."""
+        st = self.stepper
+        t0, strain0 = self._last_step
+        w = (t - t0) / (st.t - t0) if st.t > t0 else 1.0
+        return strain0 + w * (st.strain - strain0), st.integrator.interpolate(t)
+
+    def _dense_step(self) -> None:
+        """One step of the integrator's own size, with the frames due within it
+        interpolated: the display and the history need not end steps."""
+        st = self.stepper
+        t0, strain0 = st.t, st.strain
+        st.step(math.inf)
+        self._last_step = (t0, strain0)
+        while self._next_save <= st.t * (1 + 1e-12):
+            strain, y = self._state_at(self._next_save)
+            with self.lock:
+                self.history.append((self._next_save, strain, st.stats.steps, y))
+            self._next_save += self.save_every
+
+    def shown_state(self) -> tuple[float, float, np.ndarray]:
+        """Time, strain and state of the fiber on screen: the display time, which the
+        stepper's last step may have passed (interpolated within that step), or the
+        stepper's own state (after a change of state or model, or an interrupted advance)."""
+        st = self.stepper
+        shown = self._shown
+        if shown is not None and shown[3] is st.y:
+            return shown[0], shown[1], shown[2]
+        return st.t, st.strain, st.y
+
     def advance_time(
         self, sim_dt: float, max_wall: float | None = None, stepping: bool = True
     ) -> bool:
-        """Advance by ``sim_dt``, saving frames on the way; False if out of wall time,
-        stopped by a ``SimulationError`` (then ``error`` is set and the run paused) or,
-        unless ``stepping``, paused meanwhile."""
+        """Advance the display time by ``sim_dt``, saving frames on the way; False if out of
+        wall time, stopped by a ``SimulationError`` (then ``error`` is set and the run
+        paused) or, unless ``stepping``, paused meanwhile.
+
+        With dense output (the display method) steps keep their own size and the shown state
+        and the saved frames are interpolated; otherwise steps end at frames."""
         st = self.stepper
-        t_target = st.t + sim_dt
+        dense = st.integrator.dense_output
+        t_target = self.shown_state()[0] + sim_dt
         start = time.perf_counter()
         reached = True
+        before, self._shown = self._shown, None
         try:
             while st.t < t_target * (1 - 1e-12):
                 if not self.playing and not stepping:
@@ -437,6 +476,9 @@ class Simulation:
                 if remaining is not None and remaining <= 0:
                     reached = False
                     break
+                if dense:
+                    self._dense_step()
+                    continue
                 stop = min(t_target, self._next_save)
                 if not st.advance_to(stop, max_wall=remaining):
                     reached = False
@@ -444,10 +486,14 @@ class Simulation:
                 if st.t >= self._next_save * (1 - 1e-12):
                     with self.lock:
                         self._save()
+            if dense and reached and st.t > t_target:
+                strain, y = self._state_at(t_target)
+                self._shown = (t_target, strain, y, st.y)
         except SimulationError as exc:
             self.playing = False
             self.error = str(exc)
             reached = False
+            self._shown = before  # the last good frame stays on screen
         self._collect_crossings()
         self.version += 1
         if reached and self.settings.hydrodynamics == "rpy":
@@ -464,9 +510,10 @@ class Simulation:
         if not self.playing or self.error is not None:
             return AdvanceReport(0.0, 0.0, True, 0.0)
         requested = self.settings.speed * self.base_rate * wall_dt
-        t0, w0 = self.stepper.t, time.perf_counter()
+        t0, w0 = self.shown_state()[0], time.perf_counter()
         reached = self.advance_time(requested, max_wall, stepping=False)
-        return AdvanceReport(requested, self.stepper.t - t0, reached, time.perf_counter() - w0)
+        advanced = self.shown_state()[0] - t0
+        return AdvanceReport(requested, advanced, reached, time.perf_counter() - w0)
 
     def _collect_crossings(self) -> None:
         found = self.stepper.observer.crossings
@@ -479,13 +526,14 @@ class Simulation:
     # Reading (simulation thread, or any thread under ``lock``) ---------------
     def frame(self) -> Frame:
         st = self.stepper
-        conf = st.model.configuration(st.y)
+        t, strain, y = self.shown_state()
+        conf = st.model.configuration(y)
         per_bead = bead_bend(conf.axes)
         d = conf.positions[-1] - conf.positions[0]
         return Frame(
             self.version,
-            st.t,
-            st.strain,
+            t,
+            strain,
             conf.positions,
             conf.r_cm,
             per_bead,
@@ -503,9 +551,10 @@ class Simulation:
         periods = strains[2:] - strains[:-2] if strains.size >= 3 else np.zeros(0)
         index = (first_index + np.arange(len(crossings))) / 2.0 + 0.5
         apparent = self._apparent(lam[-1] if lam.size else None)
+        shown_t, shown_strain, _ = self.shown_state()
         return Readouts(
-            time=st.t,
-            strain=st.strain,
+            time=shown_t,
+            strain=shown_strain,
             periods_completed=self.eye.completed,
             last_period=float(periods[-1]) if periods.size else math.nan,
             apparent_orbit_constant=apparent,
@@ -560,7 +609,7 @@ class Simulation:
         """The state in an extensional flow, where the classes of turns in shear do not
         apply: straight or buckled (a joint bent past the classifier's 2 degrees)."""
         self.class_code = NO_ROTATION
-        bends = bend_angles(self.stepper.model.configuration(self.stepper.y).axes)[0]
+        bends = bend_angles(self.stepper.model.configuration(self.shown_state()[2]).axes)[0]
         largest = float(np.degrees(bends.max())) if bends.size else 0.0
         shape = "buckled" if largest > math.degrees(BENT_JOINT_ANGLE) else "straight"
         return (
@@ -570,7 +619,7 @@ class Simulation:
 
     def end_to_end_fraction(self) -> float:
         """End-to-end distance of the bead centres over that of the straight fiber."""
-        pos = self.stepper.model.configuration(self.stepper.y).positions
+        pos = self.stepper.model.configuration(self.shown_state()[2]).positions
         straight = (self.settings.beads - 1) * self.config.model.fiber.spacing
         return float(np.linalg.norm(pos[-1] - pos[0]) / straight) if straight > 0 else 1.0
 

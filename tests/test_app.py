@@ -28,7 +28,7 @@ import pytest
 from app.panels import bend_colors, projection_svg
 from app.presets import BASE_RATE, PRESETS, SPEEDS, AppSettings
 from app.server import FiberApp, c0_to_slider, parse_args, round_sig, slider_to_c0
-from app.sim import DISPLAY_DT_MAX, STEP_FRACTION, Simulation, display_method
+from app.sim import STEP_FRACTION, Simulation, display_method
 from fibersim.integrators import SimulationError
 from fibersim.io.atomic import write_bytes
 from fibersim.io.h5md import read_trajectory
@@ -55,6 +55,7 @@ def end_to_end(app: FiberApp) -> np.ndarray:
 def test_stiffness_box_and_log_slider_apply_live(make_app) -> None:
     app = make_app()
     run_ticks(app, 10)
+    # a live change applies from the stepper's state (at most one step past the screen)
     t_before, y_before = app.sim.stepper.t, app.sim.stepper.y.copy()
     app.controls.kb_number.value = 70.0
     app.tick(FRAME, None)
@@ -65,7 +66,7 @@ def test_stiffness_box_and_log_slider_apply_live(make_app) -> None:
     assert app.controls.kb_slider.value == pytest.approx(math.log10(70.0), abs=0.005)
     # live: the state was kept (no restart), time went on by one frame at x1
     assert app.sim.restarts == 1
-    assert app.sim.stepper.t == pytest.approx(t_before + BASE_RATE * FRAME, rel=1e-9)
+    assert app.sim.shown_state()[0] == pytest.approx(t_before + BASE_RATE * FRAME, rel=1e-9)
     assert not np.array_equal(app.sim.stepper.y, y_before)
     app.controls.kb_slider.value = 2.0  # log10 k_b* = 2
     app.tick(FRAME, None)
@@ -162,19 +163,19 @@ def test_play_pause_step_speed(make_app) -> None:
     app.controls.speed.value = "x4"
     app.tick(FRAME, None)
     assert app.sim.settings.speed == 4.0
-    t0 = app.sim.stepper.t
+    t0 = app.sim.shown_state()[0]
     app.tick(FRAME, None)
-    assert app.sim.stepper.t - t0 == pytest.approx(4.0 * BASE_RATE * FRAME, rel=1e-9)
+    assert app.sim.shown_state()[0] - t0 == pytest.approx(4.0 * BASE_RATE * FRAME, rel=1e-9)
     app.controls.play_button.value = True  # pause
     app.tick(FRAME, None)
     assert not app.sim.playing and app.controls.play_button.label == "Play"
-    t_paused = app.sim.stepper.t
+    t_paused = app.sim.shown_state()[0]
     run_ticks(app, 5)
-    assert app.sim.stepper.t == t_paused
+    assert app.sim.shown_state()[0] == t_paused
     app.controls.step_button.value = True
     app.tick(FRAME, None)
     # one Step is 1/40 of the rigid period whatever the speed (a change one can see)
-    assert app.sim.stepper.t - t_paused == pytest.approx(
+    assert app.sim.shown_state()[0] - t_paused == pytest.approx(
         STEP_FRACTION * app.sim.rigid_period, rel=1e-9
     )
     app.controls.play_button.value = True  # play again
@@ -275,19 +276,25 @@ def test_stiff_fiber_period_matches_jeffery(make_app) -> None:
     # crossings at T/2, T, 3T/2, 2T (the start in the XZ plane is no flip): one period
     assert r.periods_completed == 1
     assert math.isinf(r.apparent_orbit_constant) or r.apparent_orbit_constant > 5
-    assert app.sim.stepper.integrator.dt_max == DISPLAY_DT_MAX
+    assert math.isinf(app.sim.stepper.integrator.dt_max)  # steps of their own size
+    assert app.sim.stepper.integrator.dense_output  # frames interpolated
     assert display_method(app.sim.settings)[0] == app.sim.stepper.method == "ros34pw2"
 
 
 def test_the_3d_scene_shows_the_simulated_fiber_frame_by_frame(make_app) -> None:
     """What the browser draws is the simulation: after every frame the scene's bead positions
-    (centred on the centre of mass) and backbone are the Stepper's own state, rebuilt
-    independently here from the state vector by the model, and they move as the fiber turns."""
+    (centred on the centre of mass) and backbone are the Stepper's state at the display time
+    (its dense output within the last step, which may reach past it), rebuilt here from the
+    state vector by the model; the display time moves by the same amount every frame, and
+    the fiber turns."""
     app = make_app(AppSettings(bending_stiffness=20.0, orbit_constant=math.inf, speed=4.0))
-    shown = []
+    shown, times = [], []
     for _ in range(12):
         app.tick(FRAME, None)
-        y = app.sim.stepper.y
+        st = app.sim.stepper
+        t_shown = app.sim.shown_state()[0]
+        times.append(t_shown)
+        y = st.y if t_shown == st.t else st.integrator.interpolate(t_shown)
         conf = app.sim.stepper.model.configuration(y)
         r_cm = conf.positions.mean(axis=0)
         beads = app.scene.beads.batched_positions
@@ -296,6 +303,7 @@ def test_the_3d_scene_shows_the_simulated_fiber_frame_by_frame(make_app) -> None
         np.testing.assert_allclose(app.scene.backbone.points[:, 0], beads[:-1], atol=1e-6)
         np.testing.assert_allclose(app.scene.backbone.points[:, 1], beads[1:], atol=1e-6)
         shown.append(beads.copy())
+    assert np.allclose(np.diff(times), 4.0 * BASE_RATE * FRAME, rtol=1e-9)
     # the fiber turns in the flow: the drawn end-to-end direction changes from frame to frame
     ends = np.array([b[-1] - b[0] for b in shown])
     ends /= np.linalg.norm(ends, axis=1, keepdims=True)
@@ -306,13 +314,16 @@ def test_the_3d_scene_shows_the_simulated_fiber_frame_by_frame(make_app) -> None
 def test_simulation_error_pauses_and_never_streams_nan(make_app) -> None:
     app = make_app()
     run_ticks(app, 3)
-    shown = app.scene.beads.batched_positions.copy()
 
     def blow_up(t_stop: float) -> None:
         raise UnstableError("unstable: test blow-up; reduce dt")
 
     app.sim.stepper.step = blow_up
-    app.tick(FRAME, None)
+    for _ in range(20):  # a frame within the last step needs no step: the next one fails
+        shown = app.scene.beads.batched_positions.copy()
+        app.tick(FRAME, None)
+        if app.sim.error is not None:
+            break
     assert not app.sim.playing and "test blow-up" in app.sim.error
     assert "paused: unstable: test blow-up" in app.readouts.readout.content
     assert np.all(np.isfinite(app.scene.beads.batched_positions))

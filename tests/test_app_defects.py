@@ -180,10 +180,10 @@ def test_a_step_is_visible(make_app) -> None:
     ticks(app, 3)
     app.controls.play_button.value = True
     ticks(app, 1)
-    t0, p0 = app.sim.stepper.t, app.sim.frame().end_to_end
+    t0, p0 = app.sim.shown_state()[0], app.sim.frame().end_to_end
     app.controls.step_button.value = True
     ticks(app, 1)
-    dt = app.sim.stepper.t - t0
+    dt = app.sim.shown_state()[0] - t0
     assert dt == pytest.approx(STEP_FRACTION * app.sim.rigid_period, rel=1e-9) and dt > 1.5
     turn = math.degrees(math.acos(np.clip(p0 @ app.sim.frame().end_to_end, -1, 1)))
     assert turn > 0.5  # degrees of the fiber's turn, even far from a flip

@@ -296,7 +296,8 @@ def test_each_step_moves_the_scene_the_projections_and_the_numbers(hands) -> Non
         )
         page.keyboard.press("ArrowRight")
         wait(lambda t0=t0: sim.stepper.t > t0 + 1.0, what="a step")
-        shown = f"{sim.stepper.t:.1f}, {sim.stepper.strain:.1f}"
+        t_shown, strain_shown, _ = sim.shown_state()
+        shown = f"{t_shown:.1f}, {strain_shown:.1f}"
         page.wait_for_function(
             "(s) => [...document.querySelectorAll('table.fs-readout tr')]"
             ".some((r) => r.cells[0].innerText === 'time t, strain' && r.cells[1].innerText === s)",
