@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/profile_step.py                 # N = 15, k_b* = 2500
     .venv/bin/python benchmarks/profile_step.py --beads 100 --rtol 1e-4
+    .venv/bin/python benchmarks/profile_step.py --out DIR       # also DIR/profile-step.md
 
 For seulex3 and ros34pw2 on the stiff fiber: CPU time per accepted step of a whole
 one-period run (``run()``, so everything a user pays), and the compiled parts timed alone
@@ -14,6 +15,7 @@ CPU time (``time.process_time``), medians of 5, so that other jobs on the machin
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -24,11 +26,13 @@ from numba import njit
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from fibersim.integrators.rosenbrock import ROS34PW2  # noqa: E402
+from fibersim.io.atomic import write_text  # noqa: E402
 from fibersim.model import _kernels as kernels  # noqa: E402  (a benchmark may look inside)
 from fibersim.model import _stiff as stiff_step  # noqa: E402
 from fibersim.model.fiber import FiberModel  # noqa: E402
 from fibersim.params import FiberParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
+from fibersim.studies.reproduce.output import check_out_dir  # noqa: E402
 
 
 @njit
@@ -87,7 +91,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--beads", type=int, default=15)
     parser.add_argument("--rtol", type=float, default=1e-6, help="run tolerance (1e-6)")
+    parser.add_argument("--out", help="also write profile-step.md into this folder")
     args = parser.parse_args()
+    load = os.getloadavg()
+    before = f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     fiber = FiberParams(beads=args.beads, bending_stiffness=2500.0)
     model = FiberModel(ModelParams(fiber=fiber))
     base = RunConfig(
@@ -101,7 +108,7 @@ def main() -> int:
     parts = {
         "rhs": per_call(lambda n: _loop_rhs(y, k, n), reps),
         "elastic Jacobian": per_call(lambda n: _loop_stiffness(y, k, n), reps // 4),
-        "elastic Jacobian by differences (before 0.4)": per_call(
+        "elastic Jacobian by forward differences": per_call(
             lambda n: _loop_fd_stiffness(y, k, n), reps // 4
         ),
         "seulex3: 6 implicit substeps": per_call(lambda n: _loop_column(y, k, stiff, n), reps // 8),
@@ -121,14 +128,15 @@ def main() -> int:
             reps // 8,
         ),
     }
-    print(f"N = {args.beads}, k_b* = 2500, one period at rtol {args.rtol:g} (CPU time)")
-    print("\n| compiled part, alone | us per call |\n|---|---|")
-    for name, sec in parts.items():
-        print(f"| {name} | {sec * 1e6:.1f} |")
-    print(
-        "\n| method | steps (+ rejected) | ms per period | us per attempt | of which "
-        "compiled | of which Python |\n|---|---|---|---|---|---|"
-    )
+    out = [f"N = {args.beads}, k_b* = 2500, one period at rtol {args.rtol:g} (CPU time)", ""]
+    out += ["| compiled part, alone | us per call |", "|---|---|"]
+    out += [f"| {name} | {sec * 1e6:.1f} |" for name, sec in parts.items()]
+    out += [
+        "",
+        "| method | steps (+ rejected) | ms per period | us per attempt | of which "
+        "compiled | of which Python |",
+        "|---|---|---|---|---|---|",
+    ]
     for method, compiled_name in (
         ("seulex3", "seulex3: 6 implicit substeps"),
         ("ros34pw2", "ros34pw2: 4 stages"),
@@ -146,11 +154,22 @@ def main() -> int:
         c = res.counters
         attempts = c["steps"] + c["nrejected"]
         compiled = attempts * parts[compiled_name] + c["njev"] * parts["elastic Jacobian"]
-        print(
+        out.append(
             f"| {method} | {c['steps']} (+{c['nrejected']}) | {total * 1e3:.1f} | "
             f"{total / attempts * 1e6:.0f} | {compiled / attempts * 1e6:.0f} | "
             f"{(total - compiled) / attempts * 1e6:.0f} |"
         )
+    load = os.getloadavg()
+    out += [
+        "",
+        f"machine: {os.cpu_count()} cores, load average {before} (before), "
+        f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after)",
+    ]
+    text = "\n".join(out) + "\n"
+    print(text)
+    if args.out:
+        title = "# Where the time of a stiff step goes (benchmarks/profile_step.py)\n\n"
+        write_text(os.path.join(check_out_dir(args.out), "profile-step.md"), title + text)
     return 0
 
 

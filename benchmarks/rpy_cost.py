@@ -85,10 +85,12 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="only the cost against N: one rhs and one seulex3 step (N = 15..100)",
     )
-    p.add_argument("--out", help="also write rpy-cost.md (table and summary) into this folder")
+    p.add_argument(
+        "--out", help="also write rpy-cost.md (rpy-cost-scaling.md with --scaling) into this folder"
+    )
     args = p.parse_args(argv)
     if args.scaling:
-        return scaling()
+        return scaling(out_dir=args.out)
     load = os.getloadavg()
     before = (
         f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
@@ -158,9 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
+def scaling(beads=(15, 30, 50, 100), repeats: int = 5, out_dir: str | None = None) -> int:
     """Median cost of one compiled right-hand side and of one seulex3 step (the elastic
-    Jacobian plus the column of 1 + 2 + 3 linearly implicit substeps) of a bent chain."""
+    Jacobian plus the column of 1 + 2 + 3 linearly implicit substeps) of a bent chain;
+    with ``out_dir``, also written to ``out_dir/rpy-cost-scaling.md``."""
     import time
 
     from fibersim.model.fiber import FiberModel
@@ -175,9 +178,10 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
         return statistics.median(samples)
 
     load = os.getloadavg()
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    print("| N | hydrodynamics | rhs (us) | seulex3 step (us) |")
-    print("|---|---|---|---|")
+    before = f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+    print(f"load average {before}")
+    out = ["| N | hydrodynamics | rhs (us) | seulex3 step (us) |", "|---|---|---|---|"]
+    print("\n".join(out))
     for n in beads:
         for hydro in ("free-draining", "rpy"):
             params = ModelParams(
@@ -196,7 +200,19 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
                 lambda m=model, s=y: m.implicit_euler_column(s, m.elastic_stiffness(s), 0.1, 3),
                 max(1, reps // 10),
             )
-            print(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
+            out.append(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
+            print(out[-1], flush=True)
+    load = os.getloadavg()
+    out += [
+        "",
+        f"wall time (time.perf_counter), medians of {repeats} batches; machine: {os.cpu_count()} "
+        f"cores, load average {before} (before), {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} "
+        "(after)",
+    ]
+    if out_dir:
+        title = "# RPY cost against N (benchmarks/rpy_cost.py --scaling)\n\n"
+        path = os.path.join(check_out_dir(out_dir), "rpy-cost-scaling.md")
+        write_text(path, title + "\n".join(out) + "\n")
     return 0
 
 

@@ -1,6 +1,7 @@
 """The speed targets of issue 26 at the library's defaults, in one run (docs/INTEGRATORS.md).
 
-    nice -n 10 env PYTHONPATH=. .venv/bin/python benchmarks/targets.py [--repeats 7] [--quick]
+    nice -n 10 env PYTHONPATH=. .venv/bin/python benchmarks/targets.py \\
+        [--repeats 7] [--quick] [--out DIR]
 
 Every run is ``RunConfig``'s default run (method auto, the declared default ``rtol``,
 ``atol = rtol / 100``) of the stiff standard fiber (k_b* = 2500, C0 = inf, started
@@ -16,7 +17,8 @@ medians of ``--repeats``:
 - CPU per step against N (40 time units less 20, N = 25 ... 400), divided by N: flat if
   linear.
 
-Prints a Markdown table with the targets and the load average (``os.getloadavg``).
+Prints a Markdown table with the targets and the load average (``os.getloadavg``), and
+writes it to ``DIR/targets.md`` with ``--out DIR``.
 ``--quick``: 3 repeats and N up to 200.
 """
 
@@ -34,9 +36,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from fibersim.io.atomic import write_text  # noqa: E402
 from fibersim.parameters import DEFAULT_RTOL  # noqa: E402
 from fibersim.params import FiberParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
+from fibersim.studies.reproduce.output import check_out_dir  # noqa: E402
 
 
 def _config(beads: int, periods: float, hydrodynamics: str = "free-draining", **kw) -> RunConfig:
@@ -92,28 +96,41 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", help="also write targets.md into this folder")
     args = parser.parse_args()
     repeats = 3 if args.quick else args.repeats
     load0 = os.getloadavg()
-    print(f"default rtol {DEFAULT_RTOL:g}; load average at start {load0[0]:.1f}", flush=True)
-    print("\n| case | ms per period | steps per period | period error | target |")
-    print("|---|---|---|---|---|")
+    out = [
+        f"default rtol {DEFAULT_RTOL:g}, CPU time, medians of {repeats}; "
+        f"machine: {os.cpu_count()} cores, load average at start {load0[0]:.1f}",
+        "",
+        "| case | ms per period | steps per period | period error | target |",
+        "|---|---|---|---|---|",
+    ]
+    print("\n".join(out), flush=True)
     for label, beads, long, hydro, target in (
         ("stiff N = 15", 15, 11.0, "free-draining", "<= 12 ms at error <= 1e-4"),
         ("stiff N = 100", 100, 3.0, "free-draining", "<= 250 ms"),
         ("stiff N = 15, RPY", 15, 5.0, "rpy", "<= 25 ms"),
     ):
         m = per_period(beads, long, repeats if beads < 50 else max(3, repeats // 2), hydro)
-        print(
+        out.append(
             f"| {label} | {m['s_per_period'] * 1e3:.1f} | {m['steps_per_period']:.0f} | "
-            f"{m['period_error']:.1e} | {target} |",
-            flush=True,
+            f"{m['period_error']:.1e} | {target} |"
         )
-    print("\n| N | us per step | us per step / N |\n|---|---|---|")
+        print(out[-1], flush=True)
+    out += ["", "| N | us per step | us per step / N |", "|---|---|---|"]
+    print("\n".join(out[-3:]), flush=True)
     for beads in (25, 50, 100, 200) if args.quick else (25, 50, 100, 200, 400):
         us = per_step(beads, repeats)
-        print(f"| {beads} | {us:.0f} | {us / beads:.2f} |", flush=True)
-    print(f"\nload average at the end {os.getloadavg()[0]:.1f}")
+        out.append(f"| {beads} | {us:.0f} | {us / beads:.2f} |")
+        print(out[-1], flush=True)
+    out += ["", f"load average at the end {os.getloadavg()[0]:.1f}"]
+    print(out[-1])
+    if args.out:
+        title = "# The speed targets at the default tolerance (benchmarks/targets.py)\n\n"
+        path = os.path.join(check_out_dir(args.out), "targets.md")
+        write_text(path, title + "\n".join(out) + "\n")
     return 0
 
 

@@ -48,6 +48,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from fibersim.io.atomic import write_text  # noqa: E402
 from fibersim.model import initial  # noqa: E402
 from fibersim.params import FiberParams, FlowParams, ModelParams  # noqa: E402
 from fibersim.simulate import RunConfig, run  # noqa: E402
@@ -206,19 +207,30 @@ def main() -> int:
         for rtol in (REFERENCE, *tolerances)
         if f"{purpose}|{name}|{rtol:g}" not in done
     ]
+    load = os.getloadavg()
+    before = (
+        f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+    )
     with ProcessPoolExecutor(args.jobs) as pool:
         for job, rec in zip(jobs, pool.map(_measure, jobs)):
             done[f"{job[0]}|{job[1]}|{job[3]:g}"] = rec
             store.write_text(json.dumps(done))
             print(f"  {job[0]} {job[1]} rtol {job[3]:g}: {rec['cpu_s']:.1f} s", flush=True)
+    out = [
+        "# Which tolerance each purpose needs (benchmarks/tolerance_study.py)",
+        "",
+        f"Every case at each rtol against rtol {REFERENCE:g} (method auto, atol = rtol / 100); "
+        f"`*` an answer that differs, `!` one within its bound but not within 1/{MARGIN:g} of it.",
+    ]
     for purpose in purposes:
         names = [n for pu, n, _ in cases if pu == purpose]
-        print(f"\n### {purpose}\n")
-        print("| case | " + " | ".join(f"{t:g}" for t in tolerances) + " |")
-        print("|---|" + "---|" * len(tolerances))
+        out += ["", f"## purpose: {purpose}", ""]
+        out.append("| case | " + " | ".join(f"{t:g}" for t in tolerances) + " |")
+        out.append("|---|" + "---|" * len(tolerances))
         ok_at = {t: True for t in tolerances}
         spare_at = {t: True for t in tolerances}
         cost = {t: 0.0 for t in tolerances}
+        steps = {t: 0 for t in tolerances}
         for name in names:
             ref = done[f"{purpose}|{name}|{REFERENCE:g}"]
             cells = []
@@ -230,17 +242,31 @@ def main() -> int:
                 ok_at[t] &= same
                 spare_at[t] &= same and spare
                 cost[t] += rec["cpu_s"]
+                steps[t] += rec["steps"]
                 cells.append(text + ("" if spare and same else " !" if same else " *"))
-            print(f"| {name} | " + " | ".join(cells) + " |")
-        print("| CPU s (all cases) | " + " | ".join(f"{cost[t]:.1f}" for t in tolerances) + " |")
+            out.append(f"| {name} | " + " | ".join(cells) + " |")
+        out.append("| steps (all cases) | " + " | ".join(f"{steps[t]}" for t in tolerances) + " |")
+        out.append(
+            "| CPU s (all cases) | " + " | ".join(f"{cost[t]:.1f}" for t in tolerances) + " |"
+        )
         for words, ok in (("every answer equal to", ok_at), (f"x{MARGIN:g} to spare on", spare_at)):
             passing = [t for t in tolerances if all(ok[u] for u in tolerances if u <= t)]
-            print(
-                f"\nloosest tolerance with {words} rtol {REFERENCE:g}'s answers (and every "
-                f"tighter one too): {max(passing):g}"
+            out.append(
+                f"\n{purpose}: loosest tolerance with {words} rtol {REFERENCE:g}'s answers (and "
+                f"every tighter one too): {max(passing):g}"
                 if passing
-                else f"\nno tolerance of the study with {words} every answer"
+                else f"\n{purpose}: no tolerance of the study with {words} every answer"
             )
+    load = os.getloadavg()
+    out += [
+        "",
+        f"CPU s: summed over the cases, as measured (the first run of each worker includes "
+        f"compiling); runs cached in runs.json are not rerun. {before} (before), "
+        f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (after).",
+    ]
+    text = "\n".join(out) + "\n"
+    print(text)
+    write_text(args.out / "tolerance-study.md", text)
     return 0
 
 
