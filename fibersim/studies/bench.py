@@ -276,7 +276,18 @@ def cheapest_at(rows, case: str, target: float) -> dict[str, dict[str, Any]]:
 
 
 # --- 2. stability map ----------------------------------------------------------------
-def _is_stable(method: str, beads: int, kb: float, dt: float, steps: int = 2000) -> bool:
+STABILITY_STEPS = 2000
+"""Fixed steps a stable step must take without the elastic energy growing."""
+
+STABILITY_KICK = 1e-3
+"""Each bead of the straight fiber the stability test starts from is turned by this angle
+(radians, about a random axis)."""
+
+BISECTION_HALVINGS = 9
+"""Geometric halvings of ``BRACKET`` in the stability map (6 with ``--quick``)."""
+
+
+def _is_stable(method: str, beads: int, kb: float, dt: float, steps: int = STABILITY_STEPS) -> bool:
     from fibersim.integrators import make_integrator
     from fibersim.model import initial
     from fibersim.model.fiber import FiberModel
@@ -301,7 +312,7 @@ def _perturbed(fiber, initial):
     y = initial.straight(fiber, np.array([1.0, 0.0, 0.0]))
     q = y[3:].reshape(-1, 4)
     for i in range(q.shape[0]):
-        q[i] = quat_multiply(quat_from_axis_angle(rng.standard_normal(3), 1e-3), q[i])
+        q[i] = quat_multiply(quat_from_axis_angle(rng.standard_normal(3), STABILITY_KICK), q[i])
     return np.concatenate([y[:3], q.reshape(-1)])
 
 
@@ -335,7 +346,7 @@ def stability_map(quick: bool = False, log=print) -> list[dict[str, Any]]:
                 lo, hi = BRACKET[0] * estimate, BRACKET[1] * estimate
                 if not _is_stable(method, beads, kb, lo):
                     lo = hi = math.nan
-                iterations = 6 if quick else 9
+                iterations = 6 if quick else BISECTION_HALVINGS
                 for _ in range(iterations if math.isfinite(lo) else 0):
                     mid = math.sqrt(lo * hi)
                     if _is_stable(method, beads, kb, mid):
