@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/rpy_cost.py             # ~1 min
     .venv/bin/python benchmarks/rpy_cost.py --repeats 3
     .venv/bin/python benchmarks/rpy_cost.py --out docs/reproduce   # also write rpy-cost.md
+    .venv/bin/python benchmarks/rpy_cost.py --scaling --out DIR     # rpy-cost-scaling.md
 
 The case of ``fibersim bench``'s speed target ("stiff"): N = 15, k_b* = 2500, C = inf,
 started straight in the XZ plane, seulex3 and ros34pw2, no frames stored. Each model runs
@@ -161,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def scaling(beads=(15, 30, 50, 100), repeats: int = 5, out_dir: str | None = None) -> int:
-    """Median cost of one compiled right-hand side and of one seulex3 step (the elastic
+    """Median CPU cost of one compiled right-hand side and of one seulex3 step (the elastic
     Jacobian plus the column of 1 + 2 + 3 linearly implicit substeps) of a bent chain;
     with ``out_dir``, also written to ``out_dir/rpy-cost-scaling.md``."""
     import time
@@ -171,10 +172,10 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5, out_dir: str | None = Non
     def timed(f, n):
         samples = []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for _ in range(n):
                 f()
-            samples.append((time.perf_counter() - t0) / n)
+            samples.append((time.process_time() - t0) / n)
         return statistics.median(samples)
 
     load = os.getloadavg()
@@ -205,7 +206,7 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5, out_dir: str | None = Non
     load = os.getloadavg()
     out += [
         "",
-        f"wall time (time.perf_counter), medians of {repeats} batches; machine: {os.cpu_count()} "
+        f"CPU time (time.process_time), medians of {repeats} batches; machine: {os.cpu_count()} "
         f"cores, load average {before} (before), {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} "
         "(after)",
     ]
