@@ -563,6 +563,27 @@ OUTPUTS: tuple[Output, ...] = (
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
         cheap=True,
     ),
+    # docs/INTEGRATORS.md
+    Output(
+        "tolerance-study",  # ~7 min of CPU (2 workers): not rerun by `stale`
+        "{py} benchmarks/tolerance_study.py --out {out}",
+        {"tolerance-study.md": "reproduce/tolerance-study.md"},
+    ),
+    Output(
+        "profile-step",  # timings only (nothing a rerun must reproduce): not rerun by `stale`
+        "{py} benchmarks/profile_step.py --out {out}",
+        {"profile-step.md": "reproduce/profile-step.md"},
+    ),
+    Output(
+        "method-costs",  # CPU times choose its verdicts (~4 min): not rerun by `stale`
+        "{py} benchmarks/method_costs.py --calibration --out {out}",
+        {"method-costs.md": "reproduce/method-costs.md"},
+    ),
+    Output(
+        "rpy-cost-scaling",  # timings only: not rerun by `stale`
+        "{py} benchmarks/rpy_cost.py --scaling --out {out}",
+        {"rpy-cost-scaling.md": "reproduce/rpy-cost-scaling.md"},
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
