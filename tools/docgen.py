@@ -584,6 +584,11 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} benchmarks/rpy_cost.py --scaling --out {out}",
         {"rpy-cost-scaling.md": "reproduce/rpy-cost-scaling.md"},
     ),
+    Output(
+        "targets",  # issue 26's speed targets, CPU times only (minutes): not rerun by `stale`
+        "{py} benchmarks/targets.py --out {out}",
+        {"targets.md": "reproduce/targets.md"},
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
