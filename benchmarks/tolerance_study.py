@@ -25,8 +25,9 @@ that must not move (docs/INTEGRATORS.md, "Default tolerance"):
   time units as the app draws them: the largest bead displacement from the reference
   frames, <= 0.05 bead diameters (a tenth of a bead radius: invisible at the app's scale).
 
-Runs are cached in ``DIR/runs.json`` (an interrupted study resumes). Prints one table per
-purpose (answers per tolerance, ``*`` where an answer differs from rtol 1e-8) and the
+Runs are cached in ``DIR/runs.json`` (an interrupted study resumes). Prints, and writes to
+``DIR/tolerance-study.md``, one table per purpose (answers per tolerance, ``*`` where an
+answer differs from rtol 1e-8; the steps and CPU seconds summed over its cases) and the
 loosest tolerance whose answers all equal the reference's, and the loosest with a factor
 ``MARGIN`` = 2 to spare on every numeric bound (``!`` marks a cell within the bound but not
 within half of it): the rule the defaults follow (docs/INTEGRATORS.md).
