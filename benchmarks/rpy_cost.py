@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/rpy_cost.py             # ~1 min
     .venv/bin/python benchmarks/rpy_cost.py --repeats 3
     .venv/bin/python benchmarks/rpy_cost.py --out docs/reproduce   # also write rpy-cost.md
+    .venv/bin/python benchmarks/rpy_cost.py --scaling --out DIR     # rpy-cost-scaling.md
 
 The case of ``fibersim bench``'s speed target ("stiff"): N = 15, k_b* = 2500, C = inf,
 started straight in the XZ plane, seulex3 and ros34pw2, no frames stored. Each model runs
@@ -85,10 +86,12 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="only the cost against N: one rhs and one seulex3 step (N = 15..100)",
     )
-    p.add_argument("--out", help="also write rpy-cost.md (table and summary) into this folder")
+    p.add_argument(
+        "--out", help="also write rpy-cost.md (rpy-cost-scaling.md with --scaling) into this folder"
+    )
     args = p.parse_args(argv)
     if args.scaling:
-        return scaling()
+        return scaling(out_dir=args.out)
     load = os.getloadavg()
     before = (
         f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
@@ -158,9 +161,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
-    """Median cost of one compiled right-hand side and of one seulex3 step (the elastic
-    Jacobian plus the column of 1 + 2 + 3 linearly implicit substeps) of a bent chain."""
+def scaling(beads=(15, 30, 50, 100), repeats: int = 5, out_dir: str | None = None) -> int:
+    """Median CPU cost of one compiled right-hand side and of one seulex3 step (the elastic
+    Jacobian plus the column of 1 + 2 + 3 linearly implicit substeps) of a bent chain;
+    with ``out_dir``, also written to ``out_dir/rpy-cost-scaling.md``."""
     import time
 
     from fibersim.model.fiber import FiberModel
@@ -168,16 +172,17 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
     def timed(f, n):
         samples = []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for _ in range(n):
                 f()
-            samples.append((time.perf_counter() - t0) / n)
+            samples.append((time.process_time() - t0) / n)
         return statistics.median(samples)
 
     load = os.getloadavg()
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    print("| N | hydrodynamics | rhs (us) | seulex3 step (us) |")
-    print("|---|---|---|---|")
+    before = f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+    print(f"load average {before}")
+    out = ["| N | hydrodynamics | rhs (us) | seulex3 step (us) |", "|---|---|---|---|"]
+    print("\n".join(out))
     for n in beads:
         for hydro in ("free-draining", "rpy"):
             params = ModelParams(
@@ -196,7 +201,19 @@ def scaling(beads=(15, 30, 50, 100), repeats: int = 5) -> int:
                 lambda m=model, s=y: m.implicit_euler_column(s, m.elastic_stiffness(s), 0.1, 3),
                 max(1, reps // 10),
             )
-            print(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
+            out.append(f"| {n} | {hydro} | {rhs * 1e6:.1f} | {step * 1e6:.0f} |")
+            print(out[-1], flush=True)
+    load = os.getloadavg()
+    out += [
+        "",
+        f"CPU time (time.process_time), medians of {repeats} batches; machine: {os.cpu_count()} "
+        f"cores, load average {before} (before), {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} "
+        "(after)",
+    ]
+    if out_dir:
+        title = "# RPY cost against N (benchmarks/rpy_cost.py --scaling)\n\n"
+        path = os.path.join(check_out_dir(out_dir), "rpy-cost-scaling.md")
+        write_text(path, title + "\n".join(out) + "\n")
     return 0
 
 
