@@ -2,7 +2,9 @@
 
     .venv/bin/python benchmarks/app_bench.py            # everything (~2 min)
     .venv/bin/python benchmarks/app_bench.py --no-browser
-    .venv/bin/python benchmarks/app_bench.py --no-browser --out docs/reproduce   # app-bench.md
+    .venv/bin/python benchmarks/app_bench.py --out docs/reproduce   # app-bench.md
+    .venv/bin/python benchmarks/app_bench.py --visitors 1,5,10,30 --scheduler \
+        --out docs/reproduce                                          # app-visitors.md
 
 1. Real-time factor: the largest speed (multiple of x1 = 8 time units per wall
    second) the simulation alone sustains for k_b* = 10, 100, 2500 (N = 15, C0 = inf),
@@ -45,6 +47,7 @@ from app.panels import fmt_number  # noqa: E402
 from app.presets import BASE_RATE, AppSettings  # noqa: E402
 from app.server import FiberApp, round_sig  # noqa: E402
 from app.sim import Simulation  # noqa: E402
+from app.visitors import FRAME_BUDGET  # noqa: E402
 from fibersim.io.atomic import write_text  # noqa: E402
 
 CHROMIUM_ARGS = [
@@ -82,10 +85,18 @@ def max_speed(kb: float, sim_time: float = 400.0) -> dict[str, float]:
     }
 
 
-def sim_table(results: dict[str, Any]) -> str:
-    """The Markdown table of docs/APP.md ("Measured"): simulation alone and the app loop."""
-    speed, loop = results["max_speed"], results["loop_x8"]
+def _machine() -> str:
     load = os.getloadavg()
+    return (
+        f"Machine: {os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} "
+        f"{load[2]:.1f} (after the run)."
+    )
+
+
+def sim_table(results: dict[str, Any]) -> str:
+    """The Markdown tables of docs/APP.md ("Measured"): simulation alone and the app loop,
+    and (when measured) the browser's."""
+    speed, loop = results["max_speed"], results["loop_x8"]
     rows = [
         (
             "simulation alone: time units per CPU second (N = 15, C0 = inf)",
@@ -107,12 +118,52 @@ def sim_table(results: dict[str, Any]) -> str:
     head = "| quantity | " + " | ".join(f"k_b* = {r['kb']:g}" for r in speed) + " |"
     lines = [head, "|---|" + "---|" * len(speed)]
     lines += [f"| {name} | " + " | ".join(cells) + " |" for name, cells in rows]
-    return (
+    text = (
         "# App benchmark: simulation alone and the frame loop (benchmarks/app_bench.py)\n\n"
         + "\n".join(lines)
-        + f"\n\nMachine: {os.cpu_count()} cores, load average {load[0]:.1f} {load[1]:.1f} "
-        f"{load[2]:.1f} (after the run).\n"
+        + "\n"
     )
+    if "browser_x1" in results:
+        text += (
+            "\n## One headless Chromium (software WebGL), default preset\n\n"
+            + browser_table([results["browser_x1"], results["browser_x8"]])
+            + "\n"
+        )
+    return text + f"\n{_machine()}\n"
+
+
+def browser_table(runs: list[dict[str, float]]) -> str:
+    """The browser's table (one column per speed): frames, render rate, CPU, latency."""
+    rows = [
+        ("frames sent by the server per second", "{server_frames_per_s:.1f}"),
+        (
+            "distinct fiber frames received by the browser per second",
+            "{browser_fiber_frames_per_s:.1f}",
+        ),
+        ("browser render rate (requestAnimationFrame)", "{browser_render_fps:.1f} fps"),
+        ("simulation thread's share of one core", "{sim_core:.0f} %"),
+        ("whole Python process's share of one core", "{proc_core:.0f} %"),
+        (
+            "slider key press to new value in the readout, median (max)",
+            "{latency_median_ms:.0f} ms ({latency_max_ms:.0f} ms)",
+        ),
+    ]
+    cells = [
+        {
+            **r,
+            "sim_core": 100 * r["sim_thread_core_share"],
+            "proc_core": 100 * r["python_process_core_share"],
+        }
+        for r in runs
+    ]
+    lines = [
+        "| quantity | " + " | ".join(f"x{r['speed']:g}" for r in runs) + " |",
+        "|---|" + "---|" * len(runs),
+    ]
+    lines += [
+        f"| {name} | " + " | ".join(fmt.format(**c) for c in cells) + " |" for name, fmt in rows
+    ]
+    return "\n".join(lines)
 
 
 def loop_rtf(kb: float, speed: float = 8.0, seconds: float = 5.0) -> dict[str, float]:
@@ -244,7 +295,7 @@ def visitors(
     """``n`` visitors of the standard fiber (the default rigid orbit, N = 15) at ``speed``."""
     import multiprocessing as mp
 
-    from app.visitors import FRAME_BUDGET, VisitorSessions
+    from app.visitors import VisitorSessions
 
     if not 1 <= n <= MAX_VISITORS:
         raise ValueError(f"visitors must be in [1, {MAX_VISITORS}], got {n}")
@@ -349,7 +400,8 @@ def main() -> int:
     parser.add_argument(
         "--out",
         default=None,
-        help="also write app-bench.md (the simulation and frame-loop table) into this folder",
+        help="also write app-bench.md (the simulation, frame-loop and browser tables) into "
+        "this folder; with --visitors, app-visitors.md (the load table)",
     )
     args = parser.parse_args()
     if args.visitors:
@@ -359,7 +411,18 @@ def main() -> int:
         if args.scheduler:
             rows += [visitors(n, args.seconds, threads=False) for n in counts]
         print(json.dumps(rows, indent=1))
-        print(visitor_table(rows))
+        table = visitor_table(rows)
+        print(table)
+        if args.out:
+            budget = args.frame_budget or FRAME_BUDGET
+            text = (
+                "# App benchmark: N visitors (benchmarks/app_bench.py --visitors)\n\n"
+                f"Standard fiber (N = 15, k_b* = 2500, C0 = 1) at x1, {args.seconds:g} s per "
+                f"visitor count, frame budget {budget:g} frames per second for all.\n\n"
+                f"{table}\n\n{_machine()}\n"
+            )
+            os.makedirs(args.out, exist_ok=True)
+            write_text(os.path.join(args.out, "app-visitors.md"), text)
         return 0
     results: dict[str, object] = {
         "max_speed": [max_speed(kb) for kb in (10.0, 100.0, 2500.0)],

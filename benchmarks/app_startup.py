@@ -3,6 +3,9 @@
     .venv/bin/python benchmarks/app_startup.py              # warm cache, median of 3
     .venv/bin/python benchmarks/app_startup.py --cold       # first run after install too
     .venv/bin/python benchmarks/app_startup.py --browser    # a real page: where it goes
+    .venv/bin/python benchmarks/app_startup.py --cold --out docs/reproduce   # app-startup.md
+    .venv/bin/python benchmarks/app_startup.py --browser --repeats 5 --out docs/reproduce
+                                                    # app-startup-browser.md
 
 ``--browser`` opens the page in Chromium (``/usr/bin/chromium``, Playwright) once the app
 serves and times the page's own script loaded (``DOMContentLoaded``, from ``page.goto``)
@@ -34,6 +37,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from app.wsclient import FIBER_NODE, HeadlessClient  # noqa: E402
+from fibersim.io.atomic import write_text  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from app_bench import CHROMIUM_ARGS  # noqa: E402  (the browser flags, one place)
@@ -129,6 +133,40 @@ TIMES_JS = """(() => {
   }, 20);
 })();"""
 STEPS = ("websocket_s", "panel_s", "fiber_node_s", "first_moving_frame_s")
+STEP_WORDS = {
+    "page_loaded_s": "the page's own script loaded (from `page.goto`)",
+    "websocket_s": "websocket open (the browser parsing viser's client)",
+    "fiber_node_s": "the fiber's node in the scene",
+    "first_moving_frame_s": "first moving frame",
+    "panel_s": "panel shown",
+}
+"""The rows of the browser table, in the order of the page's start."""
+
+
+def _load() -> str:
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def _write(out: Path | None, name: str, text: str) -> None:
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        write_text(str(out / name), text)
+
+
+def browser_table(runs: dict[Path, list[dict[str, float]]]) -> str:
+    """Median (min to max) seconds of each step, one column per checkout."""
+    roots = list(runs)
+    head = " | ".join(f"`{r.name}`" if len(roots) > 1 else "seconds" for r in roots)
+    lines = [f"| from the navigation | {head} |", "|---|" + "---|" * len(roots)]
+    for key, words in STEP_WORDS.items():
+        cells = []
+        for root in roots:
+            values = [r[key] for r in runs[root]]
+            cells.append(
+                f"{statistics.median(values):.2f} ({min(values):.2f} to {max(values):.2f})"
+            )
+        lines.append(f"| {words} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def browser_start(profile: Path, timeout: float = 120.0, root: Path = ROOT) -> dict[str, float]:
@@ -196,7 +234,16 @@ def main() -> int:
         help="with --browser: also time the app of another checkout (e.g. /work/main), "
         "alternating starts, so both see the same load",
     )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="also write the table into DIR: app-startup.md, or app-startup-browser.md "
+        "with --browser",
+    )
     args = parser.parse_args()
+    load_before = _load()
     print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}")
     if args.browser:
         import tempfile
@@ -214,7 +261,19 @@ def main() -> int:
                 median = statistics.median(r[key] for r in runs[root])
                 print(f"  {key}: median {median:.2f} s ({values})")
         print(f"load after: {os.getloadavg()[0]:.2f}")
+        table = browser_table(runs)
+        print(table)
+        _write(
+            args.out,
+            "app-startup-browser.md",
+            "# App start-up in a real browser (benchmarks/app_startup.py --browser)\n\n"
+            f"Chromium (headless, software WebGL) at 1280 x 720; seconds from the navigation, "
+            f"median (min to max) of {args.repeats} warm starts.\n\n{table}\n\n"
+            f"Machine: {os.cpu_count()} cores, load average {load_before} (before), "
+            f"{_load()} (after).\n",
+        )
         return 0
+    rows = []
     if args.cold:
         print(f"removed {clear_numba_cache()} numba cache files")
         cold = one_start()
@@ -223,12 +282,27 @@ def main() -> int:
             f"first frame after {cold['first_frame_s']:.1f} s"
         )
         print(f"  app output: {cold['output']}")
+        rows.append(
+            f"| cold: the numba cache emptied | {cold['served_s']:.1f} s | "
+            f"{cold['first_frame_s']:.1f} s |"
+        )
     warm = [one_start() for _ in range(args.repeats)]
     served = statistics.median(r["served_s"] for r in warm)
     first = statistics.median(r["first_frame_s"] for r in warm)
     print(
         f"warm start, median of {args.repeats}: served after {served:.2f} s, first frame "
         f"after {first:.2f} s (target 3 s)"
+    )
+    rows.insert(0, f"| warm, median of {args.repeats} | {served:.2f} s | {first:.2f} s |")
+    table = "\n".join(["| start | served after | first frame after |", "|---|---|---|", *rows])
+    _write(
+        args.out,
+        "app-startup.md",
+        "# App start-up (benchmarks/app_startup.py)\n\n"
+        "A fresh `python -m app`, a headless websocket visitor (`app.wsclient`); seconds from "
+        f"the process's start.\n\n{table}\n\n"
+        f"Machine: {os.cpu_count()} cores, load average {load_before} (before), "
+        f"{_load()} (after).\n",
     )
     return 0
 
