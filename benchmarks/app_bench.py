@@ -1,6 +1,6 @@
 """Benchmarks of the web app (numbers quoted in docs/APP.md).
 
-    .venv/bin/python benchmarks/app_bench.py            # everything (~2 min)
+    .venv/bin/python benchmarks/app_bench.py            # everything but the load (~3 min)
     .venv/bin/python benchmarks/app_bench.py --no-browser
     .venv/bin/python benchmarks/app_bench.py --out docs/reproduce   # app-bench.md
     .venv/bin/python benchmarks/app_bench.py --visitors 1,5,10,30 --scheduler \
@@ -8,7 +8,9 @@
 
 1. Real-time factor: the largest speed (multiple of x1 = 8 time units per wall
    second) the simulation alone sustains for k_b* = 10, 100, 2500 (N = 15, C0 = inf),
-   and what the app's frame loop delivers at x8 against its render deadline.
+   and what the app's frame loop delivers at x8 against its render deadline; the same
+   simulation with hydrodynamic interactions (RPY) at N = 15 and 30 (``RPY_SIM_TIME`` each).
+   CPU time is the process's (all threads: the compiled kernels' too).
 2. With one headless Chromium connected (software WebGL): frames the server sends
    per second, distinct fiber frames the browser receives per second, the browser's
    own render rate, and the simulation thread's share of one core (thread CPU time
@@ -68,19 +70,30 @@ FPS_JS = """() => { window.__fps = {frames: 0, changes: 0, last: null};
   requestAnimationFrame(f); }"""
 
 
-def max_speed(kb: float, sim_time: float = 400.0) -> dict[str, float]:
-    """Simulated time per CPU second of this thread (what one free core sustains; a loaded
-    machine changes it much less than it changes the wall time) and per wall second."""
-    sim = Simulation(AppSettings(bending_stiffness=kb, orbit_constant=math.inf))
+def max_speed(
+    kb: float, sim_time: float = 400.0, hydrodynamics: str = "free-draining", beads: int = 15
+) -> dict[str, float]:
+    """Simulated time per CPU second of the process (all its threads, the compiled kernels'
+    included: what free cores sustain; a loaded machine changes it much less than it changes
+    the wall time) and per wall second."""
+    sim = Simulation(
+        AppSettings(
+            bending_stiffness=kb,
+            orbit_constant=math.inf,
+            hydrodynamics=hydrodynamics,
+            beads=beads,
+        )
+    )
     sim.advance_time(5.0)  # warm-up (compiled kernels)
-    start, cpu0 = time.perf_counter(), time.thread_time()
+    start, cpu0 = time.perf_counter(), time.process_time()
     sim.advance_time(sim_time)
-    wall, cpu = time.perf_counter() - start, time.thread_time() - cpu0
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu0
     return {
         "kb": kb,
         "time_units_per_cpu_s": sim_time / cpu,
         "time_units_per_s": sim_time / wall,
         "max_speed_multiple": sim_time / cpu / BASE_RATE,
+        "beads": beads,
         "steps_per_time": sim.stepper.stats.steps / (sim.stepper.t),
     }
 
@@ -105,6 +118,14 @@ def sim_table(results: dict[str, Any]) -> str:
         (
             "largest sustainable speed on one free core (multiple of x1)",
             [f"x{r['max_speed_multiple']:.0f}" for r in speed],
+        ),
+        *(
+            (
+                f"with hydrodynamic interactions (RPY), N = {rows[0]['beads']}: time units per "
+                "CPU second (multiple of x1)",
+                [f"{r['time_units_per_cpu_s']:.0f} (x{r['max_speed_multiple']:.1f})" for r in rows],
+            )
+            for rows in results.get("max_speed_rpy", [])
         ),
         (
             "app loop at x8, no browser: real-time factor",
@@ -260,6 +281,9 @@ def browser(seconds: float = 15.0, speed: float = 1.0) -> dict[str, float]:
         server.stop()
     return out
 
+
+RPY_SIM_TIME = 80.0
+"""Simulated time of each RPY measurement (one rigid period of the standard fiber)."""
 
 MAX_VISITORS = 60
 
@@ -427,6 +451,11 @@ def main() -> int:
     results: dict[str, object] = {
         "max_speed": [max_speed(kb) for kb in (10.0, 100.0, 2500.0)],
         "loop_x8": [loop_rtf(kb) for kb in (10.0, 100.0, 2500.0)],
+        # the display's cost with interactions (dense RPY, O(N^3) per step): N = 15 and 30
+        "max_speed_rpy": [
+            [max_speed(kb, RPY_SIM_TIME, "rpy", beads) for kb in (10.0, 100.0, 2500.0)]
+            for beads in (15, 30)
+        ],
     }
     if not args.no_browser:
         results["browser_x1"] = browser(speed=1.0)

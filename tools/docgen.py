@@ -489,7 +489,7 @@ OUTPUTS: tuple[Output, ...] = (
     ),
     Output(
         "app-bench",  # timings only (nothing a rerun must reproduce): not rerun by `stale`
-        "{py} benchmarks/app_bench.py --no-browser --out {out}",
+        "{py} benchmarks/app_bench.py --out {out}",  # with one headless Chromium (~3 min)
         {"app-bench.md": "reproduce/app-bench.md"},
     ),
     Output(
@@ -562,6 +562,35 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} benchmarks/accuracy_claims.py --out {out}",
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
         cheap=True,
+    ),
+    # docs/APP.md (timings, not rerun by `stale`, except where said)
+    Output(
+        "app-visitors",
+        "{py} benchmarks/app_bench.py --visitors 1,5,10,30 --scheduler --out {out}",
+        {"app-visitors.md": "reproduce/app-visitors.md"},
+    ),
+    *(
+        Output(
+            f"app-visitors-budget-{budget}",
+            f"{{py}} benchmarks/app_bench.py --visitors 30 --frame-budget {budget} --out {{out}}",
+            {"app-visitors.md": f"reproduce/app-visitors-budget-{budget}.md"},
+        )
+        for budget in (900, 720)
+    ),
+    Output(
+        "app-startup",  # --cold empties this checkout's numba cache first
+        "{py} benchmarks/app_startup.py --cold --out {out}",
+        {"app-startup.md": "reproduce/app-startup.md"},
+    ),
+    Output(
+        "app-startup-browser",
+        "{py} benchmarks/app_startup.py --browser --repeats 5 --out {out}",
+        {"app-startup-browser.md": "reproduce/app-startup-browser.md"},
+    ),
+    Output(
+        "eye-periods",  # not timings, but ~3 min: rerun by `reproduce` only
+        "{py} benchmarks/eye_periods.py --out {out}/eye --markdown {out}/eye-periods.md",
+        {"eye-periods.md": "reproduce/eye-periods.md"},
     ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
