@@ -344,7 +344,14 @@ def visitors(
             raise TimeoutError("the visitors did not connect")
         here.recv()
         time.sleep(2.0)  # every session running
-        sessions = list(manager.sessions.values())
+        deadline = time.monotonic() + 60  # a session is registered once built (None before)
+        while time.monotonic() < deadline and (
+            len(manager.sessions) < n or None in manager.sessions.values()
+        ):
+            time.sleep(0.1)
+        sessions = [s for s in manager.sessions.values() if s is not None]
+        if len(sessions) != n:
+            raise TimeoutError(f"{len(sessions)} of {n} sessions built after a minute")
         t_sim0 = [s.sim.stepper.t for s in sessions]
         cpu0, w0 = proc.cpu_times(), time.perf_counter()
         here.send("go")
