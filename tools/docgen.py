@@ -633,6 +633,11 @@ OUTPUTS: tuple[Output, ...] = (
         {"app-startup-browser.md": "reproduce/app-startup-browser.md"},
     ),
     Output(
+        "app-dense-output",  # CPU times (~4 min): not rerun by `stale`
+        "{py} benchmarks/app_dense_output.py --periods 1 --out {out}",
+        {"app-dense-output.md": "reproduce/app-dense-output.md"},
+    ),
+    Output(
         "eye-periods",  # not timings, but ~3 min: rerun by `reproduce` only
         "{py} benchmarks/eye_periods.py --out {out}/eye --markdown {out}/eye-periods.md",
         {"eye-periods.md": "reproduce/eye-periods.md"},
