@@ -179,17 +179,7 @@ class RosenbrockW(AdaptiveIntegrator):
         rate = self._rate if self._continues(t, y) else None
         compiled = cast(CompiledRosenbrockSystem, self.model)  # self._compiled: it is one
         ctrl = self.controller
-        control = (
-            self.rtol,
-            self.atol,
-            self.dt_min,
-            self.dt_max,
-            MAX_TURN_PER_STEP,
-            TURN_AHEAD_SAFETY,
-            *ctrl.settings(),
-            ctrl.h_accepted,
-            ctrl.err_accepted,
-        )
+        control = self._control()
         (
             status,
             t_new,
@@ -217,6 +207,21 @@ class RosenbrockW(AdaptiveIntegrator):
         self._rate = f1
         return t_new, y_new
 
+    def _control(self) -> tuple:
+        """The step control the compiled loops take (``CompiledRosenbrockSystem``)."""
+        ctrl = self.controller
+        return (
+            self.rtol,
+            self.atol,
+            self.dt_min,
+            self.dt_max,
+            MAX_TURN_PER_STEP,
+            TURN_AHEAD_SAFETY,
+            *ctrl.settings(),
+            ctrl.h_accepted,
+            ctrl.err_accepted,
+        )
+
     @property
     def can_advance(self) -> bool:
         """Whether ``advance`` runs here: the compiled step applies to the system."""
@@ -239,17 +244,7 @@ class RosenbrockW(AdaptiveIntegrator):
         rate = self._rate if self._continues(t, y) else None
         compiled = cast(CompiledRosenbrockSystem, self.model)
         ctrl = self.controller
-        control = (
-            self.rtol,
-            self.atol,
-            self.dt_min,
-            self.dt_max,
-            MAX_TURN_PER_STEP,
-            TURN_AHEAD_SAFETY,
-            *ctrl.settings(),
-            ctrl.h_accepted,
-            ctrl.err_accepted,
-        )
+        control = self._control()
         (
             status,
             steps,

@@ -332,7 +332,12 @@ class FiberModel:
         (``fibersim.model._stepping.rosenbrock_step``; ``control`` is ``(rtol, atol,
         dt_min, dt_max, max_turn, turn_ahead_safety, order, safety, min_factor, max_factor,
         h_accepted, err_accepted)``)."""
-        return _stepping.rosenbrock_step(
+        return _stepping.rosenbrock_step(*self._step_args(y, t, t_stop, h, tableau, rate0, control))
+
+    def _step_args(self, y, t, t_stop, h, tableau, rate0, control) -> tuple:
+        """The arguments ``_stepping.rosenbrock_step`` takes (``rosenbrock_advance`` too,
+        before its own)."""
+        return (
             _c(y),
             float(t),
             float(t_stop),
@@ -344,7 +349,8 @@ class FiberModel:
             tableau.weights,
             tableau.error_weights,
             _NO_RATE if rate0 is None else rate0,
-            *(*control, self.mobility.interacting),  # the mobility's stages (_stiff)
+            *control,
+            self.mobility.interacting,  # the mobility's stages (_stiff)
         )
 
     def rosenbrock_advance(
@@ -364,18 +370,7 @@ class FiberModel:
         (``fibersim.model._stepping.rosenbrock_advance``, which lists what it returns)."""
         next_save, save_every, done = frames
         return _stepping.rosenbrock_advance(  # type: ignore[call-arg]
-            _c(y),
-            float(t),
-            float(t_stop),
-            float(h),
-            self._kargs,
-            tableau.gamma,
-            tableau.stage_a,
-            tableau.stage_c,
-            tableau.weights,
-            tableau.error_weights,
-            _NO_RATE if rate0 is None else rate0,
-            *(*control, self.mobility.interacting),
+            *self._step_args(y, t, t_stop, h, tableau, rate0, control),
             int(max_steps),
             float(next_save),
             float(save_every),
