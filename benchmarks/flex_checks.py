@@ -5,19 +5,23 @@
     .venv/bin/python benchmarks/flex_checks.py symmetry    # does a broken symmetry grow? (~6 min)
     .venv/bin/python benchmarks/flex_checks.py wall        # does a wall change the drift?
     .venv/bin/python benchmarks/flex_checks.py all
+    .venv/bin/python benchmarks/flex_checks.py euler --out DIR   # also DIR/flex_checks_euler.md
 
 Standard fiber (N = 15, kappas 0.1, k_t/k_b = 2/3), simple shear, started straight in the XZ
-plane. Each check prints a table; everything is dimensionless, angles in degrees.
+plane. Each check prints a Markdown table (with ``--out DIR`` also written, atomically, to
+``DIR/flex_checks_CHECK.md``); everything is dimensionless, angles in degrees.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 
 import numpy as np
 
+from fibersim.io.atomic import write_text
 from fibersim.model import initial
 from fibersim.model.fiber import FiberModel
 from fibersim.model.initial import rigid_period
@@ -38,34 +42,56 @@ def _config(fiber: FiberParams, c0: float, wall: WallParams | None = None, **kw)
     return RunConfig(model=model, orbit_constant=c0, **kw)
 
 
-def end_turn() -> None:
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return [
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *("| " + " | ".join(r) + " |" for r in rows),
+    ]
+
+
+def end_turn() -> list[str]:
     """End turn of the last period's bend at C0 = inf against k_b* (the 140-deg threshold)."""
-    print("k_b*  label  confidence  max_end_turn_deg  max_bend_deg  max_shortening")
+    rows = []
     for kb in (40, 50, 55, 60, 65, 70, 80, 100):
         res = run(_config(_fiber(kb), math.inf, periods=6, method="seulex3", rtol=1e-5, atol=1e-7))
         c = classify_run(res)
         f = c.features
-        print(
-            f"{kb:5g} {c.label or '-':>5s} {c.confidence:10.2f} {f['max_end_turn_deg']:17.1f} "
-            f"{f['max_bend_deg']:13.1f} {f['max_shortening']:15.3f}"
+        rows.append(
+            [
+                f"{kb:g}",
+                c.label or "-",
+                f"{c.confidence:.2f}",
+                f"{f['max_end_turn_deg']:.1f}",
+                f"{f['max_bend_deg']:.1f}",
+                f"{f['max_shortening']:.3f}",
+            ]
         )
+    header = ["k_b*", "label", "confidence", "max_end_turn_deg", "max_bend_deg", "max_shortening"]
+    return _table(header, rows)
 
 
-def euler() -> None:
+def euler() -> list[str]:
     """Drift of k_b* = 30, C0 = 0.1 (equivalent mapping), 6 periods: implicit vs Euler."""
-    print("method   dt      drift    rate_deg_per_period  wall_s")
+    rows = []
     for method, dt in (("seulex3", None), ("euler", 0.01), ("euler", 0.003)):
         kw = {"rtol": 1e-6, "atol": 1e-8} if dt is None else {"dt": dt}
         start = time.perf_counter()
         res = run(_config(_fiber(30.0), 0.1, periods=6, method=method, save_every=0.8, **kw))
         d = drift_of_run(res)
-        print(
-            f"{method:8s} {dt or '-':6} {d.direction:8s} {d.rate_deg_per_period:20.3f} "
-            f"{time.perf_counter() - start:7.1f}"
+        rows.append(
+            [
+                method,
+                f"{dt or '-'}",
+                d.direction,
+                f"{d.rate_deg_per_period:+.3f}",
+                f"{time.perf_counter() - start:.1f}",
+            ]
         )
+    return _table(["method", "dt", "drift", "rate_deg_per_period", "wall_s"], rows)
 
 
-def symmetry() -> None:
+def symmetry() -> list[str]:
     """Symmetric part of the bend when the 180-degree symmetry of the start is broken.
 
     At C0 = 0.1 (the documented Table II disagreement) and 0.5, k_b* = 50, nominal C0
@@ -80,6 +106,7 @@ def symmetry() -> None:
         tuple(kb * (1 + 0.1 * (s - 0.5))),
         twisting_stiffness=tuple(kb * (1 + 0.1 * (s - 0.5)) * 2 / 3),
     )
+    lines: list[str] = []
     for c0 in (0.1, 0.5):
         model = FiberModel(
             ModelParams(fiber=fiber, flow=FlowParams(kind="shear", channel_height=25.0))
@@ -95,7 +122,7 @@ def symmetry() -> None:
             stepper.advance_to((len(times) + 1) * period / 100)
             times.append(stepper.t)
             frames.append(model.configuration(stepper.y).positions.copy())
-        _symmetry_table(
+        lines += _symmetry_table(
             f"C0 = {c0}: (a) random 1e-3 perturbation",
             np.array(times),
             np.array(frames),
@@ -104,7 +131,7 @@ def symmetry() -> None:
             period,
         )
         res = run(_config(graded, c0, c0_mapping="nominal", time=1000.0, rtol=1e-6, atol=1e-8))
-        _symmetry_table(
+        lines += _symmetry_table(
             f"C0 = {c0}: (b) 10 % stiffness gradient",
             res.times,
             res.positions,
@@ -112,24 +139,35 @@ def symmetry() -> None:
             res.orbit.rock_angles,
             period,
         )
+    return lines
 
 
-def _symmetry_table(title: str, times, positions, crossings, rock_angles, period) -> None:
+def _symmetry_table(title: str, times, positions, crossings, rock_angles, period) -> list[str]:
     d = drift(rock_angles)
-    print(f"{title}: drift {d.direction} ({d.rate_deg_per_period:+.3f} deg/period)")
-    print("  periods  label  symmetric_fraction  travel_span")
+    rows, fractions = [], []
     for k in range(2, len(crossings), 3):
         w = (times >= crossings[k - 2]) & (times <= crossings[k])
         c = classify_window(positions[w])
-        print(
-            f"  {crossings[k] / period:7.1f} {c.label or '-':>6s} "
-            f"{c.features['symmetric_fraction']:19.3f} {c.features['travel_span']:12.2f}"
+        fractions.append(c.features["symmetric_fraction"])
+        rows.append(
+            [
+                f"{crossings[k] / period:.1f}",
+                c.label or "-",
+                f"{c.features['symmetric_fraction']:.4f}",
+                f"{c.features['travel_span']:.2f}",
+            ]
         )
+    head = (
+        f"- {title}: drift {d.direction} ({d.rate_deg_per_period:+.3f} deg/period); "
+        f"symmetric fraction from {min(fractions):.4f} to {max(fractions):.4f}"
+    )
+    header = ["periods", "label", "symmetric_fraction", "travel_span"]
+    return [head, "", *_table(header, rows), ""]
 
 
-def wall() -> None:
+def wall() -> list[str]:
     """k_b* = 30, C0 = 0.1 (nominal mapping), 6 periods, with a lower wall 12.5 below."""
-    print("wall hydrodynamics  drift    rate_deg_per_period")
+    rows = []
     for hydro in (False, True):
         cfg = _config(
             _fiber(30.0),
@@ -142,7 +180,8 @@ def wall() -> None:
             atol=1e-8,
         )
         d = drift_of_run(run(cfg).raise_for_status())
-        print(f"{str(hydro):18s}  {d.direction:8s} {d.rate_deg_per_period:20.3f}")
+        rows.append([str(hydro), d.direction, f"{d.rate_deg_per_period:+.3f}"])
+    return _table(["wall hydrodynamics", "drift", "rate_deg_per_period"], rows)
 
 
 CHECKS = {"end-turn": end_turn, "euler": euler, "symmetry": symmetry, "wall": wall}
@@ -151,11 +190,18 @@ CHECKS = {"end-turn": end_turn, "euler": euler, "symmetry": symmetry, "wall": wa
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("check", choices=[*CHECKS, "all"])
+    parser.add_argument("--out", help="also write DIR/flex_checks_CHECK.md for each check")
     args = parser.parse_args()
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
     for name, func in CHECKS.items():
         if args.check in (name, "all"):
-            print(f"## {name}")
-            func()
+            doc = "\n".join([f"# flex_checks {name}: {func.__doc__.splitlines()[0]}", "", *func()])
+            print(doc, flush=True)
+            if args.out:
+                write_text(
+                    os.path.join(args.out, f"flex_checks_{name.replace('-', '_')}.md"), doc + "\n"
+                )
 
 
 if __name__ == "__main__":
