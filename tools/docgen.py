@@ -563,6 +563,23 @@ OUTPUTS: tuple[Output, ...] = (
         {"accuracy-claims.md": "reproduce/accuracy-claims.md"},
         cheap=True,
     ),
+    # docs/VALIDATION.md (flexible fibers)
+    Output(
+        "flex-checks-euler",  # about a minute, longer under load
+        "{py} benchmarks/flex_checks.py euler --out {out}",
+        {"flex_checks_euler.md": "reproduce/flex_checks_euler.md"},
+    ),
+    Output(
+        "flex-checks-wall",
+        "{py} benchmarks/flex_checks.py wall --out {out}",
+        {"flex_checks_wall.md": "reproduce/flex_checks_wall.md"},
+        cheap=True,
+    ),
+    Output(
+        "flex-checks-symmetry",  # about 6 minutes
+        "{py} benchmarks/flex_checks.py symmetry --out {out}",
+        {"flex_checks_symmetry.md": "reproduce/flex_checks_symmetry.md"},
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
