@@ -159,7 +159,7 @@ def _symmetry_table(title: str, times, positions, crossings, rock_angles, period
         )
     head = (
         f"- {title}: drift {d.direction} ({d.rate_deg_per_period:+.3f} deg/period); "
-        f"symmetric fraction from {min(fractions):.4f} to {max(fractions):.4f}"
+        f"symmetric fraction from {min(fractions):.2e} to {max(fractions):.2e}"
     )
     header = ["periods", "label", "symmetric_fraction", "travel_span"]
     return [head, "", *_table(header, rows), ""]
