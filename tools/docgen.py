@@ -576,9 +576,24 @@ OUTPUTS: tuple[Output, ...] = (
         cheap=True,
     ),
     Output(
-        "flex-checks-symmetry",  # about 6 minutes
+        "flex-checks-symmetry",  # 2-6 minutes
         "{py} benchmarks/flex_checks.py symmetry --out {out}",
         {"flex_checks_symmetry.md": "reproduce/flex_checks_symmetry.md"},
+    ),
+    Output(
+        "modes",  # 10-40 minutes
+        "{py} -m fibersim modes --out {out}",
+        {"modes.csv": "reproduce/modes.csv"},
+    ),
+    Output(
+        "modes-orbit",
+        "{py} -m fibersim modes --orbit-constant 0.5 --bending-stiffness 20 50 100 --out {out}",
+        {"modes.csv": "reproduce/modes-orbit.csv"},
+    ),
+    Output(
+        "modes-lengths",
+        "{py} -m fibersim modes --beads 10 20 --bending-stiffness 20 50 100 --out {out}",
+        {"modes.csv": "reproduce/modes-lengths.csv"},
     ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
