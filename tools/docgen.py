@@ -642,6 +642,38 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} benchmarks/eye_periods.py --out {out}/eye --markdown {out}/eye-periods.md",
         {"eye-periods.md": "reproduce/eye-periods.md"},
     ),
+    # docs/VALIDATION.md (flexible fibers)
+    Output(
+        "flex-checks-euler",  # about a minute, longer under load
+        "{py} benchmarks/flex_checks.py euler --out {out}",
+        {"flex_checks_euler.md": "reproduce/flex_checks_euler.md"},
+    ),
+    Output(
+        "flex-checks-wall",
+        "{py} benchmarks/flex_checks.py wall --out {out}",
+        {"flex_checks_wall.md": "reproduce/flex_checks_wall.md"},
+        cheap=True,
+    ),
+    Output(
+        "flex-checks-symmetry",  # 2-6 minutes
+        "{py} benchmarks/flex_checks.py symmetry --out {out}",
+        {"flex_checks_symmetry.md": "reproduce/flex_checks_symmetry.md"},
+    ),
+    Output(
+        "modes",  # 10-40 minutes
+        "{py} -m fibersim modes --out {out}",
+        {"modes.csv": "reproduce/modes.csv"},
+    ),
+    Output(
+        "modes-orbit",
+        "{py} -m fibersim modes --orbit-constant 0.5 --bending-stiffness 20 50 100 --out {out}",
+        {"modes.csv": "reproduce/modes-orbit.csv"},
+    ),
+    Output(
+        "modes-lengths",
+        "{py} -m fibersim modes --beads 10 20 --bending-stiffness 20 50 100 --out {out}",
+        {"modes.csv": "reproduce/modes-lengths.csv"},
+    ),
 )
 """Every output under docs/reproduce/ (and ``fibersim bench``'s under docs/figures/) and its
 command: the one list ``make reproduce-docs``
