@@ -108,6 +108,7 @@ def test_the_docs_quote_their_outputs_through_markers():
         marker.split(": ", 1)[1].split("#")[0].split(" ::")[0].split("@")[0]
         for doc in DOC_FILES
         for marker, _ in docgen.passages(doc.read_text())
+        if not marker.startswith("value: code:")  # a constant of the code, not an output
     }
     committed = {name for o in docgen.OUTPUTS for name in o.files.values()}
     assert {

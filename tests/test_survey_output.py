@@ -42,6 +42,16 @@ def test_the_markdown_holds_the_class_table_and_the_drift_of_each_orbit_constant
     assert "- C0 = 0.1: larger for k_b* 20 (+0.06); smaller for k_b* 10 (-2.51)" in text
     assert "rtol 1e-4, atol 1e-8" in text and "method auto (ros34pw2)" in text
     assert "Wall time of the runs: 2.0 s." in text
+    assert "- largest symmetric_fraction: none" in text  # the rows hold no features
+
+
+def test_the_markdown_states_the_largest_of_the_features_the_docs_bound():
+    rows = [
+        {**r, "symmetric_fraction": 0.001 * i, "half_travel_span": 0.0} for i, r in enumerate(ROWS)
+    ]
+    text = survey.survey_markdown(rows, 10.0)
+    assert "- largest symmetric_fraction: 0.003" in text
+    assert "- largest half_travel_span: 0.000" in text
 
 
 def test_write_survey_writes_both_files(tmp_path):

@@ -109,6 +109,23 @@ SINGLE_BEND_COHERENCE = 0.7
 #: monotonically (``TRAVEL_MONOTONE``) within one flip; a bow that keeps its ends stays put
 BEND_TRAVEL_SPAN = 0.2
 
+# --- confidence: the margin past each threshold in units of these scales ----------------------
+#: the bend past ``BENT_JOINT_ANGLE``: ``RIGID_MARGIN``; the tilt past ``GROUP3_TILT`` [rad]
+TILT_SCALE = math.radians(10.0)
+#: the tilt past ``GROUP1_TILT`` [rad]
+GROUP1_TILT_SCALE = math.radians(5.0)
+#: fractions of frames (``PERSISTENT_FRACTION``) and correlations (``TRAVEL_MONOTONE``)
+FRACTION_SCALE = 0.1
+#: parity (``SYMMETRIC_DOMINANT``, ``ANTISYMMETRIC_DOMINANT``), out-of-plane
+#: (``OUT_OF_PLANE_Z``) and single-bend (``SINGLE_BEND_COHERENCE``) fractions
+PARITY_SCALE = 0.15
+#: the whole-chain centroid's sweep past ``TRAVEL_SPAN``
+TRAVEL_SCALE = 0.2
+#: the dominant lobe's sweep past ``BEND_TRAVEL_SPAN``
+BEND_TRAVEL_SCALE = 0.1
+#: the end turn past ``S_END_TURN`` [rad]
+END_TURN_SCALE = math.radians(20.0)
+
 
 @dataclass
 class Classification:
@@ -428,24 +445,23 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
         return "rigid", 0.5 + 0.5 * m, "no frame bends more than the rigid threshold"
     m_bent = _margin(max_bend, BENT_JOINT_ANGLE, RIGID_MARGIN, above=True)
     tilt = math.radians(f["max_tilt_deg"])
-    tilt_scale = math.radians(10.0)
     if tilt < GROUP3_TILT:
         # nominally along the vorticity axis: the spin groups need a persistent bend
-        m_tilt = _margin(tilt, GROUP3_TILT, tilt_scale, above=False)
+        m_tilt = _margin(tilt, GROUP3_TILT, TILT_SCALE, above=False)
         if f["persistent_fraction"] < PERSISTENT_FRACTION:
             return None, 0.0, "near Z but the bend does not persist"
-        m_pers = _margin(f["persistent_fraction"], PERSISTENT_FRACTION, 0.1, above=True)
+        m_pers = _margin(f["persistent_fraction"], PERSISTENT_FRACTION, FRACTION_SCALE, above=True)
         if tilt < GROUP1_TILT:
-            m1 = _margin(tilt, GROUP1_TILT, math.radians(5.0), above=False)
+            m1 = _margin(tilt, GROUP1_TILT, GROUP1_TILT_SCALE, above=False)
             return "1", 0.5 + 0.5 * min(m_bent, m_tilt, m_pers, m1), "spins near Z"
-        m2 = _margin(tilt, GROUP1_TILT, math.radians(5.0), above=True)
+        m2 = _margin(tilt, GROUP1_TILT, GROUP1_TILT_SCALE, above=True)
         return "2", 0.5 + 0.5 * min(m_bent, m_tilt, m_pers, m2), "spins on an orbit about Z"
-    m_tilt = _margin(tilt, GROUP3_TILT, tilt_scale, above=True)
+    m_tilt = _margin(tilt, GROUP3_TILT, TILT_SCALE, above=True)
     base = min(m_bent, m_tilt)
     if abs(f["travel_span"]) >= TRAVEL_SPAN and f["travel_monotone"] >= TRAVEL_MONOTONE:
         m = min(
-            _margin(abs(f["travel_span"]), TRAVEL_SPAN, 0.2, above=True),
-            _margin(f["travel_monotone"], TRAVEL_MONOTONE, 0.1, above=True),
+            _margin(abs(f["travel_span"]), TRAVEL_SPAN, TRAVEL_SCALE, above=True),
+            _margin(f["travel_monotone"], TRAVEL_MONOTONE, FRACTION_SCALE, above=True),
         )
         return "3B", 0.5 + 0.5 * min(base, m), "the bend travels along the chain"
     if (
@@ -454,24 +470,26 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
         and f["bend_travel_monotone"] >= TRAVEL_MONOTONE
     ):
         m = min(
-            _margin(f["single_bend_coherence"], SINGLE_BEND_COHERENCE, 0.15, above=True),
-            _margin(abs(f["bend_travel_span"]), BEND_TRAVEL_SPAN, 0.1, above=True),
-            _margin(f["bend_travel_monotone"], TRAVEL_MONOTONE, 0.1, above=True),
+            _margin(f["single_bend_coherence"], SINGLE_BEND_COHERENCE, PARITY_SCALE, above=True),
+            _margin(abs(f["bend_travel_span"]), BEND_TRAVEL_SPAN, BEND_TRAVEL_SCALE, above=True),
+            _margin(f["bend_travel_monotone"], TRAVEL_MONOTONE, FRACTION_SCALE, above=True),
         )
         return "3B", 0.5 + 0.5 * min(base, m), "a single bend travels along the chain in a flip"
     zf = f["bend_vertical_fraction"]
     if f["symmetric_fraction"] >= SYMMETRIC_DOMINANT:
-        m_sym = _margin(f["symmetric_fraction"], SYMMETRIC_DOMINANT, 0.15, above=True)
+        m_sym = _margin(f["symmetric_fraction"], SYMMETRIC_DOMINANT, PARITY_SCALE, above=True)
         if zf < OUT_OF_PLANE_Z:
-            m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=False)
+            m_z = _margin(zf, OUT_OF_PLANE_Z, PARITY_SCALE, above=False)
             return "3A", 0.5 + 0.5 * min(base, m_sym, m_z), "symmetric bend in the XY plane"
         return None, 0.0, "symmetric bend out of the XY plane: no class fits"
     if f["antisymmetric_fraction"] >= ANTISYMMETRIC_DOMINANT:
-        m_anti = _margin(f["antisymmetric_fraction"], ANTISYMMETRIC_DOMINANT, 0.15, above=True)
+        m_anti = _margin(
+            f["antisymmetric_fraction"], ANTISYMMETRIC_DOMINANT, PARITY_SCALE, above=True
+        )
         if zf < OUT_OF_PLANE_Z:
-            m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=False)
+            m_z = _margin(zf, OUT_OF_PLANE_Z, PARITY_SCALE, above=False)
             end_turn = math.radians(f["max_end_turn_deg"])
-            m_end = _margin(end_turn, S_END_TURN, math.radians(20.0), above=end_turn >= S_END_TURN)
+            m_end = _margin(end_turn, S_END_TURN, END_TURN_SCALE, above=end_turn >= S_END_TURN)
             if end_turn >= S_END_TURN:
                 return "3C1", 0.5 + 0.5 * min(base, m_anti, m_z, m_end), "S in the XY plane"
             # odd but shallow: in a fore-aft symmetric flow and start (C0 = inf) the shape
@@ -481,11 +499,11 @@ def _decide(f: dict[str, Any]) -> tuple[str | None, float, str]:
                 0.5 + 0.5 * min(base, m_anti, m_z, m_end),
                 "shallow odd flex in the XY plane (ends do not hook over)",
             )
-        m_z = _margin(zf, OUT_OF_PLANE_Z, 0.15, above=True)
+        m_z = _margin(zf, OUT_OF_PLANE_Z, PARITY_SCALE, above=True)
         end_turn = math.radians(f["max_end_turn_deg"])
         if end_turn < S_END_TURN:
             return None, 0.0, "shallow odd bend out of the orbit plane: no class fits"
-        m_end = _margin(end_turn, S_END_TURN, math.radians(20.0), above=True)
+        m_end = _margin(end_turn, S_END_TURN, END_TURN_SCALE, above=True)
         return "3C2", 0.5 + 0.5 * min(base, m_anti, m_z, m_end), "S with an out-of-plane loop"
     return None, 0.0, "neither the even nor the odd part of the bend dominates"
 

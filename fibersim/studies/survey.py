@@ -38,8 +38,13 @@ FEATURES = (
     "max_tilt_deg",
     "persistent_fraction",
     "half_travel_span",
+    "symmetric_fraction",
+    "max_shortening",
 )
 """The classifier's features printed and written per run."""
+EXTREMES = ("symmetric_fraction", "half_travel_span")
+"""Features whose largest value over the runs ``survey.md`` states (docs/CLASSIFY.md: the
+curvature profile of a straight start stays odd, and no bend travels in from an end)."""
 
 
 def survey(
@@ -117,6 +122,10 @@ def survey_markdown(rows: list[dict[str, Any]], periods: float) -> str:
             rates = ", ".join(f"{r['drift_rate_deg_per_period']:+.2f}" for r in hits)
             parts.append(f"{direction} for k_b* {', '.join(_kb(r['k_b']) for r in hits)} ({rates})")
         drift.append(f"- C0 = {c0:g}: " + "; ".join(parts))
+    largest = []
+    for k in EXTREMES:
+        values = [r[k] for r in rows if isinstance(r.get(k), float)]
+        largest.append(f"- largest {k}: {max(values):.3f}" if values else f"- largest {k}: none")
     methods = sorted({r["method"] for r in rows})
     wall = sum(r["wall_time_s"] for r in rows)
     return (
@@ -128,6 +137,8 @@ def survey_markdown(rows: list[dict[str, Any]], periods: float) -> str:
         f"Wall time of the runs: {wall:.1f} s.\n\n"
         "## Drift\n\nDirection for each k_b* and rate [deg of lambda_xz per period]:\n\n"
         + "\n".join(drift)
+        + "\n\n## Largest over the runs\n\n"
+        + "\n".join(largest)
         + "\n"
     )
 
