@@ -20,8 +20,8 @@ A doc marks what it quotes, and ``fill`` rewrites the marked text from the commi
 ``<!-- value: code:MODULE.NAME [:: deg] [:: K] -->TEXT<!-- /value -->``
     a constant of the code (``code:fibersim.integrators.base.MAX_TURN_PER_STEP``): the
     attribute's value, in degrees with ``deg`` (the code keeps angles in radians), the K-th
-    item of a sequence with ``K``. A doc that names a threshold or a default marks it so,
-    and changes when the code does.
+    item of a sequence with ``K`` (a dict's item of key ``K``). A doc that names a threshold
+    or a default marks it so, and changes when the code does.
 
 Usage (``make reproduce-docs`` runs ``reproduce``, ``make check-docs`` runs ``check`` and
 ``stale``; ``tests/test_docs_numbers.py`` runs ``check``'s comparison and the ledger's)::
@@ -192,10 +192,14 @@ def code_token(spec: str) -> str:
     for opt in parts[1:]:
         if opt == "deg":
             obj = math.degrees(obj)
-        elif opt.isdigit():
+        elif opt.isdigit() and not isinstance(obj, dict):
             obj = obj[int(opt) - 1]
+        elif isinstance(obj, dict) and opt in obj:
+            obj = obj[opt]
         else:
-            raise DocError(f"value {spec!r}: unknown option {opt!r} (deg, or an item number)")
+            raise DocError(
+                f"value {spec!r}: unknown option {opt!r} (deg, an item number or a key)"
+            )
     if isinstance(obj, bool) or not isinstance(obj, (int, float)):
         raise DocError(f"value {spec!r}: {path} is {obj!r}, not a number")
     return repr(float(obj)) if isinstance(obj, float) else str(obj)

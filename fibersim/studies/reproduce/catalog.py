@@ -32,6 +32,10 @@ PAPER_NAMES = tuple(name for name, spec in REGISTRY.items() if spec.paper)
 _ALL_OPTIONS = frozenset(READING_OPTIONS)
 
 
+READING_RTOL_RANGE = (1e-12, 1e-2)
+"""The ``--rtol`` a reading of ``fibersim reproduce`` accepts (its message says it again)."""
+
+
 def _names_taking(option: str | None = None) -> list[str]:
     """Sorted names that take ``option`` (None: every reading option)."""
     return sorted(
@@ -64,7 +68,8 @@ def reading_from_args(name: str, args: argparse.Namespace) -> Reading:
             f"{name} takes no reading options (got {options}); they apply to "
             f"the flexible results ({', '.join(_names_taking())}) and all"
         )
-    if "rtol" in given and not (1e-12 <= given["rtol"] <= 1e-2):
+    lo, hi = READING_RTOL_RANGE
+    if "rtol" in given and not (lo <= given["rtol"] <= hi):
         raise ValueError(f"rtol must be in [1e-12, 1e-2], got {given['rtol']!r}")
     return Reading(**{**asdict(DEFAULT_READING), **given})
 
