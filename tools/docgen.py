@@ -197,9 +197,7 @@ def code_token(spec: str) -> str:
         elif isinstance(obj, dict) and opt in obj:
             obj = obj[opt]
         else:
-            raise DocError(
-                f"value {spec!r}: unknown option {opt!r} (deg, an item number or a key)"
-            )
+            raise DocError(f"value {spec!r}: unknown option {opt!r} (deg, an item number or a key)")
     if isinstance(obj, bool) or not isinstance(obj, (int, float)):
         raise DocError(f"value {spec!r}: {path} is {obj!r}, not a number")
     return repr(float(obj)) if isinstance(obj, float) else str(obj)
