@@ -241,7 +241,7 @@ def _doc_commands() -> list[tuple[str, str]]:
             code = [line.strip()] if fenced or line.startswith("    ") else []
             code += re.findall(r"`([^`]+)`", line)
             for c in code:
-                c = re.sub(LAUNCHER, "", c)
+                c = re.sub(LAUNCHER, "", re.sub(r"^\$ ", "", c))  # "$ ": a shell prompt
                 first = c.split(" ")[1] if " " in c else ""
                 if c.startswith("fibersim ") and first.isalpha():  # not a message "simulate:"
                     found.append((doc.name, c))
