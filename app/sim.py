@@ -660,7 +660,8 @@ class Simulation:
 
 COMPILE_NOTICE_AFTER = 1.5
 """Seconds of warm-up after which ``warm_up`` says it is compiling (loading the cached
-kernels takes well under a second; compiling them about half a minute here)."""
+kernels takes well under a second; compiling them about a minute here,
+docs/reproduce/app-startup.md)."""
 
 
 def warm_up(
@@ -680,7 +681,7 @@ def warm_up(
         if not done.wait(notice_after):
             log(
                 "compiling the simulation kernels (numba): the first start after an install "
-                "takes about half a minute, later starts load them from the cache ...",
+                "takes about a minute, later starts load them from the cache ...",
                 flush=True,
             )
 
