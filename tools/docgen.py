@@ -462,6 +462,7 @@ OUTPUTS: tuple[Output, ...] = (
         "{py} -m fibersim reproduce fig4 fig5 --hydrodynamics rpy --out {out}",
         {f"{r}-rpy.{e}": f"reproduce/{r}-rpy.{e}" for r in ("fig4", "fig5") for e in ("md", "csv")},
     ),
+    _reproduce("sensitivity", "sensitivity", ("sensitivity",), "", False),  # ~40 min
     _reproduce("table2-rpy", "table2 --hydrodynamics rpy", ("table2",), "-rpy", False),
     _reproduce("table3-rpy", "table3 --hydrodynamics rpy", ("table3",), "-rpy", False),
     _reproduce("table2-quick", "table2 --quick", ("table2",), "-quick", True),
