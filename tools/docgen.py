@@ -580,11 +580,13 @@ OUTPUTS: tuple[Output, ...] = (
         "linear-flow-checks",  # ~1 min of CPU (2 min on the shared machine)
         "{py} benchmarks/linear_flow_checks.py --out {out}",
         {"linear-flow-checks.md": "reproduce/linear-flow-checks.md"},
+        cheap=True,
     ),
     Output(
         "rpy-drift",  # ~2.5 min
         "{py} benchmarks/rpy_drift.py --out {out}",
         {"rpy-drift.md": "reproduce/rpy-drift.md"},
+        cheap=True,
     ),
     Output(
         "continuum-shear-onset",  # ~35 s of CPU
@@ -649,15 +651,17 @@ OUTPUTS: tuple[Output, ...] = (
         {"app-dense-output.md": "reproduce/app-dense-output.md"},
     ),
     Output(
-        "eye-periods",  # not timings, but ~3 min: rerun by `reproduce` only
+        "eye-periods",  # deterministic: the classes and margins of the examples, seconds
         "{py} benchmarks/eye_periods.py --out {out}/eye --markdown {out}/eye-periods.md",
         {"eye-periods.md": "reproduce/eye-periods.md"},
+        cheap=True,
     ),
     # docs/VALIDATION.md (flexible fibers)
     Output(
         "flex-checks-euler",  # about a minute, longer under load
         "{py} benchmarks/flex_checks.py euler --out {out}",
         {"flex_checks_euler.md": "reproduce/flex_checks_euler.md"},
+        cheap=True,
     ),
     Output(
         "flex-checks-wall",
@@ -669,6 +673,7 @@ OUTPUTS: tuple[Output, ...] = (
         "flex-checks-symmetry",  # 2-6 minutes
         "{py} benchmarks/flex_checks.py symmetry --out {out}",
         {"flex_checks_symmetry.md": "reproduce/flex_checks_symmetry.md"},
+        cheap=True,
     ),
     Output(
         "modes",  # 10-40 minutes
