@@ -334,7 +334,16 @@ class FiberModel:
         h_accepted, err_accepted)``)."""
         return _stepping.rosenbrock_step(*self._step_args(y, t, t_stop, h, tableau, rate0, control))
 
-    def _step_args(self, y, t, t_stop, h, tableau, rate0, control) -> tuple:
+    def _step_args(
+        self,
+        y: np.ndarray,
+        t: float,
+        t_stop: float,
+        h: float,
+        tableau,
+        rate0: np.ndarray | None,
+        control: tuple,
+    ) -> tuple:
         """The arguments ``_stepping.rosenbrock_step`` takes (``rosenbrock_advance`` too,
         before its own)."""
         return (

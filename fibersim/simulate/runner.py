@@ -171,31 +171,26 @@ def run(
             max_steps = max(8, BATCH_BEAD_STEPS // fib.beads)
             while stepper.t < done:
                 t_before = stepper.t
-                if batched:
+                if batched:  # the frames come with the batch (take)
                     stepper.advance(t_end, (next_save, save_every, done), max_steps, take)
-                    if bar is not None:
-                        bar.update(stepper.t - t_before)
                     if stepper.t >= done:
                         save()
-                    if stepper.stats.steps - pace_steps >= STALL_WINDOW:
-                        _check_pace(stepper, pace_t, pace_steps, t_end)
-                        pace_t, pace_steps = stepper.t, stepper.stats.steps
-                    continue
-                stepper.step(t_end if fixed or dense else min(next_save, t_end))
+                else:
+                    stepper.step(t_end if fixed or dense else min(next_save, t_end))
+                    if fixed:
+                        if stepper.stats.steps % save_stride == 0 or stepper.t >= done:
+                            save()
+                    elif dense:
+                        while next_save < stepper.t * (1 - 1e-12) and next_save < done:
+                            save(next_save)
+                            next_save += save_every
+                        if stepper.t >= done:
+                            save()
+                    elif stepper.t >= next_save * (1 - 1e-12) or stepper.t >= done:
+                        save()
+                        next_save += save_every
                 if bar is not None:
                     bar.update(stepper.t - t_before)
-                if fixed:
-                    if stepper.stats.steps % save_stride == 0 or stepper.t >= done:
-                        save()
-                elif dense:
-                    while next_save < stepper.t * (1 - 1e-12) and next_save < done:
-                        save(next_save)
-                        next_save += save_every
-                    if stepper.t >= done:
-                        save()
-                elif stepper.t >= next_save * (1 - 1e-12) or stepper.t >= done:
-                    save()
-                    next_save += save_every
                 if not fixed and stepper.stats.steps - pace_steps >= STALL_WINDOW:
                     _check_pace(stepper, pace_t, pace_steps, t_end)
                     pace_t, pace_steps = stepper.t, stepper.stats.steps
